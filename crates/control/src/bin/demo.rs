@@ -1,0 +1,2 @@
+//! `demo`: records demonstrations (placeholder until the control crate lands).
+fn main() {}

@@ -1,0 +1,2 @@
+//! `train`: fits the model (placeholder until the control crate lands).
+fn main() {}

@@ -1,0 +1,70 @@
+//! The one error type of gmm-core. Every message says what is wrong and,
+//! where there is one, how to fix it.
+
+use thiserror::Error;
+
+/// Everything that can go wrong in gmm-core.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum GmmError {
+    /// A parameter is outside its valid range.
+    #[error("invalid parameter `{name}`: {reason}")]
+    InvalidParameter {
+        /// The parameter's name, as the user spelled it.
+        name: &'static str,
+        /// What is wrong with it and what would be valid.
+        reason: String,
+    },
+    /// The data contain NaN or an infinity.
+    #[error(
+        "data contain a non-finite value ({value}) at row {row}, column {col}: remove or impute it"
+    )]
+    NonFinite {
+        /// Row (sample) index.
+        row: usize,
+        /// Column (feature) index.
+        col: usize,
+        /// The offending value.
+        value: f64,
+    },
+    /// Array shapes do not agree.
+    #[error("shape mismatch in {what}: expected {expected}, got {got}")]
+    ShapeMismatch {
+        /// Which argument or quantity.
+        what: String,
+        /// The expected size or shape.
+        expected: String,
+        /// The size or shape that was given.
+        got: String,
+    },
+    /// Not enough samples for the requested model.
+    #[error(
+        "{n_samples} samples are fewer than n_components = {n_components}: give more data or fewer components"
+    )]
+    TooFewSamples {
+        /// Rows given.
+        n_samples: usize,
+        /// Components requested.
+        n_components: usize,
+    },
+    /// A covariance matrix is not positive definite.
+    #[error(
+        "covariance of component {component} is not positive definite{context}: increase reg_covar (e.g. 1e-6) or check for constant or duplicated columns"
+    )]
+    NotPositiveDefinite {
+        /// Component index.
+        component: usize,
+        /// Where it happened (e.g. " after EM iteration 3").
+        context: String,
+    },
+    /// A model file could not be read or is invalid.
+    #[error("model file {path}: {reason}")]
+    ModelFile {
+        /// The file's path.
+        path: String,
+        /// What is wrong.
+        reason: String,
+    },
+}
+
+/// Result alias of gmm-core.
+pub type Result<T> = std::result::Result<T, GmmError>;

@@ -1,0 +1,1 @@
+//! Trajectory preprocessing (to be written).

@@ -1,0 +1,2 @@
+//! Python bindings of gmrnav: conversions and errors only; every algorithm
+//! lives in the Rust crates.
