@@ -1,2 +1,8 @@
 //! What drives the robot: the demonstrator (grid planner and path follower),
 //! the GMR tracking policy, closed-loop runs and their evaluation.
+
+pub mod error;
+pub mod geometry;
+pub mod grid;
+
+pub use error::{ControlError, Result};
