@@ -4,5 +4,7 @@
 pub mod error;
 pub mod geometry;
 pub mod grid;
+pub mod path;
+pub mod planner;
 
 pub use error::{ControlError, Result};
