@@ -2,6 +2,7 @@
 //! the GMR tracking policy, closed-loop runs and their evaluation.
 
 pub mod error;
+pub mod follower;
 pub mod geometry;
 pub mod grid;
 pub mod path;
