@@ -1,1 +1,208 @@
-//! (to be written)
+//! The depth sensor: a fan of rays cast through Rapier's query pipeline,
+//! reported as a ROS `sensor_msgs/LaserScan`.
+//!
+//! Conventions (REP 117): `ranges[i]` is the range of the beam at
+//! `angle_min + i * angle_increment` in the sensor frame (0 = the robot's
+//! forward axis, counter-clockwise positive). A beam that hits nothing
+//! within `range_max` reports `+∞`; a beam whose hit is closer than
+//! `range_min` reports `-∞` (the sensor cannot see that close, but it is
+//! blocked, which a consumer must not read as free space). Ranges are
+//! measured from the sensor origin, which sits `mount_offset` metres ahead of
+//! the robot centre along its heading.
+
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use rapier2d_f64::prelude::*;
+
+use crate::error::{Result, SimError};
+use crate::types::{LaserScan, Pose2};
+
+/// Parameters of the depth sensor.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorConfig {
+    /// Horizontal field of view (rad), centred on the forward axis.
+    /// `2π` (or more) makes a full ring whose first and last beams do not
+    /// coincide.
+    pub fov: f64,
+    /// Number of beams (≥ 1).
+    pub n_beams: usize,
+    /// Minimum valid range (m), ≥ 0.
+    pub range_min: f64,
+    /// Maximum range (m), > `range_min`.
+    pub range_max: f64,
+    /// Sensor origin ahead of the robot centre along the heading (m).
+    pub mount_offset: f64,
+    /// Scan rate (Hz), > 0; scans are taken at the first physics step at or
+    /// after each multiple of `1 / rate_hz`.
+    pub rate_hz: f64,
+    /// Adds seeded Gaussian range noise σ(r) = 1.5e-3 · r² m.
+    pub noise: bool,
+}
+
+impl Default for SensorConfig {
+    fn default() -> Self {
+        SensorConfig::kinect()
+    }
+}
+
+/// Coefficient of the quadratic Kinect range noise model σ(r) = k · r².
+pub const KINECT_NOISE_COEFF: f64 = 1.5e-3;
+
+impl SensorConfig {
+    /// A Kinect v1 turned into a scan (as TurtleBot's `depthimage_to_laserscan`):
+    /// 57°, 640 beams, 0.45–4.0 m, 30 Hz, mounted at the robot centre.
+    pub fn kinect() -> Self {
+        SensorConfig {
+            fov: 57f64.to_radians(),
+            n_beams: 640,
+            range_min: 0.45,
+            range_max: 4.0,
+            mount_offset: 0.0,
+            rate_hz: 30.0,
+            noise: false,
+        }
+    }
+
+    /// A 360° lidar (TurtleBot 3's LDS-01-like): 360 beams, 0.12–3.5 m,
+    /// 10 Hz, mounted at the robot centre.
+    pub fn lidar360() -> Self {
+        SensorConfig {
+            fov: std::f64::consts::TAU,
+            n_beams: 360,
+            range_min: 0.12,
+            range_max: 3.5,
+            mount_offset: 0.0,
+            rate_hz: 10.0,
+            noise: false,
+        }
+    }
+
+    /// Checks every parameter.
+    pub fn validate(&self) -> Result<()> {
+        let bad =
+            |name: &'static str, reason: String| Err(SimError::InvalidArgument { name, reason });
+        if !(self.fov.is_finite() && self.fov > 0.0) {
+            return bad(
+                "sensor.fov",
+                format!("must be finite and > 0 rad, found {}", self.fov),
+            );
+        }
+        if self.n_beams == 0 {
+            return bad("sensor.n_beams", "must be at least 1".into());
+        }
+        if !(self.range_min.is_finite() && self.range_min >= 0.0) {
+            return bad(
+                "sensor.range_min",
+                format!("must be finite and >= 0 m, found {}", self.range_min),
+            );
+        }
+        if !(self.range_max.is_finite() && self.range_max > self.range_min) {
+            return bad(
+                "sensor.range_max",
+                format!(
+                    "must be finite and > range_min ({} m), found {}",
+                    self.range_min, self.range_max
+                ),
+            );
+        }
+        if !self.mount_offset.is_finite() {
+            return bad(
+                "sensor.mount_offset",
+                format!("must be finite, found {}", self.mount_offset),
+            );
+        }
+        if !(self.rate_hz.is_finite() && self.rate_hz > 0.0) {
+            return bad(
+                "sensor.rate_hz",
+                format!("must be finite and > 0 Hz, found {}", self.rate_hz),
+            );
+        }
+        Ok(())
+    }
+
+    /// `(angle_min, angle_max, angle_increment)` of the beams.
+    pub fn angles(&self) -> (f64, f64, f64) {
+        if self.n_beams == 1 {
+            return (0.0, 0.0, 0.0);
+        }
+        let n = self.n_beams as f64;
+        let full_ring = self.fov >= std::f64::consts::TAU - 1e-12;
+        let inc = if full_ring {
+            self.fov / n
+        } else {
+            self.fov / (n - 1.0)
+        };
+        let min = -0.5 * self.fov;
+        (min, min + inc * (n - 1.0), inc)
+    }
+
+    /// The sensor's origin in the world for a robot pose.
+    pub fn origin(&self, pose: Pose2) -> [f64; 2] {
+        let (s, c) = pose.theta.sin_cos();
+        [
+            pose.x + self.mount_offset * c,
+            pose.y + self.mount_offset * s,
+        ]
+    }
+}
+
+/// One scan and its closest valid return.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ScanResult {
+    /// The scan.
+    pub scan: LaserScan,
+    /// World point of the smallest valid range, if any beam had one.
+    pub closest_point: Option<[f64; 2]>,
+}
+
+/// Casts the fan of rays from `pose` through `query` (whose filter must
+/// exclude the robot itself) into `out`, reusing its allocation.
+pub(crate) fn cast_scan(
+    cfg: &SensorConfig,
+    query: &QueryPipeline<'_>,
+    pose: Pose2,
+    stamp: f64,
+    mut noise: Option<&mut ChaCha8Rng>,
+    out: &mut ScanResult,
+) {
+    let (angle_min, angle_max, inc) = cfg.angles();
+    let origin = cfg.origin(pose);
+    let scan = &mut out.scan;
+    scan.stamp = stamp;
+    scan.angle_min = angle_min;
+    scan.angle_max = angle_max;
+    scan.angle_increment = inc;
+    scan.range_min = cfg.range_min;
+    scan.range_max = cfg.range_max;
+    scan.ranges.clear();
+    let mut best: Option<(f64, [f64; 2])> = None;
+    for i in 0..cfg.n_beams {
+        let a = pose.theta + angle_min + inc * i as f64;
+        let (s, c) = a.sin_cos();
+        let ray = Ray::new(Vector::new(origin[0], origin[1]), Vector::new(c, s));
+        let range = match query.cast_ray(&ray, cfg.range_max, true) {
+            None => f64::INFINITY,
+            Some((_, toi)) => {
+                let r = match noise.as_deref_mut() {
+                    Some(rng) => {
+                        let z: f64 = StandardNormal.sample(rng);
+                        toi + KINECT_NOISE_COEFF * toi * toi * z
+                    }
+                    None => toi,
+                };
+                if r < cfg.range_min {
+                    f64::NEG_INFINITY
+                } else if r > cfg.range_max {
+                    f64::INFINITY
+                } else {
+                    if best.is_none_or(|(b, _)| r < b) {
+                        best = Some((r, [origin[0] + r * c, origin[1] + r * s]));
+                    }
+                    r
+                }
+            }
+        };
+        scan.ranges.push(range);
+    }
+    out.closest_point = best.map(|(_, p)| p);
+}

@@ -1,1 +1,501 @@
-//! (to be written)
+//! The world: a map turned into Rapier colliders, the robot body, moving
+//! obstacles, the depth sensor and odometry, advanced one control period at
+//! a time.
+//!
+//! Each physics step (default 100 Hz): the command is saturated and
+//! rate-limited ([`CommandLimiter`]), the robot body's linear and angular
+//! velocities are set from the limited (v, ω), moving obstacles are given
+//! their next positions, Rapier steps (contacts are solved, CCD on), and
+//! odometry integrates the velocity the body actually had. Scans are taken
+//! at the sensor rate. [`World::step`] runs `physics_hz / control_hz` such
+//! steps.
+//!
+//! [`World::reset`] rebuilds all physics state, so a run depends only on the
+//! map, the configuration, the reset pose, the seed and the commands: never
+//! on earlier runs.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rapier2d_f64::prelude::*;
+
+use crate::error::{Result, SimError};
+use crate::map::{Map, Shape, is_convex, polygon_area, triangulate};
+use crate::moving::PathFollower;
+use crate::odometry::{OdometryIntegrator, wrap_angle};
+use crate::robot::{self, CommandLimiter, RobotConfig};
+use crate::sensor::{ScanResult, SensorConfig, cast_scan};
+use crate::types::{Observation, Pose2, Twist};
+
+/// Thickness of the implied border walls (m). Thick, so that nothing can
+/// tunnel through them even without CCD.
+const WALL_THICKNESS: f64 = 1.0;
+
+/// Everything that parametrises a world besides its map.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WorldConfig {
+    /// The robot.
+    pub robot: RobotConfig,
+    /// The depth sensor.
+    pub sensor: SensorConfig,
+    /// Physics rate (Hz).
+    pub physics_hz: f64,
+    /// Control rate (Hz): one [`World::step`] lasts `1 / control_hz`;
+    /// `physics_hz / control_hz` must be a whole number.
+    pub control_hz: f64,
+    /// Relative wheel-speed slip noise σ of the odometry (0 = none), see
+    /// [`crate::odometry`].
+    pub odom_slip: f64,
+}
+
+impl Default for WorldConfig {
+    fn default() -> Self {
+        WorldConfig {
+            robot: RobotConfig::default(),
+            sensor: SensorConfig::kinect(),
+            physics_hz: 100.0,
+            control_hz: 20.0,
+            odom_slip: 0.0,
+        }
+    }
+}
+
+impl WorldConfig {
+    /// Checks every parameter, including the nested robot and sensor.
+    pub fn validate(&self) -> Result<()> {
+        self.robot.validate()?;
+        self.sensor.validate()?;
+        self.substeps().map(|_| ())?;
+        if !(self.odom_slip.is_finite() && self.odom_slip >= 0.0) {
+            return Err(SimError::InvalidArgument {
+                name: "odom_slip",
+                reason: format!("must be finite and >= 0, found {}", self.odom_slip),
+            });
+        }
+        Ok(())
+    }
+
+    /// Physics steps per control step.
+    pub fn substeps(&self) -> Result<u32> {
+        let bad = |name, reason| Err(SimError::InvalidArgument { name, reason });
+        if !(self.physics_hz.is_finite() && self.physics_hz > 0.0) {
+            return bad(
+                "physics_hz",
+                format!(
+                    "must be finite and > 0 (the physics dt = 1/physics_hz), found {}",
+                    self.physics_hz
+                ),
+            );
+        }
+        if !(self.control_hz.is_finite() && self.control_hz > 0.0) {
+            return bad(
+                "control_hz",
+                format!("must be finite and > 0, found {}", self.control_hz),
+            );
+        }
+        let ratio = self.physics_hz / self.control_hz;
+        let n = ratio.round();
+        if n < 1.0 || (ratio - n).abs() > 1e-9 * ratio || n > 1e6 {
+            return bad(
+                "control_hz",
+                format!(
+                    "physics_hz / control_hz must be a whole number >= 1, found {} / {} = {ratio}",
+                    self.physics_hz, self.control_hz
+                ),
+            );
+        }
+        Ok(n as u32)
+    }
+}
+
+/// A simulated world with one robot. `Send`, so batches of worlds can be
+/// stepped on a thread pool.
+pub struct World {
+    map: Map,
+    config: WorldConfig,
+    substeps: u32,
+    dt: f64,
+    phys: PhysicsWorld,
+    robot_body: RigidBodyHandle,
+    robot_collider: ColliderHandle,
+    movers: Vec<(RigidBodyHandle, PathFollower)>,
+    limiter: CommandLimiter,
+    odom: OdometryIntegrator,
+    sensor_rng: ChaCha8Rng,
+    /// Physics steps since reset; time is `step_index * dt`, never a running
+    /// sum, so it does not drift.
+    step_index: u64,
+    scans_taken: u64,
+    scan: ScanResult,
+    /// Colliders the robot touched after the last physics step, sorted.
+    touching: Vec<ColliderHandle>,
+    touching_scratch: Vec<ColliderHandle>,
+    contact_count: u64,
+    obs: Observation,
+}
+
+impl std::fmt::Debug for World {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("World")
+            .field("map", &self.map.name)
+            .field("config", &self.config)
+            .field("t", &self.time())
+            .field("pose", &self.pose())
+            .field("contact_count", &self.contact_count)
+            .finish_non_exhaustive()
+    }
+}
+
+/// Rapier colliders for a shape, in the frame of the body carrying it.
+fn shape_colliders(shape: &Shape) -> Vec<ColliderBuilder> {
+    let solid = |b: ColliderBuilder| b.friction(0.0).restitution(0.0);
+    match shape {
+        Shape::Box([x0, y0, x1, y1]) => vec![solid(
+            ColliderBuilder::cuboid(0.5 * (x1 - x0), 0.5 * (y1 - y0))
+                .translation(Vector::new(0.5 * (x0 + x1), 0.5 * (y0 + y1))),
+        )],
+        Shape::Circle([cx, cy, r]) => {
+            vec![solid(
+                ColliderBuilder::ball(*r).translation(Vector::new(*cx, *cy)),
+            )]
+        }
+        Shape::Polygon(pts) if is_convex(pts) => {
+            let mut ccw: Vec<Vector> = pts.iter().map(|p| Vector::new(p[0], p[1])).collect();
+            if polygon_area(pts) < 0.0 {
+                ccw.reverse();
+            }
+            ColliderBuilder::convex_polyline(ccw)
+                .map(solid)
+                .into_iter()
+                .collect()
+        }
+        Shape::Polygon(pts) => {
+            let tris = triangulate(pts).unwrap_or_default();
+            tris.iter()
+                .map(|[a, b, c]| {
+                    solid(ColliderBuilder::triangle(
+                        Vector::new(a[0], a[1]),
+                        Vector::new(b[0], b[1]),
+                        Vector::new(c[0], c[1]),
+                    ))
+                })
+                .collect()
+        }
+    }
+}
+
+fn pose_of(body: &RigidBody) -> Pose2 {
+    let t = body.translation();
+    Pose2 {
+        x: t.x,
+        y: t.y,
+        theta: body.rotation().angle(),
+    }
+}
+
+/// Derives independent streams from one seed, so adding noise to one part
+/// (sensor, odometry) never changes the random numbers of another.
+fn stream(seed: u64, stream: u64) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(stream);
+    rng
+}
+
+impl World {
+    /// Builds a world for `map` (validated against the robot radius) and
+    /// resets it to the centre of the start region with seed 0.
+    pub fn new(map: &Map, config: WorldConfig) -> Result<World> {
+        config.validate()?;
+        map.validate_for_radius(config.robot.radius)?;
+        let substeps = config.substeps()?;
+        let start = map.start_centre();
+        let mut world = World {
+            map: map.clone(),
+            config,
+            substeps,
+            dt: 1.0 / config.physics_hz,
+            phys: PhysicsWorld::new(),
+            robot_body: RigidBodyHandle::invalid(),
+            robot_collider: ColliderHandle::invalid(),
+            movers: Vec::new(),
+            limiter: CommandLimiter::default(),
+            odom: OdometryIntegrator::new(start, 0.0, stream(0, 2)),
+            sensor_rng: stream(0, 1),
+            step_index: 0,
+            scans_taken: 0,
+            scan: ScanResult::default(),
+            touching: Vec::new(),
+            touching_scratch: Vec::new(),
+            contact_count: 0,
+            obs: Observation::default(),
+        };
+        world.reset(start, 0)?;
+        Ok(world)
+    }
+
+    /// Puts the robot at `pose` at rest, moving obstacles at their path
+    /// starts, time and contact count at 0, and reseeds the sensor and
+    /// odometry noise. Returns the first observation (with a scan at t = 0).
+    pub fn reset(&mut self, pose: Pose2, seed: u64) -> Result<Observation> {
+        for (name, x) in [
+            ("pose.x", pose.x),
+            ("pose.y", pose.y),
+            ("pose.theta", pose.theta),
+        ] {
+            if !x.is_finite() {
+                return Err(SimError::InvalidArgument {
+                    name,
+                    reason: format!("must be finite, found {x}"),
+                });
+            }
+        }
+        let r = self.config.robot.radius;
+        let clear = self.map.distance_to_obstacles([pose.x, pose.y]);
+        if clear < r - 1e-9 {
+            return Err(SimError::InvalidArgument {
+                name: "pose",
+                reason: format!(
+                    "robot at ({}, {}) would overlap an obstacle or wall (clearance {clear:.3} m < radius {r} m); pick a free start, e.g. Map::sample_start",
+                    pose.x, pose.y
+                ),
+            });
+        }
+        let pose = Pose2 {
+            theta: wrap_angle(pose.theta),
+            ..pose
+        };
+
+        let mut phys = PhysicsWorld::new();
+        phys.gravity = Vector::ZERO;
+        phys.integration_parameters.dt = self.dt;
+
+        let [w, h] = self.map.size;
+        let t = WALL_THICKNESS;
+        for (cx, cy, hx, hy) in [
+            (-0.5 * t, 0.5 * h, 0.5 * t, 0.5 * h + t),
+            (w + 0.5 * t, 0.5 * h, 0.5 * t, 0.5 * h + t),
+            (0.5 * w, -0.5 * t, 0.5 * w + t, 0.5 * t),
+            (0.5 * w, h + 0.5 * t, 0.5 * w + t, 0.5 * t),
+        ] {
+            phys.insert_collider(
+                ColliderBuilder::cuboid(hx, hy)
+                    .translation(Vector::new(cx, cy))
+                    .friction(0.0)
+                    .restitution(0.0),
+                None,
+            );
+        }
+        for o in &self.map.obstacles {
+            for c in shape_colliders(&o.shape) {
+                phys.insert_collider(c, None);
+            }
+        }
+        self.movers.clear();
+        for m in &self.map.moving {
+            let follower = PathFollower::new(m);
+            let p0 = follower.position(0.0);
+            let body = phys.insert_body(
+                RigidBodyBuilder::kinematic_position_based().translation(Vector::new(p0[0], p0[1])),
+            );
+            for c in shape_colliders(&m.shape) {
+                phys.insert_collider(c, Some(body));
+            }
+            self.movers.push((body, follower));
+        }
+        let (body, collider) = phys.insert(
+            robot::body_builder(pose),
+            robot::collider_builder(&self.config.robot),
+        );
+        // The query tree is only rebuilt by a pipeline update: run collision
+        // detection once so the first scan sees the freshly added colliders.
+        phys.detect_collisions(&(), &());
+
+        self.phys = phys;
+        self.robot_body = body;
+        self.robot_collider = collider;
+        self.limiter.reset(Twist::default());
+        self.odom = OdometryIntegrator::new(pose, self.config.odom_slip, stream(seed, 2));
+        self.sensor_rng = stream(seed, 1);
+        self.step_index = 0;
+        self.scans_taken = 0;
+        self.contact_count = 0;
+        self.touching.clear();
+        let collided = self.update_contacts();
+        self.take_scan();
+        self.obs = self.make_observation(collided);
+        Ok(self.obs.clone())
+    }
+
+    /// Advances one control period with command `cmd` (body-frame v in m/s,
+    /// ω in rad/s; saturated and rate-limited to the robot's limits).
+    /// A non-finite command is an error and leaves the world unchanged.
+    pub fn step(&mut self, cmd: Twist) -> Result<Observation> {
+        robot::check_command(cmd)?;
+        let mut collided = false;
+        for _ in 0..self.substeps {
+            collided |= self.physics_step(cmd);
+        }
+        self.obs = self.make_observation(collided);
+        Ok(self.obs.clone())
+    }
+
+    fn physics_step(&mut self, cmd: Twist) -> bool {
+        let dt = self.dt;
+        let lim = self.limiter.step(&self.config.robot, cmd, dt);
+        let body = &mut self.phys.bodies[self.robot_body];
+        // Heading at mid-step: the straight move over dt then follows the
+        // chord of the arc the twist describes, so constant (v, ω) traces the
+        // arc to second order in dt instead of first.
+        let heading = body.rotation().angle() + 0.5 * lim.omega * dt;
+        let (s, c) = heading.sin_cos();
+        body.set_linvel(Vector::new(lim.v * c, lim.v * s), true);
+        body.set_angvel(lim.omega, true);
+
+        let t_next = (self.step_index + 1) as f64 * dt;
+        for (h, follower) in &self.movers {
+            let p = follower.position(t_next);
+            self.phys.bodies[*h].set_next_kinematic_translation(Vector::new(p[0], p[1]));
+        }
+
+        self.phys.step();
+        self.step_index += 1;
+
+        let body = &self.phys.bodies[self.robot_body];
+        let lv = body.linvel();
+        let actual = Twist {
+            v: lv.x * c + lv.y * s,
+            omega: body.angvel(),
+        };
+        self.odom.update(&self.config.robot, actual, dt);
+        let collided = self.update_contacts();
+
+        let t = self.time();
+        if t * self.config.sensor.rate_hz + 1e-9 >= self.scans_taken as f64 {
+            self.take_scan();
+        }
+        collided
+    }
+
+    /// Updates the set of colliders in contact with the robot; counts the
+    /// ones that were not in contact after the previous physics step.
+    /// Returns whether the robot touches anything now.
+    fn update_contacts(&mut self) -> bool {
+        let me = self.robot_collider;
+        self.touching_scratch.clear();
+        for pair in self.phys.narrow_phase.contact_pairs_with(me) {
+            if pair.has_any_active_contact() {
+                let other = if pair.collider1 == me {
+                    pair.collider2
+                } else {
+                    pair.collider1
+                };
+                self.touching_scratch.push(other);
+            }
+        }
+        self.touching_scratch
+            .sort_unstable_by_key(|h| h.into_raw_parts());
+        self.touching_scratch.dedup();
+        let new = self
+            .touching_scratch
+            .iter()
+            .filter(|h| {
+                self.touching
+                    .binary_search_by_key(&h.into_raw_parts(), |x| x.into_raw_parts())
+                    .is_err()
+            })
+            .count();
+        self.contact_count += new as u64;
+        std::mem::swap(&mut self.touching, &mut self.touching_scratch);
+        !self.touching.is_empty()
+    }
+
+    fn take_scan(&mut self) {
+        let pose = self.pose();
+        let t = self.time();
+        let filter = QueryFilter::default().exclude_rigid_body(self.robot_body);
+        let query = self.phys.query_pipeline_with_filter(filter);
+        let noise = self.config.sensor.noise.then_some(&mut self.sensor_rng);
+        cast_scan(&self.config.sensor, &query, pose, t, noise, &mut self.scan);
+        self.scans_taken = (t * self.config.sensor.rate_hz + 1e-9).floor() as u64 + 1;
+    }
+
+    fn make_observation(&self, collided: bool) -> Observation {
+        Observation {
+            t: self.time(),
+            pose: self.pose(),
+            odom: self.odom.odometry(),
+            scan: self.scan.scan.clone(),
+            closest_point: self.scan.closest_point,
+            collided,
+            contact_count: self.contact_count,
+        }
+    }
+
+    /// Simulated time since reset (s).
+    pub fn time(&self) -> f64 {
+        self.step_index as f64 * self.dt
+    }
+
+    /// Ground-truth pose of the robot (heading in (-π, π]).
+    pub fn pose(&self) -> Pose2 {
+        pose_of(&self.phys.bodies[self.robot_body])
+    }
+
+    /// The map.
+    pub fn map(&self) -> &Map {
+        &self.map
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &WorldConfig {
+        &self.config
+    }
+
+    /// Contacts started since reset (a contact with one collider counts once
+    /// until the robot leaves it).
+    pub fn contact_count(&self) -> u64 {
+        self.contact_count
+    }
+
+    /// The latest observation (the one the last `reset`/`step` returned).
+    pub fn observation(&self) -> &Observation {
+        &self.obs
+    }
+
+    /// The twist the base is tracking after rate limiting.
+    pub fn limited_command(&self) -> Twist {
+        self.limiter.current()
+    }
+
+    /// Physics step length (s).
+    pub fn physics_dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// Ground-truth clearance: the distance from the robot's surface to the
+    /// nearest wall or obstacle, moving ones included (negative when
+    /// overlapping).
+    pub fn clearance(&self) -> f64 {
+        let p = self.pose();
+        let filter = QueryFilter::default().exclude_rigid_body(self.robot_body);
+        let query = self.phys.query_pipeline_with_filter(filter);
+        let centre = Vector::new(p.x, p.y);
+        match query.project_point(centre, f64::MAX, true) {
+            Some((_, proj)) => {
+                let d = (proj.point - centre).length();
+                (if proj.is_inside { -d } else { d }) - self.config.robot.radius
+            }
+            None => f64::INFINITY,
+        }
+    }
+
+    /// Current positions of the moving obstacles' carried points.
+    pub fn moving_positions(&self) -> Vec<[f64; 2]> {
+        self.movers
+            .iter()
+            .map(|(h, _)| {
+                let t = self.phys.bodies[*h].translation();
+                [t.x, t.y]
+            })
+            .collect()
+    }
+}
