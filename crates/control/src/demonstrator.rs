@@ -1,0 +1,163 @@
+//! The demonstrator: the stand-in for the ROS navigation stack the paper used
+//! to drive its demonstrations. An inflated costmap of the map
+//! ([`crate::grid`]), a global A* plan from the start to the goal
+//! ([`crate::planner`]) and a pure-pursuit follower that uses the depth scan
+//! ([`crate::follower`]).
+//!
+//! It plans once per episode, at [`Controller::reset`], from the ground-truth
+//! pose (the pose a localisation stack such as AMCL would supply), and follows
+//! that pose; odometry drift therefore does not bend the demonstrations. The grid
+//! is rebuilt only when the map's static geometry changes.
+
+use sim2d::map::{Map, Obstacle};
+use sim2d::world::WorldConfig;
+use sim2d::{Observation, Twist};
+
+use crate::episode::Controller;
+use crate::error::{ControlError, Result, positive};
+use crate::follower::{FollowerConfig, FollowerState, follow};
+use crate::grid::{GridConfig, OccupancyGrid};
+use crate::path::Path;
+use crate::planner::{PlannerConfig, plan};
+
+/// Parameters of the demonstrator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DemonstratorConfig {
+    /// The costmap.
+    pub grid: GridConfig,
+    /// The global planner.
+    pub planner: PlannerConfig,
+    /// The local follower.
+    pub follower: FollowerConfig,
+    /// Control period (s); default 0.05 (20 Hz).
+    pub control_dt: f64,
+}
+
+impl Default for DemonstratorConfig {
+    fn default() -> Self {
+        Self::for_world(&WorldConfig::default())
+    }
+}
+
+impl DemonstratorConfig {
+    /// Defaults matched to a world: the robot's radius and limits, the sensor's
+    /// mount offset and the control period.
+    pub fn for_world(world: &WorldConfig) -> Self {
+        let r = &world.robot;
+        let grid = GridConfig {
+            robot_radius: r.radius,
+            ..GridConfig::default()
+        };
+        let follower = FollowerConfig {
+            max_v: r.max_v,
+            max_omega: r.max_omega,
+            max_accel: r.max_accel,
+            max_alpha: r.max_alpha,
+            robot_radius: r.radius,
+            sensor_offset: [world.sensor.mount_offset, 0.0],
+            ..FollowerConfig::default()
+        };
+        let mut follower = follower;
+        follower.cruise_v = follower.cruise_v.min(r.max_v);
+        follower.decel = follower.decel.min(r.max_accel);
+        Self {
+            grid,
+            planner: PlannerConfig::default(),
+            follower,
+            control_dt: 1.0 / world.control_hz,
+        }
+    }
+
+    /// Checks every part.
+    pub fn validate(&self) -> Result<()> {
+        self.grid.validate()?;
+        self.planner.validate()?;
+        self.follower.validate()?;
+        positive("DemonstratorConfig.control_dt", self.control_dt)
+    }
+}
+
+/// What the costmap depends on: the map's size and static obstacles.
+type GridKey = ([f64; 2], Vec<Obstacle>);
+
+/// The planner-and-follower controller that records the demonstrations.
+#[derive(Debug, Clone)]
+pub struct Demonstrator {
+    config: DemonstratorConfig,
+    grid: Option<(GridKey, OccupancyGrid)>,
+    path: Option<Path>,
+    state: FollowerState,
+}
+
+impl Demonstrator {
+    /// A demonstrator with validated parameters.
+    pub fn new(config: DemonstratorConfig) -> Result<Self> {
+        config.validate()?;
+        Ok(Self {
+            config,
+            grid: None,
+            path: None,
+            state: FollowerState::default(),
+        })
+    }
+
+    /// Its parameters.
+    pub fn config(&self) -> &DemonstratorConfig {
+        &self.config
+    }
+
+    /// The current plan (after a reset).
+    pub fn path(&self) -> Option<&Path> {
+        self.path.as_ref()
+    }
+
+    /// The costmap of the last map (after a reset).
+    pub fn grid(&self) -> Option<&OccupancyGrid> {
+        self.grid.as_ref().map(|(_, g)| g)
+    }
+
+    /// The follower's state.
+    pub fn state(&self) -> &FollowerState {
+        &self.state
+    }
+}
+
+impl Controller for Demonstrator {
+    fn reset(&mut self, map: &Map, obs: &Observation) -> Result<()> {
+        let key: GridKey = (map.size, map.obstacles.clone());
+        if self.grid.as_ref().is_none_or(|(k, _)| *k != key) {
+            let grid = OccupancyGrid::from_map(map, &self.config.grid)?;
+            self.grid = Some((key, grid));
+        }
+        let grid = self
+            .grid()
+            .ok_or_else(|| ControlError::NotReset(self.name().into()))?;
+        self.path = Some(plan(
+            grid,
+            [obs.pose.x, obs.pose.y],
+            map.goal,
+            &self.config.planner,
+        )?);
+        self.state = FollowerState::default();
+        Ok(())
+    }
+
+    fn command(&mut self, obs: &Observation) -> Result<Twist> {
+        let path = self
+            .path
+            .as_ref()
+            .ok_or_else(|| ControlError::NotReset("demonstrator".into()))?;
+        follow(
+            &self.config.follower,
+            &mut self.state,
+            &obs.pose,
+            path,
+            &obs.scan,
+            self.config.control_dt,
+        )
+    }
+
+    fn name(&self) -> &str {
+        "demonstrator"
+    }
+}

@@ -1,0 +1,203 @@
+//! A closed-loop episode: a [`Controller`] drives the robot in a
+//! [`World`] from a start pose until it reaches the goal or runs out of time.
+//!
+//! # Rules
+//! - Each control step: the controller sees the observation, returns a command,
+//!   the frame (observation + command) is recorded, then the world advances one
+//!   control period with that command. The last observation is recorded too.
+//! - The goal counts as *reached* when the ground-truth centre is within
+//!   `goal_tolerance_m` of it and the measured speed is at most `stop_speed_mps`
+//!   (set it to `f64::INFINITY` to accept passing through); the episode ends there.
+//! - A collision does **not** end the episode: every contact is counted (the
+//!   world's contact-started events) and the run goes on to the goal or the time
+//!   limit, because a robot that brushes a wall and carries on is what a user sees.
+//!   Any contact makes the outcome [`Outcome::Collided`], even if the goal is reached
+//!   (see [`Episode::reached`] for that).
+//! - Minimum clearance: robot surface to the nearest static geometry
+//!   (`Map::distance_to_obstacles` of the ground-truth centre minus the radius) and,
+//!   when the map has moving obstacles, to those too (the world's
+//!   physical clearance query), over every recorded pose.
+
+use serde::Serialize;
+use sim2d::map::Map;
+use sim2d::record::{Frame, Recorder};
+use sim2d::world::World;
+use sim2d::{Observation, Pose2, Twist};
+
+use crate::error::{ControlError, Result, positive};
+
+/// Something that drives the robot: the demonstrator, the GMR policy, …
+pub trait Controller {
+    /// Prepares for an episode on `map` from the first observation.
+    fn reset(&mut self, map: &Map, obs: &Observation) -> Result<()>;
+    /// The command for the current observation.
+    fn command(&mut self, obs: &Observation) -> Result<Twist>;
+    /// A short name for reports ("demonstrator", "gmr").
+    fn name(&self) -> &str;
+}
+
+/// When an episode ends.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct EpisodeLimits {
+    /// Simulated time limit (s); default 60.
+    pub max_time_s: f64,
+    /// Distance from the goal that counts as reached (m); default 0.10.
+    pub goal_tolerance_m: f64,
+    /// Measured speed below which the robot counts as stopped (m/s); default 0.02.
+    pub stop_speed_mps: f64,
+}
+
+impl Default for EpisodeLimits {
+    fn default() -> Self {
+        Self {
+            max_time_s: 60.0,
+            goal_tolerance_m: 0.10,
+            stop_speed_mps: 0.02,
+        }
+    }
+}
+
+impl EpisodeLimits {
+    /// Checks every field.
+    pub fn validate(&self) -> Result<()> {
+        positive("EpisodeLimits.max_time_s", self.max_time_s)?;
+        positive("EpisodeLimits.goal_tolerance_m", self.goal_tolerance_m)?;
+        if self.stop_speed_mps.is_nan() || self.stop_speed_mps < 0.0 {
+            return Err(ControlError::InvalidArgument {
+                name: "EpisodeLimits.stop_speed_mps",
+                reason: format!("{} must be >= 0 (or +inf)", self.stop_speed_mps),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// How an episode ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// Reached the goal without touching anything.
+    Reached,
+    /// Touched something (whether or not it reached the goal afterwards).
+    Collided,
+    /// Neither reached the goal nor collided within the time limit.
+    TimedOut,
+}
+
+/// What happened in one episode.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Episode {
+    /// The controller's name.
+    pub controller: String,
+    /// How it ended.
+    pub outcome: Outcome,
+    /// Whether the goal was reached (with or without contact).
+    pub reached: bool,
+    /// The start pose.
+    pub start: Pose2,
+    /// The world's seed.
+    pub seed: u64,
+    /// Time of each recorded step (s).
+    pub t: Vec<f64>,
+    /// Ground-truth pose at each step.
+    pub poses: Vec<Pose2>,
+    /// Command issued at each step.
+    pub cmds: Vec<Twist>,
+    /// Minimum distance from the robot's surface to any obstacle (m).
+    pub min_clearance_m: f64,
+    /// Length of the ground-truth path (m).
+    pub path_length_m: f64,
+    /// Duration (s).
+    pub time_s: f64,
+    /// Contacts started during the episode.
+    pub collisions: u64,
+    /// Distance from the goal at the end (m).
+    pub final_goal_distance_m: f64,
+}
+
+/// Runs `controller` in `world` from `start` (world reset with `seed`) until the
+/// goal is reached or `limits.max_time_s` passes; records every frame to
+/// `recorder` when given (the caller finishes it).
+pub fn run_episode(
+    world: &mut World,
+    controller: &mut dyn Controller,
+    start: Pose2,
+    seed: u64,
+    limits: EpisodeLimits,
+    mut recorder: Option<&mut Recorder>,
+) -> Result<Episode> {
+    limits.validate()?;
+    let mut obs = world.reset(start, seed)?;
+    let map = world.map().clone();
+    let radius = world.config().robot.radius;
+    let goal = map.goal;
+    let has_moving = !map.moving.is_empty();
+    controller.reset(&map, &obs)?;
+    let contacts0 = obs.contact_count;
+    let (mut t, mut poses, mut cmds) = (Vec::new(), Vec::new(), Vec::new());
+    let mut min_clearance = f64::INFINITY;
+    let mut path_length = 0.0;
+    let mut reached = false;
+    loop {
+        let cmd = controller.command(&obs)?;
+        if !(cmd.v.is_finite() && cmd.omega.is_finite()) {
+            return Err(ControlError::InvalidArgument {
+                name: "command",
+                reason: format!(
+                    "controller `{}` returned {cmd:?} at t = {:.2} s: commands must be finite",
+                    controller.name(),
+                    obs.t
+                ),
+            });
+        }
+        if let Some(rec) = recorder.as_deref_mut() {
+            rec.write(&Frame::from_observation(&obs, cmd, goal))?;
+        }
+        let p = obs.pose;
+        let mut clearance = map.distance_to_obstacles([p.x, p.y]) - radius;
+        if has_moving {
+            clearance = clearance.min(world.clearance());
+        }
+        min_clearance = min_clearance.min(clearance);
+        if let Some(q) = poses.last() {
+            let q: &Pose2 = q;
+            path_length += (p.x - q.x).hypot(p.y - q.y);
+        }
+        t.push(obs.t);
+        poses.push(p);
+        cmds.push(cmd);
+        let d_goal = (goal[0] - p.x).hypot(goal[1] - p.y);
+        if d_goal <= limits.goal_tolerance_m && obs.odom.twist.v.abs() <= limits.stop_speed_mps {
+            reached = true;
+            break;
+        }
+        if obs.t >= limits.max_time_s - 1e-9 {
+            break;
+        }
+        obs = world.step(cmd)?;
+    }
+    let collisions = obs.contact_count - contacts0;
+    let last = poses[poses.len() - 1];
+    let outcome = if collisions > 0 {
+        Outcome::Collided
+    } else if reached {
+        Outcome::Reached
+    } else {
+        Outcome::TimedOut
+    };
+    Ok(Episode {
+        controller: controller.name().to_string(),
+        outcome,
+        reached,
+        start,
+        seed,
+        time_s: obs.t,
+        t,
+        poses,
+        cmds,
+        min_clearance_m: min_clearance,
+        path_length_m: path_length,
+        collisions,
+        final_goal_distance_m: (goal[0] - last.x).hypot(goal[1] - last.y),
+    })
+}

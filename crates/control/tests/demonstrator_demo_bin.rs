@@ -1,0 +1,143 @@
+//! The `demo` binary: outputs, index, exit codes, and that a failed run leaves
+//! the previous demonstrations intact.
+
+use std::path::Path;
+use std::process::Command;
+
+fn demo(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_demo"))
+        .args(args)
+        .output()
+        .expect("runs the demo binary")
+}
+
+fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn records_n_demonstrations_with_an_index_and_reads_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("task2");
+    let o = demo(&[
+        "--map",
+        "task2",
+        "--n",
+        "2",
+        "--seed",
+        "5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let demos = out.join("demos");
+    let index: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(demos.join("index.json")).unwrap()).unwrap();
+    assert_eq!(index["map"], "task2");
+    assert_eq!(index["seed"], 5);
+    let list = index["demos"].as_array().unwrap();
+    assert_eq!(list.len(), 2);
+    for (i, d) in list.iter().enumerate() {
+        let file = format!("demo_{i:03}.mcap");
+        assert_eq!(d["file"], file.as_str());
+        assert_eq!(d["outcome"], "reached");
+        let run = sim2d::read::read_run(&demos.join(&file)).unwrap();
+        assert_eq!(run.map_name, "task2");
+        assert_eq!(run.t.len(), d["frames"].as_u64().unwrap() as usize);
+        let last = run.pose[run.pose.len() - 1];
+        assert!((last.x - 6.0).hypot(last.y - 2.0) <= 0.10);
+        let start = d["start"].as_array().unwrap();
+        assert!((run.pose[0].x - start[0].as_f64().unwrap()).abs() < 1e-9);
+    }
+    // No temporary folder is left behind.
+    let leftovers: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|n| n.starts_with(".demos"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+    // Same seed, same first demonstration, bit for bit.
+    let out2 = dir.path().join("again");
+    let o = demo(&[
+        "--map",
+        "task2",
+        "--n",
+        "1",
+        "--seed",
+        "5",
+        "--out",
+        out2.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let a = sim2d::read::read_run(&demos.join("demo_000.mcap")).unwrap();
+    let b = sim2d::read::read_run(&out2.join("demos/demo_000.mcap")).unwrap();
+    assert_eq!(a.pose, b.pose);
+    assert_eq!(a.cmd, b.cmd);
+}
+
+#[test]
+fn bad_input_exits_with_code_2_and_a_message() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x");
+    let o = demo(&["--map", "task9", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--map task9"), "{}", stderr(&o));
+    let bad_json = dir.path().join("bad.json");
+    std::fs::write(&bad_json, "{\"size\": [1, 2],").unwrap();
+    let o = demo(&[
+        "--map",
+        bad_json.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    for n in ["0", "-3", "ten"] {
+        let o = demo(&[&format!("--n={n}"), "--out", out.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "--n {n}: {}", stderr(&o));
+        assert!(stderr(&o).contains("--n"), "{}", stderr(&o));
+    }
+    // An output "folder" that is a file.
+    let file = dir.path().join("file");
+    std::fs::write(&file, "x").unwrap();
+    let o = demo(&["--n", "1", "--out", file.join("sub").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--out"), "{}", stderr(&o));
+    let o = demo(&["--help"]);
+    assert!(o.status.success());
+    assert!(String::from_utf8_lossy(&o.stdout).contains("--map"));
+}
+
+#[test]
+fn a_run_that_fails_leaves_the_previous_demonstrations_intact() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("t1");
+    let o = demo(&["--n", "1", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let index = std::fs::read(out.join("demos/index.json")).unwrap();
+    let mcap = std::fs::read(out.join("demos/demo_000.mcap")).unwrap();
+    // A map whose start region lies in the planner's inflation band: every run
+    // fails to plan, the binary gives up.
+    let mut map: serde_json::Value =
+        serde_json::from_str(&sim2d::Map::builtin("task1").unwrap().to_json()).unwrap();
+    map["start"]["x"] = serde_json::json!([0.2, 0.22]);
+    let path = dir.path().join("tight.json");
+    std::fs::write(&path, map.to_string()).unwrap();
+    let o = demo(&[
+        "--map",
+        path.to_str().unwrap(),
+        "--n",
+        "3",
+        "--max-failures",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("not saved"), "{}", stderr(&o));
+    assert_eq!(std::fs::read(out.join("demos/index.json")).unwrap(), index);
+    assert_eq!(
+        std::fs::read(out.join("demos/demo_000.mcap")).unwrap(),
+        mcap
+    );
+    assert!(!Path::new(&out.join("demos/demo_001.mcap")).exists());
+}
