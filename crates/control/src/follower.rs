@@ -20,6 +20,9 @@
 //!   anywhere on its ray up to `range_min`, so it stops the robot if that ray
 //!   crosses the swept corridor; +∞ (no return) and NaN (invalid) are ignored.
 //!   The corridor is the robot's disc grown by `side_margin`, swept along the arc.
+//! - Giving way: if a measured point comes closer than half the stop gap (a
+//!   moving obstacle walking into the waiting robot), the robot backs off at
+//!   `reverse_v` along the way it came, until the gap is back.
 //! - Turn in place: when the heading error to the target exceeds
 //!   `turn_in_place_enter` (at the start the robot faces +x whatever the path),
 //!   the robot stops and turns until the error falls below `turn_in_place_exit`.
@@ -72,6 +75,9 @@ pub struct FollowerConfig {
     pub stop_gap: f64,
     /// How far ahead along the arc scan points matter (m); default 2.5.
     pub scan_horizon: f64,
+    /// Speed of backing away from something that comes closer than half the
+    /// stop gap while the robot waits (m/s, 0 = never reverse); default 0.15.
+    pub reverse_v: f64,
 }
 
 impl Default for FollowerConfig {
@@ -96,6 +102,7 @@ impl Default for FollowerConfig {
             side_margin: 0.03,
             stop_gap: 0.12,
             scan_horizon: 2.5,
+            reverse_v: 0.15,
         }
     }
 }
@@ -152,7 +159,8 @@ impl FollowerConfig {
         positive("FollowerConfig.turn_gain", self.turn_gain)?;
         non_negative("FollowerConfig.side_margin", self.side_margin)?;
         non_negative("FollowerConfig.stop_gap", self.stop_gap)?;
-        positive("FollowerConfig.scan_horizon", self.scan_horizon)
+        positive("FollowerConfig.scan_horizon", self.scan_horizon)?;
+        non_negative("FollowerConfig.reverse_v", self.reverse_v)
     }
 }
 
@@ -223,14 +231,17 @@ fn travel_to_contact(x: f64, y: f64, kappa: f64, r: f64, horizon: f64) -> Option
 
 /// The free travel along the arc of curvature `kappa` given the scan.
 pub fn free_distance(config: &FollowerConfig, scan: &LaserScan, kappa: f64) -> f64 {
+    let (measured, blind) = free_distances(config, scan, kappa);
+    measured.min(blind)
+}
+
+/// The free travel along the arc, from measured points and from "too close"
+/// beams separately.
+fn free_distances(config: &FollowerConfig, scan: &LaserScan, kappa: f64) -> (f64, f64) {
     let r = config.robot_radius + config.side_margin;
     let [ox, oy] = config.sensor_offset;
-    let mut free = f64::INFINITY;
-    let mut consider = |x: f64, y: f64| {
-        if let Some(d) = travel_to_contact(x, y, kappa, r, config.scan_horizon) {
-            free = free.min(d);
-        }
-    };
+    let (mut measured, mut blind) = (f64::INFINITY, f64::INFINITY);
+    let horizon = config.scan_horizon;
     for (i, &range) in scan.ranges.iter().enumerate() {
         let phi = scan.angle_min + i as f64 * scan.angle_increment;
         let (c, s) = (phi.cos(), phi.sin());
@@ -238,17 +249,21 @@ pub fn free_distance(config: &FollowerConfig, scan: &LaserScan, kappa: f64) -> f
             continue;
         }
         if range >= scan.range_min {
-            consider(ox + range * c, oy + range * s);
+            if let Some(d) = travel_to_contact(ox + range * c, oy + range * s, kappa, r, horizon) {
+                measured = measured.min(d);
+            }
         } else {
             // Too close to measure: something lies somewhere on the ray up to range_min.
             const SAMPLES: usize = 8;
             for k in 0..=SAMPLES {
                 let u = scan.range_min * k as f64 / SAMPLES as f64;
-                consider(ox + u * c, oy + u * s);
+                if let Some(d) = travel_to_contact(ox + u * c, oy + u * s, kappa, r, horizon) {
+                    blind = blind.min(d);
+                }
             }
         }
     }
-    free
+    (measured, blind)
 }
 
 /// Limits `target` to within `rate · dt` of `last` and to `±max`.
@@ -336,7 +351,8 @@ pub fn follow(
 
     let l2 = xt * xt + yt * yt;
     let kappa = if l2 > 1e-12 { 2.0 * yt / l2 } else { 0.0 };
-    let free = free_distance(config, scan, kappa);
+    let (measured, blind) = free_distances(config, scan, kappa);
+    let free = measured.min(blind);
     state.free_distance = free;
     let mut v = config.cruise_v.min(config.max_v);
     if kappa.abs() > 1e-9 {
@@ -352,7 +368,12 @@ pub fn follow(
     );
     let room = (free - config.stop_gap).max(0.0);
     v = v.min((2.0 * config.decel * room).sqrt());
-    let v = rate_limit(state.last.v, v, config.max_accel, dt, config.max_v).max(0.0);
+    if measured < 0.5 * config.stop_gap {
+        // Something came at the waiting robot: give way, back along the path
+        // it came by (which was free).
+        v = -config.reverse_v;
+    }
+    let v = rate_limit(state.last.v, v, config.max_accel, dt, config.max_v).max(-config.reverse_v);
     let omega = rate_limit(
         state.last.omega,
         kappa * v,
@@ -487,6 +508,36 @@ mod tests {
         let mut side = empty_scan();
         side.ranges[0] = 0.5 / (-side.angle_min).sin();
         assert!(free_distance(&cfg, &side, 0.0).is_infinite());
+    }
+
+    #[test]
+    fn backs_off_from_something_coming_at_it_but_not_from_a_blind_beam() {
+        let path = Path::new(vec![[0.0, 0.0], [5.0, 0.0]]).unwrap();
+        let cfg = FollowerConfig::default();
+        let mut scan = empty_scan();
+        scan.range_min = 0.05;
+        // Measured 0.2 m ahead: 0.023 m from the body.
+        scan.ranges[32] = 0.2;
+        let mut st = FollowerState {
+            mode: Mode::Track,
+            ..Default::default()
+        };
+        let mut cmd = Twist::default();
+        for _ in 0..10 {
+            cmd = follow(&cfg, &mut st, &Pose2::default(), &path, &scan, 0.05).unwrap();
+        }
+        assert!((cmd.v + cfg.reverse_v).abs() < 1e-12, "{cmd:?}");
+        // Too close to measure: stop, but do not reverse blindly.
+        scan.range_min = 0.45;
+        scan.ranges[32] = f64::NEG_INFINITY;
+        let mut st = FollowerState {
+            mode: Mode::Track,
+            ..Default::default()
+        };
+        for _ in 0..10 {
+            cmd = follow(&cfg, &mut st, &Pose2::default(), &path, &scan, 0.05).unwrap();
+        }
+        assert_eq!(cmd.v, 0.0);
     }
 
     #[test]

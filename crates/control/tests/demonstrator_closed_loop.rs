@@ -130,13 +130,14 @@ fn same_seed_same_episode() {
 }
 
 #[test]
-fn stops_for_a_moving_obstacle_crossing_its_way_and_then_goes_on() {
+fn waits_for_a_moving_obstacle_crossing_its_way_and_then_goes_on() {
     let mut map = Map::builtin("task1").unwrap();
-    // A 0.3 m box patrolling up and down across the approach to the goal.
+    // A 0.3 m box shuttling at 0.1 m/s across the stretch from the gap to the
+    // goal, perpendicular to it, timed so that it blocks the robot.
     map.moving.push(MovingObstacle {
         shape: Shape::Box([-0.15, -0.15, 0.15, 0.15]),
-        path: vec![[5.0, 0.6], [5.0, 4.4]],
-        speed: 0.4,
+        path: vec![[4.37, 2.16], [6.03, 1.04]],
+        speed: 0.1,
     });
     let start = Pose2 {
         x: 1.5,
@@ -150,13 +151,27 @@ fn stops_for_a_moving_obstacle_crossing_its_way_and_then_goes_on() {
         max_time_s: 90.0,
         ..Default::default()
     };
-    let ep = run_episode(&mut world, &mut d, start, 1, limits, None).unwrap();
-    assert!(
-        ep.reached,
-        "{:?} {:.3} m from the goal",
-        ep.outcome, ep.final_goal_distance_m
+    let ep = run_episode(&mut world, &mut d, start, 0, limits, None).unwrap();
+    assert_eq!(
+        ep.outcome,
+        Outcome::Reached,
+        "{:.3} m from the goal",
+        ep.final_goal_distance_m
     );
-    assert_eq!(ep.collisions, 0, "min clearance {}", ep.min_clearance_m);
+    assert_eq!(ep.collisions, 0);
+    // It waited: a stretch of standstill after the start's turn and before the goal.
+    let n = ep.cmds.len();
+    let waiting = ep.cmds[40..n - 10]
+        .iter()
+        .filter(|c| c.v.abs() < 0.01)
+        .count();
+    assert!(waiting >= 10, "waited {waiting} steps");
+    // And the clearance counts the moving box: less than the static-only runs' 0.27 m.
+    assert!(
+        ep.min_clearance_m > 0.0 && ep.min_clearance_m < 0.25,
+        "{}",
+        ep.min_clearance_m
+    );
 }
 
 #[test]
