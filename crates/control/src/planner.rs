@@ -99,8 +99,9 @@ impl PartialOrd for Open {
     }
 }
 
-/// Checks that `p` is a usable start or goal on the grid.
-fn check_endpoint(
+/// Checks that `p` is a usable start or goal (`which`) on the grid: finite,
+/// inside the map, not in an obstacle, not in the inflation band. Returns its cell.
+pub fn check_endpoint(
     grid: &OccupancyGrid,
     p: [f64; 2],
     which: &'static str,

@@ -91,6 +91,20 @@ fn bad_input_exits_with_code_2_and_a_message() {
         out.to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    // A goal the planner cannot use (0.2 m from the obstacle: inside the inflation band).
+    let mut map: serde_json::Value =
+        serde_json::from_str(&sim2d::Map::builtin("task1").unwrap().to_json()).unwrap();
+    map["goal"] = serde_json::json!([4.3, 3.0]);
+    let tight = dir.path().join("goal.json");
+    std::fs::write(&tight, map.to_string()).unwrap();
+    let o = demo(&[
+        "--map",
+        tight.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("goal"), "{}", stderr(&o));
     for n in ["0", "-3", "ten"] {
         let o = demo(&[&format!("--n={n}"), "--out", out.to_str().unwrap()]);
         assert_eq!(o.status.code(), Some(2), "--n {n}: {}", stderr(&o));

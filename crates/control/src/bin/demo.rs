@@ -21,6 +21,8 @@ use clap::Parser;
 use control::ControlError;
 use control::demonstrator::{Demonstrator, DemonstratorConfig};
 use control::episode::{EpisodeLimits, Outcome, run_episode};
+use control::grid::OccupancyGrid;
+use control::planner::check_endpoint;
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -191,6 +193,10 @@ fn run(args: &Args) -> Result<()> {
         World::new(&map, world_config).map_err(|e| BadInput(format!("--map {}: {e}", args.map)))?;
     let dconf = DemonstratorConfig::for_world(&world_config);
     let mut demonstrator = Demonstrator::new(dconf)?;
+    // A goal the planner can never reach is the map's fault, not a run's.
+    let grid = OccupancyGrid::from_map(&map, &dconf.grid)?;
+    check_endpoint(&grid, map.goal, "goal")
+        .map_err(|e| BadInput(format!("--map {}: {e}", args.map)))?;
     let limits = EpisodeLimits {
         max_time_s: args.max_time,
         ..EpisodeLimits::default()
