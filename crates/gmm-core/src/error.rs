@@ -56,6 +56,34 @@ pub enum GmmError {
         /// Where it happened (e.g. " after EM iteration 3").
         context: String,
     },
+    /// A component lost (numerically) all its responsibility mass during EM.
+    #[error(
+        "component {component} lost all its mass (n_k = {mass:e}) in EM iteration {iteration}: use fewer components, another init or seed, or more data"
+    )]
+    EmptyComponent {
+        /// Component index.
+        component: usize,
+        /// 1-based EM iteration whose E-step emptied it.
+        iteration: usize,
+        /// Its summed responsibility n_k.
+        mass: f64,
+    },
+    /// A computation left the range of finite floating-point numbers.
+    #[error("numerical failure: {reason}")]
+    Numerical {
+        /// What overflowed or underflowed and what to do about it.
+        reason: String,
+    },
+    /// A fit inside the model-selection sweep failed.
+    #[error("select_n_components: fit with k = {k}{fold} failed: {source}")]
+    Selection {
+        /// The number of components being tried.
+        k: usize,
+        /// Which fit: empty for the fit on all data, " (cross-validation fold f)" otherwise.
+        fold: String,
+        /// The error of that fit.
+        source: Box<GmmError>,
+    },
     /// A model file could not be read or is invalid.
     #[error("model file {path}: {reason}")]
     ModelFile {

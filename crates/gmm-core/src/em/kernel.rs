@@ -1,0 +1,405 @@
+//! The per-sample work of EM and of the model queries: component
+//! log-densities in blocks of samples, log-sum-exp, and the sufficient
+//! statistics of the M-step, fused in one pass over the data.
+//!
+//! Layout: nalgebra stores an (N × D) matrix column-major, so feature j of
+//! consecutive samples is contiguous — exactly the "transposed, D × N"
+//! layout the inner loops want. A block of [`BLOCK`] samples is processed
+//! component by component with the sample index innermost, so every inner
+//! loop is a contiguous, vectorisable axpy or a dot product.
+//!
+//! Determinism: the samples are cut into fixed chunks of [`CHUNK`] rows,
+//! each chunk is reduced sequentially into its own statistics, and the
+//! chunks are summed in index order afterwards. The result is therefore
+//! bit-identical whatever the number of rayon threads.
+
+use nalgebra::DMatrix;
+use rayon::prelude::*;
+
+use super::linalg::{cholesky_checked, invert_lower};
+
+/// Samples per inner block: the per-block scratch (K × BLOCK log-densities,
+/// D × BLOCK differences) stays in L1/L2.
+pub(crate) const BLOCK: usize = 64;
+/// Samples per parallel task. A multiple of [`BLOCK`]; fixed, so the
+/// reduction order never depends on the thread count.
+pub(crate) const CHUNK: usize = 64 * BLOCK;
+
+const LN_2PI: f64 = 1.837_877_066_409_345_5;
+
+/// One component in the form the E-step uses.
+#[derive(Debug, Clone)]
+pub(crate) struct Comp {
+    /// Mean μ_k (length D).
+    pub mean: Vec<f64>,
+    /// Full: L_k⁻¹ row-major D×D lower triangular (Σ_k = L_k L_kᵀ), so the
+    /// Mahalanobis distance is |L_k⁻¹ (x − μ_k)|². Diag: 1/σ_kj (length D).
+    pub prec: Vec<f64>,
+    /// ln π_k − ½ D ln 2π − ½ ln det Σ_k.
+    pub log_const: f64,
+}
+
+/// All components, ready for [`log_prob_block`].
+#[derive(Debug, Clone)]
+pub(crate) struct Comps {
+    pub d: usize,
+    pub diag: bool,
+    pub comps: Vec<Comp>,
+}
+
+/// Why a component could not be prepared.
+pub(crate) enum CompError {
+    NotPd(usize),
+}
+
+impl Comps {
+    /// From weights, means and row-major covariances; each covariance is
+    /// factorised with [`cholesky_checked`] against the per-column floors.
+    pub(crate) fn from_covariances(
+        weights: &[f64],
+        means: &[Vec<f64>],
+        covs: &[Vec<f64>],
+        d: usize,
+        diag: bool,
+        floor: &[f64],
+    ) -> Result<Self, CompError> {
+        let mut comps = Vec::with_capacity(weights.len());
+        for (c, ((w, m), s)) in weights.iter().zip(means).zip(covs).enumerate() {
+            let (prec, log_det) = if diag {
+                let mut prec = Vec::with_capacity(d);
+                let mut log_det = 0.0;
+                for j in 0..d {
+                    let v = s[j * d + j];
+                    if !(v.is_finite() && v > floor[j]) {
+                        return Err(CompError::NotPd(c));
+                    }
+                    prec.push(1.0 / v.sqrt());
+                    log_det += v.ln();
+                }
+                (prec, log_det)
+            } else {
+                let l = cholesky_checked(s, d, floor).ok_or(CompError::NotPd(c))?;
+                let log_det = 2.0 * (0..d).map(|j| l[j * d + j].ln()).sum::<f64>();
+                (invert_lower(&l, d), log_det)
+            };
+            if !log_det.is_finite() {
+                return Err(CompError::NotPd(c));
+            }
+            comps.push(Comp {
+                mean: m.clone(),
+                prec,
+                log_const: w.ln() - 0.5 * (d as f64 * LN_2PI + log_det),
+            });
+        }
+        Ok(Self { d, diag, comps })
+    }
+
+    /// From a validated model (its Cholesky factors are trusted).
+    pub(crate) fn from_model(model: &crate::GaussianMixture) -> Self {
+        let d = model.n_features();
+        let diag = model.covariance_type() == crate::CovarianceType::Diag;
+        let comps = (0..model.n_components())
+            .map(|c| {
+                let l = &model.cholesky_lower()[c];
+                let prec = if diag {
+                    (0..d).map(|j| 1.0 / l[(j, j)]).collect()
+                } else {
+                    let lr: Vec<f64> = (0..d * d).map(|i| l[(i / d, i % d)]).collect();
+                    invert_lower(&lr, d)
+                };
+                Comp {
+                    mean: model.means()[c].iter().copied().collect(),
+                    prec,
+                    log_const: model.weights()[c].ln()
+                        - 0.5 * (d as f64 * LN_2PI + model.log_determinants()[c]),
+                }
+            })
+            .collect();
+        Self { d, diag, comps }
+    }
+
+    pub(crate) fn k(&self) -> usize {
+        self.comps.len()
+    }
+}
+
+/// Per-block scratch, allocated once per chunk (never per sample).
+pub(crate) struct Scratch {
+    /// ln π_k N(x_b; μ_k, Σ_k), K × BLOCK.
+    pub lp: Vec<f64>,
+    /// x − μ_k for one component, D × BLOCK.
+    diff: Vec<f64>,
+    /// One row of L⁻¹(x − μ), BLOCK.
+    y: Vec<f64>,
+    /// Mahalanobis accumulator, BLOCK.
+    maha: Vec<f64>,
+    /// Per-sample log normaliser ln Σ_k π_k N_k, BLOCK.
+    pub lnorm: Vec<f64>,
+    /// Weighted differences γ (x − c), D × BLOCK.
+    wd: Vec<f64>,
+}
+
+impl Scratch {
+    pub(crate) fn new(d: usize, k: usize) -> Self {
+        Self {
+            lp: vec![0.0; k * BLOCK],
+            diff: vec![0.0; d * BLOCK],
+            y: vec![0.0; BLOCK],
+            maha: vec![0.0; BLOCK],
+            lnorm: vec![0.0; BLOCK],
+            wd: vec![0.0; d * BLOCK],
+        }
+    }
+}
+
+/// Fills `diff[j*BLOCK + b] = x[start+b, j] − center[j]` for b < len.
+#[inline]
+fn fill_diff(x: &[f64], n: usize, start: usize, len: usize, center: &[f64], diff: &mut [f64]) {
+    for (j, c) in center.iter().enumerate() {
+        let src = &x[j * n + start..j * n + start + len];
+        let dst = &mut diff[j * BLOCK..j * BLOCK + len];
+        for (o, v) in dst.iter_mut().zip(src) {
+            *o = v - c;
+        }
+    }
+}
+
+/// Computes `lp[k*BLOCK + b] = ln π_k N(x_{start+b}; μ_k, Σ_k)` for a block
+/// of `len ≤ BLOCK` samples, then the per-sample log-sum-exp into
+/// `lnorm[b]`. `x` is the column-major data with `n` rows.
+pub(crate) fn log_prob_block(
+    comps: &Comps,
+    x: &[f64],
+    n: usize,
+    start: usize,
+    len: usize,
+    s: &mut Scratch,
+) {
+    let d = comps.d;
+    for (k, comp) in comps.comps.iter().enumerate() {
+        fill_diff(x, n, start, len, &comp.mean, &mut s.diff);
+        let maha = &mut s.maha[..len];
+        maha.fill(0.0);
+        if comps.diag {
+            for j in 0..d {
+                let p = comp.prec[j];
+                let dj = &s.diff[j * BLOCK..j * BLOCK + len];
+                for (m, v) in maha.iter_mut().zip(dj) {
+                    let y = v * p;
+                    *m += y * y;
+                }
+            }
+        } else {
+            for j in 0..d {
+                // y = row j of L⁻¹ times the differences; L⁻¹ is lower
+                // triangular so only columns 0..=j contribute.
+                let y = &mut s.y[..len];
+                let row = &comp.prec[j * d..j * d + j + 1];
+                let d0 = &s.diff[..len];
+                let p0 = row[0];
+                for (o, v) in y.iter_mut().zip(d0) {
+                    *o = p0 * v;
+                }
+                for (l, p) in row.iter().enumerate().skip(1) {
+                    let dl = &s.diff[l * BLOCK..l * BLOCK + len];
+                    for (o, v) in y.iter_mut().zip(dl) {
+                        *o += p * v;
+                    }
+                }
+                for (m, v) in maha.iter_mut().zip(y.iter()) {
+                    *m += v * v;
+                }
+            }
+        }
+        let out = &mut s.lp[k * BLOCK..k * BLOCK + len];
+        for (o, m) in out.iter_mut().zip(maha.iter()) {
+            *o = comp.log_const - 0.5 * m;
+        }
+    }
+    log_sum_exp_block(comps.k(), len, &mut s.lp, &mut s.lnorm);
+}
+
+/// Per sample b: lnorm[b] = ln Σ_k exp(lp[k][b]), and lp[k][b] is replaced
+/// by the responsibility γ_kb = exp(lp[k][b] − lnorm[b]).
+///
+/// A sample whose every log-density is −∞ (so far out that all Mahalanobis
+/// distances overflowed) gets lnorm = −∞ and uniform responsibilities
+/// rather than NaN; callers treat a −∞ log-likelihood as an error or
+/// report it as such.
+fn log_sum_exp_block(k: usize, len: usize, lp: &mut [f64], lnorm: &mut [f64]) {
+    let mx = &mut lnorm[..len];
+    mx.copy_from_slice(&lp[..len]);
+    for c in 1..k {
+        for (m, v) in mx.iter_mut().zip(&lp[c * BLOCK..c * BLOCK + len]) {
+            *m = m.max(*v);
+        }
+    }
+    let mut sum = [0.0f64; BLOCK];
+    let sum = &mut sum[..len];
+    for c in 0..k {
+        for ((v, m), s) in lp[c * BLOCK..c * BLOCK + len]
+            .iter_mut()
+            .zip(mx.iter())
+            .zip(sum.iter_mut())
+        {
+            let e = (*v - m).exp();
+            *v = e;
+            *s += e;
+        }
+    }
+    for (b, (m, s)) in mx.iter_mut().zip(sum.iter()).enumerate() {
+        if m.is_finite() {
+            let inv = 1.0 / s;
+            for c in 0..k {
+                lp[c * BLOCK + b] *= inv;
+            }
+            *m += s.ln();
+        } else {
+            for c in 0..k {
+                lp[c * BLOCK + b] = 1.0 / k as f64;
+            }
+            *m = f64::NEG_INFINITY;
+        }
+    }
+}
+
+/// Dot product with eight independent accumulators: a fixed summation
+/// order (so results are reproducible) that the compiler can still
+/// vectorise, which a plain sequential float sum forbids.
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 8];
+    let ca = a.chunks_exact(8);
+    let cb = b.chunks_exact(8);
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for i in 0..8 {
+            acc[i] += x[i] * y[i];
+        }
+    }
+    let mut tail = 0.0;
+    for (x, y) in ra.iter().zip(rb) {
+        tail += x * y;
+    }
+    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
+}
+
+#[inline]
+fn sum(a: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 8];
+    let ca = a.chunks_exact(8);
+    let r = ca.remainder();
+    for x in ca {
+        for i in 0..8 {
+            acc[i] += x[i];
+        }
+    }
+    let tail: f64 = r.iter().sum();
+    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
+}
+
+/// Sufficient statistics of one E-step, about per-component centers c_k:
+/// n_k = Σ γ, s1_k = Σ γ (x − c_k), s2_k = Σ γ (x − c_k)(x − c_k)ᵀ (upper
+/// triangle, row-major; only the diagonal for diagonal models), and the
+/// total log-likelihood Σ_i ln p(x_i).
+#[derive(Debug, Clone)]
+pub(crate) struct Stats {
+    pub nk: Vec<f64>,
+    pub s1: Vec<f64>,
+    pub s2: Vec<f64>,
+    pub loglik: f64,
+}
+
+impl Stats {
+    fn zeros(d: usize, k: usize) -> Self {
+        Self {
+            nk: vec![0.0; k],
+            s1: vec![0.0; k * d],
+            s2: vec![0.0; k * d * d],
+            loglik: 0.0,
+        }
+    }
+
+    fn add(&mut self, o: &Stats) {
+        for (a, b) in self.nk.iter_mut().zip(&o.nk) {
+            *a += b;
+        }
+        for (a, b) in self.s1.iter_mut().zip(&o.s1) {
+            *a += b;
+        }
+        for (a, b) in self.s2.iter_mut().zip(&o.s2) {
+            *a += b;
+        }
+        self.loglik += o.loglik;
+    }
+}
+
+/// Ranges of the fixed parallel chunks over `n` samples.
+pub(crate) fn chunks(n: usize) -> Vec<(usize, usize)> {
+    (0..n.div_ceil(CHUNK))
+        .map(|c| (c * CHUNK, ((c + 1) * CHUNK).min(n)))
+        .collect()
+}
+
+/// One E-step over all of `data` with the statistics of the following
+/// M-step accumulated on the fly. `centers = None` centres the statistics
+/// on the current means (the differences are then reused from the
+/// E-step); `Some` gives other centres (used to redo a pass when the
+/// shifted formula would cancel badly).
+pub(crate) fn e_step_stats(
+    comps: &Comps,
+    data: &DMatrix<f64>,
+    centers: Option<&[Vec<f64>]>,
+) -> Stats {
+    let (n, d, k) = (data.nrows(), comps.d, comps.k());
+    let x = data.as_slice();
+    let parts: Vec<Stats> = chunks(n)
+        .into_par_iter()
+        .map(|(lo, hi)| {
+            let mut st = Stats::zeros(d, k);
+            let mut s = Scratch::new(d, k);
+            let mut start = lo;
+            while start < hi {
+                let len = BLOCK.min(hi - start);
+                log_prob_block(comps, x, n, start, len, &mut s);
+                for v in &s.lnorm[..len] {
+                    st.loglik += v;
+                }
+                for (c, comp) in comps.comps.iter().enumerate() {
+                    let center = centers.map_or(&comp.mean[..], |cs| &cs[c][..]);
+                    fill_diff(x, n, start, len, center, &mut s.diff);
+                    let g = &s.lp[c * BLOCK..c * BLOCK + len];
+                    st.nk[c] += sum(g);
+                    for j in 0..d {
+                        let dj = &s.diff[j * BLOCK..j * BLOCK + len];
+                        let wj = &mut s.wd[j * BLOCK..j * BLOCK + len];
+                        for ((w, gv), dv) in wj.iter_mut().zip(g).zip(dj) {
+                            *w = gv * dv;
+                        }
+                        st.s1[c * d + j] += sum(wj);
+                    }
+                    let s2 = &mut st.s2[c * d * d..(c + 1) * d * d];
+                    for j in 0..d {
+                        let wj = &s.wd[j * BLOCK..j * BLOCK + len];
+                        if comps.diag {
+                            let dj = &s.diff[j * BLOCK..j * BLOCK + len];
+                            s2[j * d + j] += dot(wj, dj);
+                        } else {
+                            for l in j..d {
+                                let dl = &s.diff[l * BLOCK..l * BLOCK + len];
+                                s2[j * d + l] += dot(wj, dl);
+                            }
+                        }
+                    }
+                }
+                start += len;
+            }
+            st
+        })
+        .collect();
+    let mut total = Stats::zeros(d, k);
+    for p in &parts {
+        total.add(p);
+    }
+    total
+}
