@@ -64,6 +64,15 @@ pub enum GmmError {
         /// What is wrong.
         reason: String,
     },
+    /// A linear system has no unique solution (e.g. the total weight of a
+    /// fusion is singular).
+    #[error("{what} is singular: {hint}")]
+    Singular {
+        /// Which matrix or system.
+        what: String,
+        /// Why it happens and how to avoid it.
+        hint: String,
+    },
 }
 
 /// Result alias of gmm-core.
