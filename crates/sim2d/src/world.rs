@@ -192,6 +192,15 @@ fn pose_of(body: &RigidBody) -> Pose2 {
     }
 }
 
+/// sin(x)/x, with its limit 1 at 0.
+fn sinc(x: f64) -> f64 {
+    if x.abs() < 1e-6 {
+        1.0 - x * x / 6.0
+    } else {
+        x.sin() / x
+    }
+}
+
 /// Derives independent streams from one seed, so adding noise to one part
 /// (sensor, odometry) never changes the random numbers of another.
 fn stream(seed: u64, stream: u64) -> ChaCha8Rng {
@@ -342,12 +351,14 @@ impl World {
         let dt = self.dt;
         let lim = self.limiter.step(&self.config.robot, cmd, dt);
         let body = &mut self.phys.bodies[self.robot_body];
-        // Heading at mid-step: the straight move over dt then follows the
-        // chord of the arc the twist describes, so constant (v, ω) traces the
-        // arc to second order in dt instead of first.
-        let heading = body.rotation().angle() + 0.5 * lim.omega * dt;
+        // Rapier moves the body in a straight line over dt. Aiming that line
+        // at mid-step heading with the chord's length (v·dt·sinc(ω·dt/2)) puts
+        // the body exactly on the arc the twist describes at every step end.
+        let half_turn = 0.5 * lim.omega * dt;
+        let heading = body.rotation().angle() + half_turn;
         let (s, c) = heading.sin_cos();
-        body.set_linvel(Vector::new(lim.v * c, lim.v * s), true);
+        let chord_v = lim.v * sinc(half_turn);
+        body.set_linvel(Vector::new(chord_v * c, chord_v * s), true);
         body.set_angvel(lim.omega, true);
 
         let t_next = (self.step_index + 1) as f64 * dt;
@@ -361,9 +372,12 @@ impl World {
 
         let body = &self.phys.bodies[self.robot_body];
         let lv = body.linvel();
+        // Back from the chord to the wheel motion: what encoders measure.
+        // A sideways slide along a wall has no wheel motion and is dropped.
+        let omega = body.angvel();
         let actual = Twist {
-            v: lv.x * c + lv.y * s,
-            omega: body.angvel(),
+            v: (lv.x * c + lv.y * s) / sinc(0.5 * omega * dt),
+            omega,
         };
         self.odom.update(&self.config.robot, actual, dt);
         let collided = self.update_contacts();

@@ -72,21 +72,21 @@ impl V<'_> {
                         format!("repeats the previous vertex {:?}", pts[i]),
                     ));
                 }
-                let area = polygon_area(pts).abs();
-                if area <= 1e-9 {
-                    return Err(self.err(
-                        &field,
-                        format!(
-                            "degenerate polygon (area {area:e} m²): its vertices are collinear"
-                        ),
-                    ));
-                }
                 if let Some((i, j)) = self_intersection(pts) {
                     return Err(self.err(
                         &field,
                         format!(
                             "polygon is not simple: edge {i} (vertex {i} to {}) meets edge {j}; list the vertices in order around the boundary",
                             (i + 1) % n
+                        ),
+                    ));
+                }
+                let area = polygon_area(pts).abs();
+                if area <= 1e-9 {
+                    return Err(self.err(
+                        &field,
+                        format!(
+                            "degenerate polygon (area {area:e} m²): its vertices are collinear"
                         ),
                     ));
                 }
