@@ -1,0 +1,100 @@
+//! sim2d throughput: simulated seconds per wall-clock second.
+//!
+//! Criterion's throughput unit here is one *simulated second*, so the
+//! "elem/s" figure it prints is the real-time factor.
+//!
+//! - `sim_task1_kinect/one_world`: one robot on task1, Kinect (640 beams) at
+//!   30 Hz, physics 100 Hz, control 20 Hz; 10 simulated seconds per iteration.
+//!   Target: ≥ 200× real time on one core.
+//! - `sim_batch/threads_{1,2}`: 8 independent worlds, 2 simulated seconds
+//!   each, stepped with rayon on a 1-thread and a 2-thread pool. Target:
+//!   the 2-thread figure ≥ 1.8× the 1-thread one.
+//!
+//! Run: `cargo bench -p gmrnav-benches --bench sim`.
+
+use std::hint::black_box;
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use rayon::prelude::*;
+use sim2d::world::{World, WorldConfig};
+use sim2d::{Map, Pose2, Twist};
+
+const CONTROL_HZ: f64 = 20.0;
+
+/// A command sequence that keeps the robot moving and turning through the
+/// free part of the map (and sometimes into obstacles: contacts cost too).
+fn command(k: usize) -> Twist {
+    let t = k as f64 / CONTROL_HZ;
+    Twist {
+        v: 0.5,
+        omega: 1.2 * (0.7 * t).sin(),
+    }
+}
+
+/// Resets to `start` and runs `steps` control steps; returns the last x so
+/// the work cannot be optimised away.
+fn run(world: &mut World, start: Pose2, seed: u64, steps: usize) -> f64 {
+    world.reset(start, seed).expect("free start");
+    let mut x = 0.0;
+    for k in 0..steps {
+        x = world.step(command(k)).expect("finite command").pose.x;
+    }
+    x
+}
+
+fn one_world(c: &mut Criterion) {
+    let map = Map::builtin("task1").expect("task1");
+    let mut world = World::new(&map, WorldConfig::default()).expect("world");
+    let start = map.start_centre();
+    let sim_seconds = 10.0;
+    let steps = (sim_seconds * CONTROL_HZ) as usize;
+    let mut g = c.benchmark_group("sim_task1_kinect");
+    g.throughput(Throughput::Elements(sim_seconds as u64));
+    g.sample_size(20);
+    g.bench_function("one_world", |b| {
+        b.iter(|| black_box(run(&mut world, start, 1, steps)))
+    });
+    g.finish();
+}
+
+fn batch(c: &mut Criterion) {
+    let map = Map::builtin("task1").expect("task1");
+    let n_worlds = 8;
+    let sim_seconds = 2.0;
+    let steps = (sim_seconds * CONTROL_HZ) as usize;
+    let mut worlds: Vec<World> = (0..n_worlds)
+        .map(|_| World::new(&map, WorldConfig::default()).expect("world"))
+        .collect();
+    let starts: Vec<Pose2> = (0..n_worlds)
+        .map(|i| Pose2 {
+            x: 0.5 + 0.25 * i as f64,
+            y: 2.0 + 0.25 * i as f64,
+            theta: 0.0,
+        })
+        .collect();
+    let mut g = c.benchmark_group("sim_batch");
+    g.throughput(Throughput::Elements((n_worlds as f64 * sim_seconds) as u64));
+    g.sample_size(20);
+    for threads in [1usize, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("thread pool");
+        g.bench_function(format!("threads_{threads}"), |b| {
+            b.iter(|| {
+                pool.install(|| {
+                    worlds
+                        .par_iter_mut()
+                        .zip(starts.par_iter())
+                        .enumerate()
+                        .map(|(i, (w, s))| run(w, *s, i as u64, steps))
+                        .sum::<f64>()
+                })
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, one_world, batch);
+criterion_main!(benches);
