@@ -26,6 +26,9 @@
 
 mod frame;
 mod scene;
+mod validate;
+
+use validate::check_finite;
 pub mod schema;
 
 pub use frame::{Frame, PaperVariables};
@@ -86,12 +89,9 @@ struct Channels {
 
 /// Simulated seconds → nanoseconds (the log time).
 fn nanos(t: f64) -> u64 {
-    // Callers validated 0 ≤ t ≤ MAX_T, so this neither saturates nor wraps.
+    // Callers validated 0 ≤ t ≤ validate::MAX_T, so this neither saturates nor wraps.
     (t * 1e9).round() as u64
 }
-
-/// Largest simulated time accepted (s): ~31 years, far inside u64 nanoseconds.
-const MAX_T: f64 = 1e9;
 
 fn stamp(t: f64) -> Option<Timestamp> {
     let ns = nanos(t);
@@ -139,17 +139,6 @@ fn twist2d(t: Twist) -> Twist2D {
         v: t.v,
         omega: t.omega,
     }
-}
-
-fn bad(name: &'static str, reason: String) -> SimError {
-    SimError::InvalidArgument { name, reason }
-}
-
-fn check_finite(name: &'static str, values: &[f64]) -> Result<()> {
-    if let Some(v) = values.iter().find(|v| !v.is_finite()) {
-        return Err(bad(name, format!("must be finite, got {v}")));
-    }
-    Ok(())
 }
 
 impl Recorder {
@@ -313,80 +302,6 @@ impl Recorder {
     /// Frames written so far.
     pub fn frames_written(&self) -> usize {
         self.frames as usize
-    }
-
-    fn validate(&self, f: &Frame) -> Result<()> {
-        if !(f.t.is_finite() && (0.0..=MAX_T).contains(&f.t)) {
-            return Err(bad(
-                "frame.t",
-                format!("must be in [0, {MAX_T}] s, got {}", f.t),
-            ));
-        }
-        if self.frames > 0 && f.t < self.last_t {
-            return Err(bad(
-                "frame.t",
-                format!(
-                    "went back in time: {} after {}; frames must be in time order",
-                    f.t, self.last_t
-                ),
-            ));
-        }
-        check_finite("frame.pose", &[f.pose.x, f.pose.y, f.pose.theta])?;
-        let o = &f.odom;
-        check_finite(
-            "frame.odom",
-            &[o.pose.x, o.pose.y, o.pose.theta, o.twist.v, o.twist.omega],
-        )?;
-        check_finite("frame.cmd", &[f.cmd.v, f.cmd.omega])?;
-        check_finite("frame.goal", &f.goal)?;
-        if let Some(c) = f.closest_point {
-            check_finite("frame.closest_point", &c)?;
-        }
-        if let Some(g) = self.goal
-            && g != f.goal
-        {
-            return Err(bad(
-                "frame.goal",
-                format!(
-                    "changed mid-run from {g:?} to {:?}; record one goal per file",
-                    f.goal
-                ),
-            ));
-        }
-        let s = &f.scan;
-        check_finite(
-            "frame.scan",
-            &[
-                s.stamp,
-                s.angle_min,
-                s.angle_max,
-                s.angle_increment,
-                s.range_min,
-                s.range_max,
-            ],
-        )?;
-        if let Some(i) = s.ranges.iter().position(|r| r.is_nan()) {
-            return Err(bad(
-                "frame.scan.ranges",
-                format!("beam {i} is NaN; use +inf for no return (REP 117)"),
-            ));
-        }
-        if u32::try_from(s.ranges.len()).is_err() {
-            return Err(bad("frame.scan.ranges", "more than 2^32 beams".to_string()));
-        }
-        if let Some(last) = &self.last_scan
-            && last.stamp == s.stamp
-            && last != s
-        {
-            return Err(bad(
-                "frame.scan",
-                format!(
-                    "changed without a new stamp ({}); give each new scan its own stamp",
-                    s.stamp
-                ),
-            ));
-        }
-        Ok(())
     }
 
     /// Writes one frame. The frame is validated first (finite values, time
