@@ -61,21 +61,34 @@ fn check_all_reached(map: &Map, eps: &[Episode]) {
     }
 }
 
-/// The target: 100 random starts in each paper map's start region,
-/// every one within 0.10 m of the goal and without a single contact.
+/// The target: 100 random starts in the map's start region, every one
+/// within 0.10 m of the goal and without a single contact.
+fn hundred_random_starts(name: &str) {
+    let map = Map::builtin(name).unwrap();
+    let eps = random_starts(&map, 100);
+    check_all_reached(&map, &eps);
+    let worst = eps
+        .iter()
+        .map(|e| e.min_clearance_m)
+        .fold(f64::INFINITY, f64::min);
+    let longest = eps.iter().map(|e| e.time_s).fold(0.0, f64::max);
+    let farthest = eps
+        .iter()
+        .map(|e| e.final_goal_distance_m)
+        .fold(0.0, f64::max);
+    eprintln!(
+        "{name}: 100/100 reached, 0 contacts, worst clearance {worst:.3} m, farthest stop {farthest:.3} m from the goal, longest {longest:.1} s"
+    );
+}
+
 #[test]
-fn hundred_random_starts_per_paper_map_reach_the_goal_without_contact() {
-    for name in ["task1", "task2"] {
-        let map = Map::builtin(name).unwrap();
-        let eps = random_starts(&map, 100);
-        check_all_reached(&map, &eps);
-        let worst = eps
-            .iter()
-            .map(|e| e.min_clearance_m)
-            .fold(f64::INFINITY, f64::min);
-        let longest = eps.iter().map(|e| e.time_s).fold(0.0, f64::max);
-        eprintln!("{name}: 100/100 reached, worst clearance {worst:.3} m, longest {longest:.1} s");
-    }
+fn task1_hundred_random_starts_reach_the_goal_without_contact() {
+    hundred_random_starts("task1");
+}
+
+#[test]
+fn task2_hundred_random_starts_reach_the_goal_without_contact() {
+    hundred_random_starts("task2");
 }
 
 #[test]
