@@ -276,9 +276,12 @@ fn shortcut(grid: &OccupancyGrid, pts: &[[f64; 2]], cost_weight: f64) -> Vec<[f6
 /// Resamples a polyline every `spacing` metres (keeping both ends).
 fn resample(path: &Path, spacing: f64) -> Vec<[f64; 2]> {
     let n = ((path.length() / spacing).ceil() as usize).max(1);
-    (0..=n)
+    // The ends exactly: `length · n / n` may round below the length.
+    let mut pts: Vec<[f64; 2]> = (0..n)
         .map(|k| path.point_at(path.length() * k as f64 / n as f64))
-        .collect()
+        .collect();
+    pts.push(path.end());
+    pts
 }
 
 /// Constrained Laplacian smoothing with fixed ends.
@@ -400,6 +403,45 @@ mod tests {
         }
         // Not much longer than the shortest route through the gap's inflated corner.
         assert!(path.length() < 8.0, "length {}", path.length());
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
+        /// Whatever the obstacles and endpoints: either a clear error, or a path
+        /// from start to goal whose every point keeps the inflation radius
+        /// (up to the half-cell sampling slack) — never a panic.
+        #[test]
+        fn plans_keep_clearance_or_fail_cleanly(
+            boxes in proptest::collection::vec((0.3f64..6.0, 0.3f64..4.0, 0.1f64..1.2, 0.1f64..1.5), 0..4),
+            circle in (1.0f64..6.5, 1.0f64..4.0, 0.1f64..0.6),
+            tri in (1.0f64..6.0, 1.0f64..3.5),
+            s in (0.2f64..7.3, 0.2f64..4.8),
+            g in (0.2f64..7.3, 0.2f64..4.8),
+        ) {
+            let mut map = task1();
+            map.obstacles = boxes
+                .iter()
+                .map(|&(x, y, w, h)| Obstacle { shape: Shape::Box([x, y, (x + w).min(7.5), (y + h).min(5.0)]) })
+                .collect();
+            map.obstacles.push(Obstacle { shape: Shape::Circle([circle.0, circle.1, circle.2]) });
+            map.obstacles.push(Obstacle {
+                shape: Shape::Polygon(vec![[tri.0, tri.1], [tri.0 + 0.8, tri.1], [tri.0 + 0.2, tri.1 + 0.9]]),
+            });
+            let gc = GridConfig::default();
+            let grid = OccupancyGrid::from_map(&map, &gc).unwrap();
+            match plan(&grid, [s.0, s.1], [g.0, g.1], &PlannerConfig::default()) {
+                Ok(path) => {
+                    proptest::prop_assert_eq!(path.start(), [s.0, s.1]);
+                    proptest::prop_assert_eq!(path.end(), [g.0, g.1]);
+                    for &p in path.points() {
+                        let d = static_distance(&map, p);
+                        proptest::prop_assert!(d >= gc.inflation_radius() - 0.036, "{:?} at {}", p, d);
+                    }
+                }
+                Err(ControlError::Blocked { .. } | ControlError::NoPath { .. }) => {}
+                Err(e) => proptest::prop_assert!(false, "unexpected error {}", e),
+            }
+        }
     }
 
     #[test]
