@@ -118,6 +118,26 @@ pub struct Episode {
 /// Runs `controller` in `world` from `start` (world reset with `seed`) until the
 /// goal is reached or `limits.max_time_s` passes; records every frame to
 /// `recorder` when given (the caller finishes it).
+///
+/// Errors come from the world (a bad start pose), the controller (e.g. a start
+/// the demonstrator cannot plan from), a non-finite command, or the recorder.
+///
+/// ```
+/// use control::demonstrator::{Demonstrator, DemonstratorConfig};
+/// use control::episode::{EpisodeLimits, Outcome, run_episode};
+/// use sim2d::world::{World, WorldConfig};
+/// use sim2d::{Map, Pose2};
+///
+/// let map = Map::builtin("task1")?;
+/// let config = WorldConfig::default();
+/// let mut world = World::new(&map, config)?;
+/// let mut demonstrator = Demonstrator::new(DemonstratorConfig::for_world(&config))?;
+/// let start = Pose2 { x: 1.5, y: 3.0, theta: 0.0 };
+/// let ep = run_episode(&mut world, &mut demonstrator, start, 0, EpisodeLimits::default(), None)?;
+/// assert_eq!(ep.outcome, Outcome::Reached);
+/// assert!(ep.final_goal_distance_m <= 0.10 && ep.collisions == 0);
+/// # Ok::<(), control::ControlError>(())
+/// ```
 pub fn run_episode(
     world: &mut World,
     controller: &mut dyn Controller,
