@@ -155,3 +155,32 @@ fn a_run_that_fails_leaves_the_previous_demonstrations_intact() {
     );
     assert!(!Path::new(&out.join("demos/demo_001.mcap")).exists());
 }
+
+#[test]
+fn a_killed_run_leaves_the_previous_demonstrations_intact_and_the_next_run_cleans_up() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("t1");
+    let o = demo(&["--n", "1", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let index = std::fs::read(out.join("demos/index.json")).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_demo"))
+        .args(["--n", "500", "--seed", "9", "--out", out.to_str().unwrap()])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Wait until it has written its first demonstration, then kill it hard.
+    let tmp = out.join(format!(".demos.tmp-{}", child.id()));
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while !tmp.join("demo_001.mcap").exists() {
+        assert!(std::time::Instant::now() < deadline, "no progress in 60 s");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert_eq!(std::fs::read(out.join("demos/index.json")).unwrap(), index);
+    assert!(!out.join("demos/demo_001.mcap").exists());
+    assert!(tmp.exists(), "the killed run's folder is left aside");
+    let o = demo(&["--n", "1", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!tmp.exists(), "the next run removes it");
+}
