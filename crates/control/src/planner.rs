@@ -38,6 +38,11 @@ pub struct PlannerConfig {
     pub smoothing: f64,
     /// Pull back toward the unsmoothed path per pass, in [0, 1); default 0.02.
     pub fidelity: f64,
+    /// Accept a start or goal inside the inflation band (not inside an obstacle):
+    /// the path then first walks out of the band by the shortest way that never
+    /// gets closer to the obstacles than the endpoint itself (and ends by walking
+    /// in to the goal). Default false: such an endpoint is an error.
+    pub escape_band: bool,
 }
 
 impl Default for PlannerConfig {
@@ -49,6 +54,7 @@ impl Default for PlannerConfig {
             smoothing_iterations: 150,
             smoothing: 0.4,
             fidelity: 0.02,
+            escape_band: false,
         }
     }
 }
@@ -130,6 +136,109 @@ pub fn check_endpoint(
         ));
     }
     Ok((ix, iy))
+}
+
+/// The shortest 8-connected walk from `from` to the nearest traversable cell
+/// over cells at least as clear as `from` (and not occupied): the cells from
+/// `from` to that cell, both included.
+fn escape_walk(grid: &OccupancyGrid, from: (usize, usize)) -> Option<Vec<(usize, usize)>> {
+    let (nx, ny) = (grid.width(), grid.height());
+    let floor = grid.clearance(from.0, from.1);
+    let mut dist = vec![f64::INFINITY; nx * ny];
+    let mut parent = vec![usize::MAX; nx * ny];
+    let mut open = BinaryHeap::new();
+    let s = from.1 * nx + from.0;
+    dist[s] = 0.0;
+    let mut order = 0u64;
+    open.push(Open {
+        f: 0.0,
+        order,
+        cell: s,
+    });
+    while let Some(Open { f, cell, .. }) = open.pop() {
+        if f > dist[cell] {
+            continue;
+        }
+        let (cx, cy) = (cell % nx, cell / nx);
+        if grid.is_traversable(cx, cy) {
+            let mut cells = vec![(cx, cy)];
+            let mut c = cell;
+            while c != s {
+                c = parent[c];
+                cells.push((c % nx, c / nx));
+            }
+            cells.reverse();
+            return Some(cells);
+        }
+        for (dx, dy) in [
+            (1, 0),
+            (-1, 0),
+            (0, 1),
+            (0, -1),
+            (1, 1),
+            (1, -1),
+            (-1, 1),
+            (-1, -1),
+        ] {
+            let (x, y) = (cx as isize + dx, cy as isize + dy);
+            if x < 0 || y < 0 || x >= nx as isize || y >= ny as isize {
+                continue;
+            }
+            let (x, y) = (x as usize, y as usize);
+            if grid.is_occupied(x, y) || grid.clearance(x, y) < floor {
+                continue;
+            }
+            let n = y * nx + x;
+            let step = if dx != 0 && dy != 0 {
+                std::f64::consts::SQRT_2
+            } else {
+                1.0
+            };
+            if dist[cell] + step < dist[n] {
+                dist[n] = dist[cell] + step;
+                parent[n] = cell;
+                order += 1;
+                open.push(Open {
+                    f: dist[n],
+                    order,
+                    cell: n,
+                });
+            }
+        }
+    }
+    None
+}
+
+/// A grid cell `(ix, iy)`.
+type Cell = (usize, usize);
+
+/// The A* cell of an endpoint, and the walk out of the inflation band to it
+/// (empty when the endpoint's own cell is traversable).
+fn endpoint(
+    grid: &OccupancyGrid,
+    p: [f64; 2],
+    which: &'static str,
+    escape: bool,
+) -> Result<(Cell, Vec<Cell>)> {
+    let err = match check_endpoint(grid, p, which) {
+        Ok(cell) => return Ok((cell, Vec::new())),
+        Err(e) => e,
+    };
+    // Only a point in the band (in the map, not in an obstacle) can walk out.
+    let Some(cell) = grid
+        .cell_of(p)
+        .filter(|&(x, y)| escape && !grid.is_occupied(x, y))
+    else {
+        return Err(err);
+    };
+    let walk = escape_walk(grid, cell).ok_or(ControlError::Blocked {
+        which,
+        x: p[0],
+        y: p[1],
+        reason: "in the inflation band with no way out of it",
+        needed: grid.config().inflation_radius(),
+    })?;
+    Ok((walk[walk.len() - 1], walk))
 }
 
 /// A* from `start` to `goal` (grid cells) with move cost
@@ -318,30 +427,49 @@ pub fn plan(
     config: &PlannerConfig,
 ) -> Result<Path> {
     config.validate()?;
-    let s = check_endpoint(grid, start, "start")?;
-    let g = check_endpoint(grid, goal, "goal")?;
+    let (s, s_walk) = endpoint(grid, start, "start", config.escape_band)?;
+    let (g, g_walk) = endpoint(grid, goal, "goal", config.escape_band)?;
     let cells = astar(grid, s, g, config.cost_weight).ok_or(ControlError::NoPath {
         sx: start[0],
         sy: start[1],
         gx: goal[0],
         gy: goal[1],
     })?;
-    // Exact endpoints instead of their cell centres; both lie in traversable cells.
+    // Exact endpoints instead of their cell centres (when they are traversable).
     let mut pts: Vec<[f64; 2]> = cells.iter().map(|&(x, y)| grid.centre(x, y)).collect();
-    pts[0] = start;
-    let last = pts.len() - 1;
-    pts[last] = goal;
+    if s_walk.is_empty() {
+        pts[0] = start;
+    }
+    if g_walk.is_empty() {
+        let last = pts.len() - 1;
+        pts[last] = goal;
+    }
     if pts.len() == 1 {
-        pts.push(goal);
+        pts.push(pts[0]);
     }
     if config.shortcut {
         pts = shortcut(grid, &pts, config.cost_weight);
     }
-    if config.smoothing_iterations > 0 {
+    if config.smoothing_iterations > 0 && pts.len() > 1 {
         pts = resample(&Path::new(pts)?, config.spacing);
         smooth(grid, &mut pts, config);
     }
-    Path::new(pts)
+    if s_walk.is_empty() && g_walk.is_empty() {
+        return Path::new(pts);
+    }
+    // Walk out of the band to the A* start, and from the A* goal in to the goal.
+    let centre = |&(x, y): &(usize, usize)| grid.centre(x, y);
+    let mut full = Vec::with_capacity(pts.len() + s_walk.len() + g_walk.len() + 2);
+    if !s_walk.is_empty() {
+        full.push(start);
+        full.extend(s_walk[1..s_walk.len() - 1].iter().map(centre));
+    }
+    full.extend(pts);
+    if !g_walk.is_empty() {
+        full.extend(g_walk[1..g_walk.len() - 1].iter().rev().map(centre));
+        full.push(goal);
+    }
+    Path::new(full)
 }
 
 #[cfg(test)]
@@ -417,6 +545,7 @@ mod tests {
             tri in (1.0f64..6.0, 1.0f64..3.5),
             s in (0.2f64..7.3, 0.2f64..4.8),
             g in (0.2f64..7.3, 0.2f64..4.8),
+            escape_band in proptest::bool::ANY,
         ) {
             let mut map = task1();
             map.obstacles = boxes
@@ -429,19 +558,55 @@ mod tests {
             });
             let gc = GridConfig::default();
             let grid = OccupancyGrid::from_map(&map, &gc).unwrap();
-            match plan(&grid, [s.0, s.1], [g.0, g.1], &PlannerConfig::default()) {
+            let cfg = PlannerConfig { escape_band, ..Default::default() };
+            match plan(&grid, [s.0, s.1], [g.0, g.1], &cfg) {
                 Ok(path) => {
                     proptest::prop_assert_eq!(path.start(), [s.0, s.1]);
                     proptest::prop_assert_eq!(path.end(), [g.0, g.1]);
+                    let floor = gc
+                        .inflation_radius()
+                        .min(static_distance(&map, [s.0, s.1]))
+                        .min(static_distance(&map, [g.0, g.1]));
+                    // Cell sampling slack: half a cell diagonal on the A* part, and
+                    // up to three on a walk out of the band (the cell clearance is a
+                    // lower bound that may sit two half-diagonals below the truth).
+                    let slack = if floor < gc.inflation_radius() { 0.107 } else { 0.036 };
                     for &p in path.points() {
                         let d = static_distance(&map, p);
-                        proptest::prop_assert!(d >= gc.inflation_radius() - 0.036, "{:?} at {}", p, d);
+                        proptest::prop_assert!(d >= floor - slack, "{:?} at {}", p, d);
                     }
                 }
                 Err(ControlError::Blocked { .. } | ControlError::NoPath { .. }) => {}
                 Err(e) => proptest::prop_assert!(false, "unexpected error {}", e),
             }
         }
+    }
+
+    #[test]
+    fn escape_mode_walks_out_of_the_band_and_into_a_goal_in_it() {
+        let map = task1();
+        let gc = GridConfig::default();
+        let grid = OccupancyGrid::from_map(&map, &gc).unwrap();
+        let cfg = PlannerConfig {
+            escape_band: true,
+            ..Default::default()
+        };
+        // 0.22 m from the left wall and from the obstacle's left face.
+        let (start, goal) = ([0.22, 3.0], [3.28, 3.0]);
+        let path = plan(&grid, start, goal, &cfg).unwrap();
+        assert_eq!(path.start(), start);
+        assert_eq!(path.end(), goal);
+        // Never closer to anything than the endpoints themselves (up to the cell slack).
+        let floor = static_distance(&map, start).min(static_distance(&map, goal));
+        for &p in path.points() {
+            assert!(static_distance(&map, p) >= floor - 0.036, "{p:?}");
+        }
+        // Still an error inside an obstacle, or without the option.
+        let e = plan(&grid, [3.8, 3.0], map.goal, &cfg)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("inside an obstacle"), "{e}");
+        assert!(plan(&grid, start, map.goal, &PlannerConfig::default()).is_err());
     }
 
     #[test]

@@ -231,3 +231,35 @@ fn a_start_inside_an_obstacle_or_its_margin_is_a_clear_error() {
         Err(ControlError::NotReset(_))
     ));
 }
+
+#[test]
+fn with_escape_band_it_starts_inside_the_margin_and_still_reaches_cleanly() {
+    let map = Map::builtin("task2").unwrap();
+    let cfg = WorldConfig::default();
+    let mut dc = DemonstratorConfig::for_world(&cfg);
+    dc.planner.escape_band = true;
+    let mut world = World::new(&map, cfg).unwrap();
+    let mut d = Demonstrator::new(dc).unwrap();
+    // 0.23 m from the first box's left face; 0.22 m from the left wall.
+    for start in [
+        Pose2 {
+            x: 2.47,
+            y: 3.0,
+            theta: 0.0,
+        },
+        Pose2 {
+            x: 0.22,
+            y: 2.0,
+            theta: 0.0,
+        },
+    ] {
+        let ep = run_episode(&mut world, &mut d, start, 0, EpisodeLimits::default(), None).unwrap();
+        assert_eq!(
+            ep.outcome,
+            Outcome::Reached,
+            "{start:?}: {:.3} m",
+            ep.final_goal_distance_m
+        );
+        assert_eq!(ep.collisions, 0);
+    }
+}
