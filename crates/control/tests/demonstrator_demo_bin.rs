@@ -116,6 +116,9 @@ fn bad_input_exits_with_code_2_and_a_message() {
     let o = demo(&["--n", "1", "--out", file.join("sub").to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("--out"), "{}", stderr(&o));
+    let o = demo(&["--odom-slip=-1", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--odom-slip"), "{}", stderr(&o));
     let o = demo(&["--help"]);
     assert!(o.status.success());
     assert!(String::from_utf8_lossy(&o.stdout).contains("--map"));

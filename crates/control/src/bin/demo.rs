@@ -54,6 +54,12 @@ struct Args {
     /// Give up after this many failed runs in total.
     #[arg(long, default_value_t = 20)]
     max_failures: u32,
+    /// Add the Kinect's range noise (σ = 1.5e-3·r², seeded per run) to the scans.
+    #[arg(long)]
+    sensor_noise: bool,
+    /// Relative wheel-slip noise σ of the odometry (0 = exact odometry).
+    #[arg(long, default_value_t = 0.0)]
+    odom_slip: f64,
 }
 
 /// An error that is the user's to fix: exit code 2.
@@ -188,7 +194,12 @@ fn run(args: &Args) -> Result<()> {
         )));
     }
     let map = load_map(&args.map)?;
-    let world_config = WorldConfig::default();
+    let mut world_config = WorldConfig::default();
+    world_config.sensor.noise = args.sensor_noise;
+    world_config.odom_slip = args.odom_slip;
+    world_config
+        .validate()
+        .map_err(|e| BadInput(format!("--odom-slip {}: {e}", args.odom_slip)))?;
     let mut world =
         World::new(&map, world_config).map_err(|e| BadInput(format!("--map {}: {e}", args.map)))?;
     let dconf = DemonstratorConfig::for_world(&world_config);
@@ -267,6 +278,8 @@ fn record_all(
             format!("[{}, {}, {}]", start.x, start.y, start.theta),
         );
         metadata.insert("controller".to_string(), "demonstrator".to_string());
+        metadata.insert("sensor_noise".to_string(), args.sensor_noise.to_string());
+        metadata.insert("odom_slip".to_string(), args.odom_slip.to_string());
         let options = RecordOptions {
             metadata,
             sensor_offset: world_config.sensor.mount_offset,
