@@ -176,9 +176,14 @@ impl RawFile {
         topic: &str,
         schema_name: &str,
     ) -> std::result::Result<&[(u32, Vec<u8>)], String> {
-        let Some((&id, (_, schema_id, encoding))) =
-            self.channels.iter().find(|(_, c)| c.0 == topic)
-        else {
+        let mut found = self.channels.iter().filter(|(_, c)| c.0 == topic);
+        let first = found.next();
+        if found.next().is_some() {
+            return Err(format!(
+                "two channels are named {topic}: not a gmrnav sim2d recording"
+            ));
+        }
+        let Some((&id, (_, schema_id, encoding))) = first else {
             return Err(format!(
                 "missing channel {topic} ({schema_name}): not a gmrnav sim2d recording, or an \
                  incomplete one"

@@ -119,32 +119,44 @@ fn an_mcap_without_the_expected_channels_is_an_error() {
     );
 
     // gmrnav's metadata but no channels.
-    let map_json = serde_json::to_string(&test_map()).unwrap();
-    let no_channels = other_mcap(|w| {
-        let meta = |name: &str, kv: &[(&str, &str)]| mcap::records::Metadata {
-            name: name.to_string(),
-            metadata: kv
-                .iter()
-                .map(|(k, v)| (k.to_string(), v.to_string()))
-                .collect(),
-        };
-        w.write_metadata(&meta(
-            "gmrnav.run",
-            &[
-                ("format", "gmrnav-run"),
-                ("version", "1"),
-                ("map_name", "x"),
-                ("map_json", &map_json),
-            ],
-        ))
-        .unwrap();
-        w.write_metadata(&meta("gmrnav.user", &[])).unwrap();
-        w.write_metadata(&meta(
-            "gmrnav.summary",
-            &[("frame_count", "0"), ("scan_count", "0")],
-        ))
-        .unwrap();
-    });
+    let no_channels = other_mcap(gmrnav_metadata);
     let reason = recording_error(&no_channels, "no channels");
     assert!(reason.contains("missing channel /state"), "{reason}");
+
+    // Two channels claiming to be /state.
+    let twice = other_mcap(|w| {
+        gmrnav_metadata(w);
+        for name in ["gmrnav.FrameState", "other.State"] {
+            let s = w.add_schema(name, "protobuf", b"").unwrap();
+            w.add_channel(s, "/state", "protobuf", &BTreeMap::new())
+                .unwrap();
+        }
+    });
+    let reason = recording_error(&twice, "two /state channels");
+    assert!(reason.contains("two channels are named /state"), "{reason}");
+}
+
+/// gmrnav's three metadata records, for an otherwise empty run.
+fn gmrnav_metadata(w: &mut mcap::Writer<std::io::Cursor<Vec<u8>>>) {
+    let map_json = serde_json::to_string(&test_map()).unwrap();
+    let meta = |name: &str, kv: &[(&str, &str)]| mcap::records::Metadata {
+        name: name.to_string(),
+        metadata: kv
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect(),
+    };
+    let run = [
+        ("format", "gmrnav-run"),
+        ("version", "1"),
+        ("map_name", "x"),
+        ("map_json", map_json.as_str()),
+    ];
+    w.write_metadata(&meta("gmrnav.run", &run)).unwrap();
+    w.write_metadata(&meta("gmrnav.user", &[])).unwrap();
+    w.write_metadata(&meta(
+        "gmrnav.summary",
+        &[("frame_count", "0"), ("scan_count", "0")],
+    ))
+    .unwrap();
 }
