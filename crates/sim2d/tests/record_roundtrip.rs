@@ -283,3 +283,23 @@ fn bad_paths_are_errors() {
         Err(SimError::Io { .. })
     ));
 }
+
+#[test]
+fn the_same_frames_give_the_same_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = record(&dir.path().join("a.mcap"), &frames(25), BTreeMap::new());
+    let b = record(&dir.path().join("b.mcap"), &frames(25), BTreeMap::new());
+    assert_eq!(std::fs::read(a).unwrap(), std::fs::read(b).unwrap());
+}
+
+#[test]
+fn a_recorder_can_move_to_another_thread() {
+    fn send<T: Send>(_: &T) {}
+    let dir = tempfile::tempdir().unwrap();
+    let rec = Recorder::create(&dir.path().join("t.mcap"), &test_map()).unwrap();
+    send(&rec);
+    let path = std::thread::spawn(move || rec.finish().unwrap())
+        .join()
+        .unwrap();
+    assert!(read_run(&path).unwrap().is_empty());
+}
