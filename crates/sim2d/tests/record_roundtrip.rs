@@ -247,6 +247,9 @@ fn bad_frames_are_rejected_by_field_and_write_nothing() {
     f.scan.ranges[3] = f64::NAN;
     rejected(&mut rec, &f, "frame.scan.ranges");
     let mut f = good[2].clone();
+    f.scan.stamp = -0.5;
+    rejected(&mut rec, &f, "frame.scan.stamp");
+    let mut f = good[2].clone();
     f.scan.range_max = f64::NAN;
     rejected(&mut rec, &f, "frame.scan");
     // Frame 3 shares frame 2's scan stamp; changing its content is an error.

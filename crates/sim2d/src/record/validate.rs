@@ -70,6 +70,12 @@ impl Recorder {
                 s.range_max,
             ],
         )?;
+        if !(0.0..=MAX_T).contains(&s.stamp) {
+            return Err(bad(
+                "frame.scan.stamp",
+                format!("must be in [0, {MAX_T}] s, got {}", s.stamp),
+            ));
+        }
         if let Some(i) = s.ranges.iter().position(|r| r.is_nan()) {
             return Err(bad(
                 "frame.scan.ranges",
