@@ -134,10 +134,22 @@ fn an_mcap_without_the_expected_channels_is_an_error() {
     });
     let reason = recording_error(&twice, "two /state channels");
     assert!(reason.contains("two channels are named /state"), "{reason}");
+
+    // A later format version.
+    let future = other_mcap(|w| gmrnav_metadata_version(w, "2"));
+    let reason = recording_error(&future, "format version 2");
+    assert!(
+        reason.contains("version \"2\"") && reason.contains("reads"),
+        "{reason}"
+    );
 }
 
 /// gmrnav's three metadata records, for an otherwise empty run.
 fn gmrnav_metadata(w: &mut mcap::Writer<std::io::Cursor<Vec<u8>>>) {
+    gmrnav_metadata_version(w, "1");
+}
+
+fn gmrnav_metadata_version(w: &mut mcap::Writer<std::io::Cursor<Vec<u8>>>, version: &str) {
     let map_json = serde_json::to_string(&test_map()).unwrap();
     let meta = |name: &str, kv: &[(&str, &str)]| mcap::records::Metadata {
         name: name.to_string(),
@@ -148,7 +160,7 @@ fn gmrnav_metadata(w: &mut mcap::Writer<std::io::Cursor<Vec<u8>>>) {
     };
     let run = [
         ("format", "gmrnav-run"),
-        ("version", "1"),
+        ("version", version),
         ("map_name", "x"),
         ("map_json", map_json.as_str()),
     ];
