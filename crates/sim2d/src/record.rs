@@ -172,6 +172,21 @@ impl Recorder {
             path: partial.display().to_string(),
             source,
         })?;
+        Self::start(file, path, partial.clone(), map, options).inspect_err(|_| {
+            // Nothing usable was written: leave no partial file behind.
+            let _ = std::fs::remove_file(&partial);
+        })
+    }
+
+    /// Writes the header, channels, metadata and map scene to the new file.
+    fn start(
+        file: File,
+        path: &Path,
+        partial: PathBuf,
+        map: &Map,
+        options: RecordOptions,
+    ) -> Result<Recorder> {
+        let path_str = path.display().to_string();
         let write_err = |e: mcap::McapError| SimError::Recording {
             path: partial.display().to_string(),
             reason: format!("cannot write MCAP: {e}"),
