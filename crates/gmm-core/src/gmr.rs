@@ -87,6 +87,8 @@ pub struct GmrPrediction {
     diff: Vec<f64>,
     /// Per-component conditional means μ̂_k (K·D_O).
     comp_mean: Vec<f64>,
+    /// Per-component deviations μ̂_k − μ̂ (K·D_O).
+    dev: Vec<f64>,
 }
 
 impl Gmr {
@@ -162,6 +164,7 @@ impl Gmr {
             white: vec![0.0; k * di],
             diff: vec![0.0; di],
             comp_mean: vec![0.0; k * d_o],
+            dev: vec![0.0; k * d_o],
         }
     }
 
@@ -282,6 +285,7 @@ impl Gmr {
             || out.white.len() != k * di
             || out.diff.len() != di
             || out.comp_mean.len() != k * d_o
+            || out.dev.len() != k * d_o
             || !dmean_ok
         {
             return Err(GmmError::ShapeMismatch {
@@ -363,30 +367,36 @@ impl Gmr {
                 *m += h * mc;
             }
         }
+        for c in 0..self.n_components {
+            let mc = &out.comp_mean[c * d_o..(c + 1) * d_o];
+            let dev = &mut out.dev[c * d_o..(c + 1) * d_o];
+            for ((d, m), mm) in dev.iter_mut().zip(mc).zip(mean.iter()) {
+                *d = m - mm;
+            }
+        }
         let cov = out.cov.as_mut_slice();
         cov.fill(0.0);
+        // Only the upper triangle (column j, rows 0..=j) is accumulated; the
+        // lower one is mirrored at the end, which also makes the result
+        // exactly symmetric for downstream Cholesky factorisations.
         for (c, &h) in out.weights.iter().enumerate() {
             if h == 0.0 {
                 continue;
             }
             let sc = &self.cond_cov[c * d_o * d_o..(c + 1) * d_o * d_o];
-            let mc = &out.comp_mean[c * d_o..(c + 1) * d_o];
+            let dev = &out.dev[c * d_o..(c + 1) * d_o];
             for j in 0..d_o {
-                let dj = h * (mc[j] - mean[j]);
-                let col = &mut cov[j * d_o..(j + 1) * d_o];
-                let scol = &sc[j * d_o..(j + 1) * d_o];
-                for i in 0..d_o {
-                    col[i] += h * scol[i] + (mc[i] - mean[i]) * dj;
+                let dj = h * dev[j];
+                let col = &mut cov[j * d_o..j * d_o + j + 1];
+                let scol = &sc[j * d_o..j * d_o + j + 1];
+                for ((v, s), d) in col.iter_mut().zip(scol).zip(dev) {
+                    *v += h * s + d * dj;
                 }
             }
         }
-        // Symmetrise the rounding so downstream Cholesky factorisations see
-        // an exactly symmetric matrix.
         for j in 0..d_o {
             for i in 0..j {
-                let s = 0.5 * (cov[j * d_o + i] + cov[i * d_o + j]);
-                cov[j * d_o + i] = s;
-                cov[i * d_o + j] = s;
+                cov[i * d_o + j] = cov[j * d_o + i];
             }
         }
     }
@@ -417,12 +427,12 @@ impl Gmr {
                 z[r] = s / l[r * di + r];
             }
             let a = &self.regression[c * d_o * di..(c + 1) * d_o * di];
-            let mc = &out.comp_mean[c * d_o..(c + 1) * d_o];
+            let dev = &out.dev[c * d_o..(c + 1) * d_o];
             for i in 0..di {
                 let col = &mut dm[i * d_o..(i + 1) * d_o];
                 let g = -z[i];
                 for o in 0..d_o {
-                    col[o] += h * (a[o * di + i] + (mc[o] - out.mean[o]) * g);
+                    col[o] += h * (a[o * di + i] + dev[o] * g);
                 }
             }
         }
