@@ -185,7 +185,8 @@ pub struct FollowerState {
     pub last: Twist,
     /// Current mode.
     pub mode: Mode,
-    /// Free distance along the arc found in the last scan (m, ∞ if nothing).
+    /// Free distance along the arc found in the last scan (m; ∞ if nothing is
+    /// in the way, 0 before the first step).
     pub free_distance: f64,
 }
 
@@ -306,7 +307,8 @@ pub fn follow(
         state.last = cmd;
         cmd
     };
-    if state.mode == Mode::Arrived && d_goal <= config.rearm_radius || d_goal <= config.stop_radius
+    if (state.mode == Mode::Arrived && d_goal <= config.rearm_radius)
+        || d_goal <= config.stop_radius
     {
         state.mode = Mode::Arrived;
         return Ok(stop(state));
