@@ -96,5 +96,28 @@ fn batch(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, one_world, batch);
+/// Diagnostic: the same run with the sensor almost off, to split the cost
+/// between physics and ray casting.
+fn physics_only(c: &mut Criterion) {
+    let map = Map::builtin("task1").expect("task1");
+    let mut cfg = WorldConfig::default();
+    cfg.sensor.rate_hz = 1e-3;
+    let mut world = World::new(&map, cfg).expect("world");
+    let start = map.start_centre();
+    let mut g = c.benchmark_group("sim_task1_no_sensor");
+    g.throughput(Throughput::Elements(10));
+    g.sample_size(20);
+    g.bench_function("one_world", |b| {
+        b.iter(|| black_box(run(&mut world, start, 1, 200)))
+    });
+    g.finish();
+}
+
+criterion_group! {
+    name = benches;
+    // No plots: criterion's plotters backend needs system fonts that CI
+    // machines may lack, and the numbers are what we report.
+    config = Criterion::default().without_plots();
+    targets = one_world, physics_only, batch
+}
 criterion_main!(benches);

@@ -155,10 +155,24 @@ pub struct ScanResult {
     pub closest_point: Option<[f64; 2]>,
 }
 
-/// Casts the fan of rays from `pose` through `query` (whose filter must
-/// exclude the robot itself) into `out`, reusing its allocation.
+/// Unit directions `(cos, sin)` of the beams in the sensor frame, computed
+/// once per world so a scan costs one `sin_cos` instead of one per beam.
+pub(crate) fn beam_directions(cfg: &SensorConfig) -> Vec<[f64; 2]> {
+    let (angle_min, _, inc) = cfg.angles();
+    (0..cfg.n_beams)
+        .map(|i| {
+            let (s, c) = (angle_min + inc * i as f64).sin_cos();
+            [c, s]
+        })
+        .collect()
+}
+
+/// Casts the fan of rays (`dirs` from [`beam_directions`]) from `pose`
+/// through `query` (whose filter must exclude the robot itself) into `out`,
+/// reusing its allocation.
 pub(crate) fn cast_scan(
     cfg: &SensorConfig,
+    dirs: &[[f64; 2]],
     query: &QueryPipeline<'_>,
     pose: Pose2,
     stamp: f64,
@@ -167,6 +181,7 @@ pub(crate) fn cast_scan(
 ) {
     let (angle_min, angle_max, inc) = cfg.angles();
     let origin = cfg.origin(pose);
+    let (hs, hc) = pose.theta.sin_cos();
     let scan = &mut out.scan;
     scan.stamp = stamp;
     scan.angle_min = angle_min;
@@ -176,9 +191,9 @@ pub(crate) fn cast_scan(
     scan.range_max = cfg.range_max;
     scan.ranges.clear();
     let mut best: Option<(f64, [f64; 2])> = None;
-    for i in 0..cfg.n_beams {
-        let a = pose.theta + angle_min + inc * i as f64;
-        let (s, c) = a.sin_cos();
+    for &[bc, bs] in dirs {
+        // Beam direction rotated into the world frame.
+        let (c, s) = (hc * bc - hs * bs, hs * bc + hc * bs);
         let ray = Ray::new(Vector::new(origin[0], origin[1]), Vector::new(c, s));
         let range = match query.cast_ray(&ray, cfg.range_max, true) {
             None => f64::INFINITY,

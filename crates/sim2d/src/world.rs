@@ -23,7 +23,7 @@ use crate::map::{Map, Shape, is_convex, polygon_area, triangulate};
 use crate::moving::PathFollower;
 use crate::odometry::{OdometryIntegrator, wrap_angle};
 use crate::robot::{self, CommandLimiter, RobotConfig};
-use crate::sensor::{ScanResult, SensorConfig, cast_scan};
+use crate::sensor::{ScanResult, SensorConfig, beam_directions, cast_scan};
 use crate::types::{Observation, Pose2, Twist};
 
 /// Thickness of the implied border walls (m). Thick, so that nothing can
@@ -126,6 +126,7 @@ pub struct World {
     step_index: u64,
     scans_taken: u64,
     scan: ScanResult,
+    beam_dirs: Vec<[f64; 2]>,
     /// Colliders the robot touched after the last physics step, sorted.
     touching: Vec<ColliderHandle>,
     touching_scratch: Vec<ColliderHandle>,
@@ -232,6 +233,7 @@ impl World {
             step_index: 0,
             scans_taken: 0,
             scan: ScanResult::default(),
+            beam_dirs: beam_directions(&config.sensor),
             touching: Vec::new(),
             touching_scratch: Vec::new(),
             contact_count: 0,
@@ -339,9 +341,25 @@ impl World {
     /// A non-finite command is an error and leaves the world unchanged.
     pub fn step(&mut self, cmd: Twist) -> Result<Observation> {
         robot::check_command(cmd)?;
+        // Scans fall due at the sensor rate; one that a later scan replaces
+        // before this control step ends could never be observed, so only
+        // the last one due in the step is cast (same output, fewer rays).
+        let rate = self.config.sensor.rate_hz;
+        let mut taken = self.scans_taken;
+        let mut scan_at = None;
+        for j in 1..=self.substeps {
+            let t = (self.step_index + u64::from(j)) as f64 * self.dt;
+            if t * rate + 1e-9 >= taken as f64 {
+                scan_at = Some(j);
+                taken = (t * rate + 1e-9).floor() as u64 + 1;
+            }
+        }
         let mut collided = false;
-        for _ in 0..self.substeps {
+        for j in 1..=self.substeps {
             collided |= self.physics_step(cmd);
+            if scan_at == Some(j) {
+                self.take_scan();
+            }
         }
         self.obs = self.make_observation(collided);
         Ok(self.obs.clone())
@@ -380,13 +398,7 @@ impl World {
             omega,
         };
         self.odom.update(&self.config.robot, actual, dt);
-        let collided = self.update_contacts();
-
-        let t = self.time();
-        if t * self.config.sensor.rate_hz + 1e-9 >= self.scans_taken as f64 {
-            self.take_scan();
-        }
-        collided
+        self.update_contacts()
     }
 
     /// Updates the set of colliders in contact with the robot; counts the
@@ -428,7 +440,15 @@ impl World {
         let filter = QueryFilter::default().exclude_rigid_body(self.robot_body);
         let query = self.phys.query_pipeline_with_filter(filter);
         let noise = self.config.sensor.noise.then_some(&mut self.sensor_rng);
-        cast_scan(&self.config.sensor, &query, pose, t, noise, &mut self.scan);
+        cast_scan(
+            &self.config.sensor,
+            &self.beam_dirs,
+            &query,
+            pose,
+            t,
+            noise,
+            &mut self.scan,
+        );
         self.scans_taken = (t * self.config.sensor.rate_hz + 1e-9).floor() as u64 + 1;
     }
 
@@ -485,18 +505,28 @@ impl World {
         self.dt
     }
 
+    /// Ground-truth nearest point of any wall or obstacle (moving ones
+    /// included) to the robot centre, in the world frame, and whether the
+    /// centre is inside that shape. Unlike the sensor's closest point this
+    /// sees all around and at any range.
+    pub fn nearest_obstacle_point(&self) -> Option<([f64; 2], bool)> {
+        let p = self.pose();
+        let filter = QueryFilter::default().exclude_rigid_body(self.robot_body);
+        let query = self.phys.query_pipeline_with_filter(filter);
+        query
+            .project_point(Vector::new(p.x, p.y), f64::MAX, false)
+            .map(|(_, proj)| ([proj.point.x, proj.point.y], proj.is_inside))
+    }
+
     /// Ground-truth clearance: the distance from the robot's surface to the
     /// nearest wall or obstacle, moving ones included (negative when
     /// overlapping).
     pub fn clearance(&self) -> f64 {
         let p = self.pose();
-        let filter = QueryFilter::default().exclude_rigid_body(self.robot_body);
-        let query = self.phys.query_pipeline_with_filter(filter);
-        let centre = Vector::new(p.x, p.y);
-        match query.project_point(centre, f64::MAX, true) {
-            Some((_, proj)) => {
-                let d = (proj.point - centre).length();
-                (if proj.is_inside { -d } else { d }) - self.config.robot.radius
+        match self.nearest_obstacle_point() {
+            Some((q, inside)) => {
+                let d = (q[0] - p.x).hypot(q[1] - p.y);
+                (if inside { -d } else { d }) - self.config.robot.radius
             }
             None => f64::INFINITY,
         }

@@ -90,7 +90,7 @@ fn worlds_stepped_on_threads_match_the_serial_run() {
 /// The pinned digest of 400 control steps (20 s) on task1, seed 2026.
 /// If a deliberate change to the simulation alters it, update it in the same
 /// commit and say why; an accidental change is a determinism regression.
-const GOLDEN: &str = "795f8936ef81ba55690654b036520e26c9d2ad58fca1b8751ec98e9c49290555";
+const GOLDEN: &str = "f8c291221624f0ad857397e6ab4e706881d1216d90cba70b50a5190c17b10e3d";
 
 #[test]
 fn golden_digest() {

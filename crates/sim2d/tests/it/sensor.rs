@@ -224,3 +224,35 @@ fn polygon_obstacle_is_seen_where_it_is() {
     assert!((map.distance_to_obstacles([4.0, 1.5]) - 1.0).abs() < 1e-12);
     assert_eq!(map.distance_to_obstacles([5.2, 1.5]), 0.0);
 }
+
+#[test]
+fn skipping_unobservable_scans_changes_no_observation() {
+    // Observed every physics step, every 30 Hz scan is cast; observed at
+    // 20 Hz, only the last one due in each control step is. The scans the
+    // 20 Hz world reports must be exactly the 100 Hz world's at those times.
+    let map = sim2d::Map::builtin("task1").unwrap();
+    let every = WorldConfig {
+        control_hz: 100.0,
+        ..WorldConfig::default()
+    };
+    let mut a = world_at(&map, WorldConfig::default(), pose(1.0, 3.0, 0.0));
+    let mut b = world_at(&map, every, pose(1.0, 3.0, 0.0));
+    let mut stamps_b = std::collections::BTreeSet::new();
+    for k in 0..60 {
+        let cmd = sim2d::Twist {
+            v: 0.5,
+            omega: (k as f64 * 0.1).sin(),
+        };
+        let oa = a.step(cmd).unwrap();
+        let mut ob = b.observation().clone();
+        for _ in 0..5 {
+            ob = b.step(cmd).unwrap();
+            stamps_b.insert((ob.scan.stamp * 1e6).round() as i64);
+        }
+        assert_eq!(oa.pose, ob.pose);
+        assert_eq!(oa.scan, ob.scan, "step {k}");
+        assert_eq!(oa.closest_point, ob.closest_point);
+    }
+    // The 100 Hz world saw every 30 Hz scan over 3 s: 0.00 .. 3.00 s.
+    assert!(stamps_b.len() >= 89, "{}", stamps_b.len());
+}

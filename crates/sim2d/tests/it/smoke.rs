@@ -34,3 +34,23 @@ fn world_is_send() {
     fn assert_send<T: Send>() {}
     assert_send::<World>();
 }
+
+#[test]
+fn ground_truth_clearance_and_nearest_point() {
+    let map = crate::open_map(7.5, 5.0, vec![sim2d::map::Shape::Circle([3.0, 2.5, 0.5])]);
+    let world = crate::world_at(&map, WorldConfig::default(), crate::pose(1.0, 2.0, 0.0));
+    let (p, inside) = world.nearest_obstacle_point().expect("walls exist");
+    assert!(!inside);
+    assert!(
+        (p[0] - 0.0).abs() < 1e-9 && (p[1] - 2.0).abs() < 1e-9,
+        "{p:?}"
+    );
+    assert!((world.clearance() - (1.0 - 0.177)).abs() < 1e-9);
+    assert_eq!(map.distance_to_obstacles([1.0, 2.0]), 1.0);
+}
+
+#[test]
+fn world_is_sync_for_python_bindings() {
+    fn assert_sync<T: Sync>() {}
+    assert_sync::<World>();
+}
