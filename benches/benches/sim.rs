@@ -10,9 +10,15 @@
 //!   each, stepped with rayon on a 1-thread and a 2-thread pool. Target:
 //!   the 2-thread figure ≥ 1.8× the 1-thread one.
 //!
+//! - `sim_task1_kinect/one_world_cpu`: the same, timed by this thread's CPU
+//!   time (Linux `/proc/thread-self/schedstat`) instead of the wall clock, so
+//!   a machine shared with other jobs still shows what one core does.
+//! - `sim_task1_no_sensor/one_world`: diagnostic, physics and control only.
+//!
 //! Run: `cargo bench -p gmrnav-benches --bench sim`.
 
 use std::hint::black_box;
+use std::time::Duration;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rayon::prelude::*;
@@ -42,6 +48,14 @@ fn run(world: &mut World, start: Pose2, seed: u64, steps: usize) -> f64 {
     x
 }
 
+/// CPU time this thread has run (Linux scheduler accounting, ns), if the
+/// kernel exposes it.
+fn thread_cpu_time() -> Option<Duration> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: u64 = text.split_whitespace().next()?.parse().ok()?;
+    Some(Duration::from_nanos(ns))
+}
+
 fn one_world(c: &mut Criterion) {
     let map = Map::builtin("task1").expect("task1");
     let mut world = World::new(&map, WorldConfig::default()).expect("world");
@@ -54,6 +68,17 @@ fn one_world(c: &mut Criterion) {
     g.bench_function("one_world", |b| {
         b.iter(|| black_box(run(&mut world, start, 1, steps)))
     });
+    if thread_cpu_time().is_some() {
+        g.bench_function("one_world_cpu", |b| {
+            b.iter_custom(|iters| {
+                let t0 = thread_cpu_time().unwrap_or_default();
+                for _ in 0..iters {
+                    black_box(run(&mut world, start, 1, steps));
+                }
+                thread_cpu_time().unwrap_or_default().saturating_sub(t0)
+            })
+        });
+    }
     g.finish();
 }
 

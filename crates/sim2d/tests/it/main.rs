@@ -1,5 +1,6 @@
 //! sim2d integration tests: one binary, shared helpers in this file.
 
+mod bad_input;
 mod collision;
 mod determinism;
 mod kinematics;
