@@ -1,12 +1,15 @@
 //! Geometric validation of a [`Map`]: every error names its JSON path.
 
-use super::geometry::{polygon_area, self_intersection};
+use super::geometry::{is_convex, polygon_area, self_intersection, triangulate};
 use super::{Map, Shape};
 use crate::error::{Result, SimError};
 
 /// Slack for "inside the map" comparisons, so an obstacle written flush with
 /// a wall (`ymax = 5.0` on a 5 m map) is accepted despite rounding.
 const EPS: f64 = 1e-9;
+
+/// Largest map side (m): keeps the physics in a sane numeric range.
+const MAX_SIZE: f64 = 1e5;
 
 struct V<'a> {
     source: &'a str,
@@ -90,6 +93,14 @@ impl V<'_> {
                         ),
                     ));
                 }
+                // The world builds non-convex polygons from these triangles:
+                // refuse here rather than lose the obstacle there.
+                if !is_convex(pts) && triangulate(pts).is_none() {
+                    return Err(self.err(
+                        &field,
+                        "polygon could not be triangulated (nearly touching edges?); simplify it or split it into several polygons",
+                    ));
+                }
             }
         }
         Ok(())
@@ -113,10 +124,14 @@ impl V<'_> {
 pub(super) fn validate(map: &Map, source: &str, robot_radius: f64) -> Result<()> {
     let v = V { source };
     v.finite("size", &map.size)?;
-    if map.size[0] <= 0.0 || map.size[1] <= 0.0 {
+    if map.size[0] <= 0.0 || map.size[1] <= 0.0 || map.size[0] > MAX_SIZE || map.size[1] > MAX_SIZE
+    {
         return Err(v.err(
             "size",
-            format!("width and height must be > 0 m, found {:?}", map.size),
+            format!(
+                "width and height must be > 0 m and at most {MAX_SIZE} m, found {:?}",
+                map.size
+            ),
         ));
     }
     let [w, h] = map.size;

@@ -3,6 +3,7 @@
 mod bad_input;
 mod collision;
 mod determinism;
+mod fuzz;
 mod kinematics;
 mod maps;
 mod sensor;
