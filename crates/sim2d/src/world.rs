@@ -107,8 +107,26 @@ impl WorldConfig {
     }
 }
 
-/// A simulated world with one robot. `Send`, so batches of worlds can be
-/// stepped on a thread pool.
+/// A simulated world with one robot. `Send` and `Sync`, so batches of
+/// worlds can be stepped on a thread pool.
+///
+/// ```
+/// use sim2d::world::{World, WorldConfig};
+/// use sim2d::{Map, Pose2, Twist};
+///
+/// let map = Map::builtin("task1")?;
+/// let mut world = World::new(&map, WorldConfig::default())?;
+/// world.reset(Pose2 { x: 1.0, y: 3.0, theta: 0.0 }, 42)?;
+/// for _ in 0..40 {
+///     world.step(Twist { v: 0.5, omega: 0.0 })?; // 2 s at 20 Hz
+/// }
+/// let obs = world.observation();
+/// assert!((obs.t - 2.0).abs() < 1e-12 && obs.pose.x > 1.5);
+/// // The box obstacle at x = 3.5 is in the Kinect's range straight ahead.
+/// let cp = obs.closest_point.expect("obstacle in view");
+/// assert!((cp[0] - 3.5).abs() < 1e-6);
+/// # Ok::<(), sim2d::SimError>(())
+/// ```
 pub struct World {
     map: Map,
     config: WorldConfig,
