@@ -257,7 +257,10 @@ impl World {
             contact_count: 0,
             obs: Observation::default(),
         };
-        world.reset(start, 0)?;
+        // The start region's centre may be covered by an obstacle (maps do
+        // not forbid it); the caller resets to a real start anyway, so the
+        // initial state skips the overlap check rather than fail here.
+        world.rebuild(start, 0);
         Ok(world)
     }
 
@@ -288,6 +291,26 @@ impl World {
                 ),
             });
         }
+        for (i, m) in self.map.moving.iter().enumerate() {
+            let p0 = m.path[0];
+            let d = m.shape.translated(p0[0], p0[1]).distance([pose.x, pose.y]);
+            if d < r - 1e-9 {
+                return Err(SimError::InvalidArgument {
+                    name: "pose",
+                    reason: format!(
+                        "robot at ({}, {}) would overlap moving[{i}] at its start {p0:?} (clearance {d:.3} m < radius {r} m)",
+                        pose.x, pose.y
+                    ),
+                });
+            }
+        }
+        self.rebuild(pose, seed);
+        Ok(self.obs.clone())
+    }
+
+    /// Rebuilds all physics state with the robot at `pose` (finite) and
+    /// takes the first scan.
+    fn rebuild(&mut self, pose: Pose2, seed: u64) {
         let pose = Pose2 {
             theta: wrap_angle(pose.theta),
             ..pose
@@ -351,7 +374,6 @@ impl World {
         let collided = self.update_contacts();
         self.take_scan();
         self.obs = self.make_observation(collided);
-        Ok(self.obs.clone())
     }
 
     /// Advances one control period with command `cmd` (body-frame v in m/s,

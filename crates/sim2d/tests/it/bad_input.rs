@@ -243,3 +243,36 @@ fn bad_reset_poses_are_errors() {
     world.reset(pose(1.0, 2.0, 0.0), 0).unwrap();
     world.step(Twist { v: 0.2, omega: 0.0 }).unwrap();
 }
+
+#[test]
+fn reset_onto_a_moving_obstacle_is_an_error() {
+    let mut map = Map::builtin("task1").unwrap();
+    map.moving.push(sim2d::map::MovingObstacle {
+        shape: sim2d::map::Shape::Circle([0.0, 0.0, 0.3]),
+        path: vec![[2.0, 1.0], [2.0, 4.0]],
+        speed: 0.5,
+    });
+    let mut world = World::new(&map, WorldConfig::default()).unwrap();
+    assert_eq!(
+        name_of(world.reset(pose(2.2, 1.1, 0.0), 0).unwrap_err()),
+        "pose"
+    );
+    world.reset(pose(1.0, 1.0, 0.0), 0).unwrap();
+}
+
+#[test]
+fn a_map_whose_start_centre_is_covered_still_builds() {
+    let mut map = Map::builtin("task1").unwrap();
+    // Covers the start region's centre (1.5, 3.0) but not all of it.
+    map.obstacles.push(sim2d::map::Obstacle {
+        shape: sim2d::map::Shape::Circle([1.5, 3.0, 0.3]),
+    });
+    map.validate().unwrap();
+    let mut world = World::new(&map, WorldConfig::default()).unwrap();
+    assert_eq!(
+        name_of(world.reset(pose(1.5, 3.0, 0.0), 0).unwrap_err()),
+        "pose"
+    );
+    world.reset(pose(0.7, 2.2, 0.0), 0).unwrap();
+    world.step(Twist { v: 0.2, omega: 0.0 }).unwrap();
+}
