@@ -14,6 +14,8 @@
 //!   time (Linux `/proc/thread-self/schedstat`) instead of the wall clock, so
 //!   a machine shared with other jobs still shows what one core does.
 //! - `sim_task1_no_sensor/one_world`: diagnostic, physics and control only.
+//! - `sim_batch_cpu/threads_{1,2}`: diagnostic, the batches timed by the
+//!   workers' summed CPU time (equal figures = no shared bottleneck).
 //!
 //! Run: `cargo bench -p gmrnav-benches --bench sim`.
 
@@ -115,6 +117,44 @@ fn batch(c: &mut Criterion) {
                         .map(|(i, (w, s))| run(w, *s, i as u64, steps))
                         .sum::<f64>()
                 })
+            })
+        });
+    }
+    g.finish();
+
+    // Diagnostic: the same batches timed by the CPU time the workers spent
+    // (summed over threads). Equal figures for 1 and 2 threads mean the
+    // worlds share nothing that serialises them, whatever else the machine
+    // is running; the wall-clock pair above is the scaling itself.
+    if thread_cpu_time().is_none() {
+        return;
+    }
+    let mut g = c.benchmark_group("sim_batch_cpu");
+    g.throughput(Throughput::Elements((n_worlds as f64 * sim_seconds) as u64));
+    g.sample_size(20);
+    for threads in [1usize, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("thread pool");
+        g.bench_function(format!("threads_{threads}"), |b| {
+            b.iter_custom(|iters| {
+                let mut total = Duration::ZERO;
+                for _ in 0..iters {
+                    total += pool.install(|| {
+                        worlds
+                            .par_iter_mut()
+                            .zip(starts.par_iter())
+                            .enumerate()
+                            .map(|(i, (w, s))| {
+                                let t0 = thread_cpu_time().unwrap_or_default();
+                                black_box(run(w, *s, i as u64, steps));
+                                thread_cpu_time().unwrap_or_default().saturating_sub(t0)
+                            })
+                            .sum::<Duration>()
+                    });
+                }
+                total
             })
         });
     }
