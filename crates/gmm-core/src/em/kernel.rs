@@ -129,10 +129,6 @@ pub(crate) struct Scratch {
     pub lp: Vec<f64>,
     /// x − μ_k for one component, D × BLOCK.
     diff: Vec<f64>,
-    /// One row of L⁻¹(x − μ), BLOCK.
-    y: Vec<f64>,
-    /// Mahalanobis accumulator, BLOCK.
-    maha: Vec<f64>,
     /// Per-sample log normaliser ln Σ_k π_k N_k, BLOCK.
     pub lnorm: Vec<f64>,
     /// Weighted differences γ (x − c), D × BLOCK.
@@ -144,29 +140,39 @@ impl Scratch {
         Self {
             lp: vec![0.0; k * BLOCK],
             diff: vec![0.0; d * BLOCK],
-            y: vec![0.0; BLOCK],
-            maha: vec![0.0; BLOCK],
             lnorm: vec![0.0; BLOCK],
             wd: vec![0.0; d * BLOCK],
         }
     }
 }
 
-/// Fills `diff[j*BLOCK + b] = x[start+b, j] − center[j]` for b < len.
+/// Samples per register tile of the E-step: the tile's partial products
+/// stay in registers while a row of L⁻¹ is applied.
+const TILE: usize = 8;
+
+/// Fills `diff[j*BLOCK + b] = x[start+b, j] − center[j]` for b < len and
+/// zero for len ≤ b < BLOCK, so full-block loops add nothing for padding.
 #[inline]
 fn fill_diff(x: &[f64], n: usize, start: usize, len: usize, center: &[f64], diff: &mut [f64]) {
     for (j, c) in center.iter().enumerate() {
         let src = &x[j * n + start..j * n + start + len];
-        let dst = &mut diff[j * BLOCK..j * BLOCK + len];
+        let dst = &mut diff[j * BLOCK..(j + 1) * BLOCK];
         for (o, v) in dst.iter_mut().zip(src) {
             *o = v - c;
         }
+        dst[len..].fill(0.0);
     }
+}
+
+#[inline]
+fn tile(v: &[f64], at: usize) -> &[f64; TILE] {
+    v[at..at + TILE].try_into().expect("TILE-long slice")
 }
 
 /// Computes `lp[k*BLOCK + b] = ln π_k N(x_{start+b}; μ_k, Σ_k)` for a block
 /// of `len ≤ BLOCK` samples, then the per-sample log-sum-exp into
-/// `lnorm[b]`. `x` is the column-major data with `n` rows.
+/// `lnorm[b]` and the responsibilities into `lp` (zero for b ≥ len).
+/// `x` is the column-major data with `n` rows.
 pub(crate) fn log_prob_block(
     comps: &Comps,
     x: &[f64],
@@ -178,45 +184,44 @@ pub(crate) fn log_prob_block(
     let d = comps.d;
     for (k, comp) in comps.comps.iter().enumerate() {
         fill_diff(x, n, start, len, &comp.mean, &mut s.diff);
-        let maha = &mut s.maha[..len];
-        maha.fill(0.0);
-        if comps.diag {
-            for j in 0..d {
-                let p = comp.prec[j];
-                let dj = &s.diff[j * BLOCK..j * BLOCK + len];
-                for (m, v) in maha.iter_mut().zip(dj) {
-                    let y = v * p;
-                    *m += y * y;
-                }
-            }
-        } else {
-            for j in 0..d {
-                // y = row j of L⁻¹ times the differences; L⁻¹ is lower
-                // triangular so only columns 0..=j contribute.
-                let y = &mut s.y[..len];
-                let row = &comp.prec[j * d..j * d + j + 1];
-                let d0 = &s.diff[..len];
-                let p0 = row[0];
-                for (o, v) in y.iter_mut().zip(d0) {
-                    *o = p0 * v;
-                }
-                for (l, p) in row.iter().enumerate().skip(1) {
-                    let dl = &s.diff[l * BLOCK..l * BLOCK + len];
-                    for (o, v) in y.iter_mut().zip(dl) {
-                        *o += p * v;
+        let out = &mut s.lp[k * BLOCK..(k + 1) * BLOCK];
+        for o in (0..len.div_ceil(TILE) * TILE).step_by(TILE) {
+            let mut maha = [0.0f64; TILE];
+            if comps.diag {
+                for j in 0..d {
+                    let (p, dj) = (comp.prec[j], tile(&s.diff, j * BLOCK + o));
+                    for q in 0..TILE {
+                        let y = dj[q] * p;
+                        maha[q] += y * y;
                     }
                 }
-                for (m, v) in maha.iter_mut().zip(y.iter()) {
-                    *m += v * v;
+            } else {
+                for j in 0..d {
+                    // Row j of L⁻¹ (lower triangular: columns 0..=j) times
+                    // the tile's differences, accumulated in registers.
+                    let mut y = [0.0f64; TILE];
+                    for (l, p) in comp.prec[j * d..j * d + j + 1].iter().enumerate() {
+                        let dl = tile(&s.diff, l * BLOCK + o);
+                        for q in 0..TILE {
+                            y[q] += p * dl[q];
+                        }
+                    }
+                    for q in 0..TILE {
+                        maha[q] += y[q] * y[q];
+                    }
                 }
             }
-        }
-        let out = &mut s.lp[k * BLOCK..k * BLOCK + len];
-        for (o, m) in out.iter_mut().zip(maha.iter()) {
-            *o = comp.log_const - 0.5 * m;
+            for q in 0..TILE {
+                out[o + q] = comp.log_const - 0.5 * maha[q];
+            }
         }
     }
     log_sum_exp_block(comps.k(), len, &mut s.lp, &mut s.lnorm);
+    if len < BLOCK {
+        for c in 0..comps.k() {
+            s.lp[c * BLOCK + len..(c + 1) * BLOCK].fill(0.0);
+        }
+    }
 }
 
 /// Per sample b: lnorm[b] = ln Σ_k exp(lp[k][b]), and lp[k][b] is replaced
@@ -261,6 +266,28 @@ fn log_sum_exp_block(k: usize, len: usize, lp: &mut [f64], lnorm: &mut [f64]) {
             *m = f64::NEG_INFINITY;
         }
     }
+}
+
+#[inline]
+fn row(v: &[f64], j: usize) -> &[f64; BLOCK] {
+    v[j * BLOCK..(j + 1) * BLOCK]
+        .try_into()
+        .expect("BLOCK-long slice")
+}
+
+/// Four dot products of `w` with `r[0..4]` at once: `w` is loaded once
+/// per lane group and the 4 × 4 lane accumulators stay in registers.
+#[inline]
+fn dot4(w: &[f64; BLOCK], r: [&[f64; BLOCK]; 4]) -> [f64; 4] {
+    let mut acc = [[0.0f64; 4]; 4];
+    for b in (0..BLOCK).step_by(4) {
+        for (a, rq) in acc.iter_mut().zip(&r) {
+            for t in 0..4 {
+                a[t] += w[b + t] * rq[b + t];
+            }
+        }
+    }
+    acc.map(|a| (a[0] + a[2]) + (a[1] + a[3]))
 }
 
 /// Dot product with eight independent accumulators: a fixed summation
@@ -368,11 +395,12 @@ pub(crate) fn e_step_stats(
                 for (c, comp) in comps.comps.iter().enumerate() {
                     let center = centers.map_or(&comp.mean[..], |cs| &cs[c][..]);
                     fill_diff(x, n, start, len, center, &mut s.diff);
-                    let g = &s.lp[c * BLOCK..c * BLOCK + len];
+                    let g: &[f64; BLOCK] =
+                        s.lp[c * BLOCK..(c + 1) * BLOCK].try_into().expect("block");
                     st.nk[c] += sum(g);
                     for j in 0..d {
-                        let dj = &s.diff[j * BLOCK..j * BLOCK + len];
-                        let wj = &mut s.wd[j * BLOCK..j * BLOCK + len];
+                        let dj = &s.diff[j * BLOCK..(j + 1) * BLOCK];
+                        let wj = &mut s.wd[j * BLOCK..(j + 1) * BLOCK];
                         for ((w, gv), dv) in wj.iter_mut().zip(g).zip(dj) {
                             *w = gv * dv;
                         }
@@ -380,15 +408,29 @@ pub(crate) fn e_step_stats(
                     }
                     let s2 = &mut st.s2[c * d * d..(c + 1) * d * d];
                     for j in 0..d {
-                        let wj = &s.wd[j * BLOCK..j * BLOCK + len];
+                        let wj = row(&s.wd, j);
                         if comps.diag {
-                            let dj = &s.diff[j * BLOCK..j * BLOCK + len];
-                            s2[j * d + j] += dot(wj, dj);
-                        } else {
-                            for l in j..d {
-                                let dl = &s.diff[l * BLOCK..l * BLOCK + len];
-                                s2[j * d + l] += dot(wj, dl);
+                            s2[j * d + j] += dot(wj, row(&s.diff, j));
+                            continue;
+                        }
+                        let mut l = j;
+                        while l + 4 <= d {
+                            let r = dot4(
+                                wj,
+                                [
+                                    row(&s.diff, l),
+                                    row(&s.diff, l + 1),
+                                    row(&s.diff, l + 2),
+                                    row(&s.diff, l + 3),
+                                ],
+                            );
+                            for (q, v) in r.iter().enumerate() {
+                                s2[j * d + l + q] += v;
                             }
+                            l += 4;
+                        }
+                        for l in l..d {
+                            s2[j * d + l] += dot(wj, row(&s.diff, l));
                         }
                     }
                 }
