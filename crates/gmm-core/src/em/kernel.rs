@@ -127,8 +127,11 @@ impl Comps {
 pub(crate) struct Scratch {
     /// ln π_k N(x_b; μ_k, Σ_k), K × BLOCK.
     pub lp: Vec<f64>,
-    /// x − μ_k for one component, D × BLOCK.
+    /// x − μ_k for every component, K × D × BLOCK (kept from the E-step
+    /// for the M-step statistics).
     diff: Vec<f64>,
+    /// x − c_k for one component when the statistics use other centres.
+    diff_c: Vec<f64>,
     /// Per-sample log normaliser ln Σ_k π_k N_k, BLOCK.
     pub lnorm: Vec<f64>,
     /// Weighted differences γ (x − c), D × BLOCK.
@@ -139,7 +142,8 @@ impl Scratch {
     pub(crate) fn new(d: usize, k: usize) -> Self {
         Self {
             lp: vec![0.0; k * BLOCK],
-            diff: vec![0.0; d * BLOCK],
+            diff: vec![0.0; k * d * BLOCK],
+            diff_c: vec![0.0; d * BLOCK],
             lnorm: vec![0.0; BLOCK],
             wd: vec![0.0; d * BLOCK],
         }
@@ -183,13 +187,15 @@ pub(crate) fn log_prob_block(
 ) {
     let d = comps.d;
     for (k, comp) in comps.comps.iter().enumerate() {
-        fill_diff(x, n, start, len, &comp.mean, &mut s.diff);
+        let diff = &mut s.diff[k * d * BLOCK..(k + 1) * d * BLOCK];
+        fill_diff(x, n, start, len, &comp.mean, diff);
+        let diff = &*diff;
         let out = &mut s.lp[k * BLOCK..(k + 1) * BLOCK];
         for o in (0..len.div_ceil(TILE) * TILE).step_by(TILE) {
             let mut maha = [0.0f64; TILE];
             if comps.diag {
                 for j in 0..d {
-                    let (p, dj) = (comp.prec[j], tile(&s.diff, j * BLOCK + o));
+                    let (p, dj) = (comp.prec[j], tile(diff, j * BLOCK + o));
                     for q in 0..TILE {
                         let y = dj[q] * p;
                         maha[q] += y * y;
@@ -201,7 +207,7 @@ pub(crate) fn log_prob_block(
                     // the tile's differences, accumulated in registers.
                     let mut y = [0.0f64; TILE];
                     for (l, p) in comp.prec[j * d..j * d + j + 1].iter().enumerate() {
-                        let dl = tile(&s.diff, l * BLOCK + o);
+                        let dl = tile(diff, l * BLOCK + o);
                         for q in 0..TILE {
                             y[q] += p * dl[q];
                         }
@@ -222,6 +228,53 @@ pub(crate) fn log_prob_block(
             s.lp[c * BLOCK + len..(c + 1) * BLOCK].fill(0.0);
         }
     }
+}
+
+/// e^x for x ≤ 0 (−∞ → 0), within 4 ε relative of `f64::exp`. A NaN
+/// input gives a meaningless finite value: the only caller overwrites the
+/// results of a sample whose maximum is not finite, the one way to get NaN.
+///
+/// Branch-free so the log-sum-exp loop vectorises (the libm call was a
+/// sixth of an EM iteration): x = n ln 2 + r with |r| ≤ ln 2 / 2 (ln 2 split
+/// in two parts, Cody–Waite), e^r by its degree-13 Taylor polynomial
+/// (truncation error < 2⁻⁵⁶ on that interval), times 2ⁿ built from bits.
+/// Below −708 the result is flushed to 0: such a term is below 1e−307 of
+/// the largest one and cannot change a sum that contains 1.
+#[inline(always)]
+fn exp_nonpositive(x: f64) -> f64 {
+    const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+    const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
+    // Round to nearest by adding 1.5·2⁵²: `f64::round` and float→int
+    // casts are calls or scalar-only on baseline x86-64; this stays in
+    // vector registers, and the integer n sits in the low mantissa bits.
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    let xc = x.max(-708.0);
+    let big = xc * std::f64::consts::LOG2_E + SHIFT;
+    let n = big - SHIFT;
+    let r = (xc - n * LN2_HI) - n * LN2_LO;
+    // Horner on 1/k! for k = 13..0.
+    let mut p = 1.0 / 6_227_020_800.0;
+    p = p * r + 1.0 / 479_001_600.0;
+    p = p * r + 1.0 / 39_916_800.0;
+    p = p * r + 1.0 / 3_628_800.0;
+    p = p * r + 1.0 / 362_880.0;
+    p = p * r + 1.0 / 40_320.0;
+    p = p * r + 1.0 / 5_040.0;
+    p = p * r + 1.0 / 720.0;
+    p = p * r + 1.0 / 120.0;
+    p = p * r + 1.0 / 24.0;
+    p = p * r + 1.0 / 6.0;
+    p = p * r + 0.5;
+    p = p * r + 1.0;
+    p = p * r + 1.0;
+    let scale = f64::from_bits(
+        (big.to_bits()
+            .wrapping_sub(SHIFT.to_bits())
+            .wrapping_add(1023))
+            << 52,
+    );
+    let y = p * scale;
+    if x < -708.0 { 0.0 } else { y }
 }
 
 /// Per sample b: lnorm[b] = ln Σ_k exp(lp[k][b]), and lp[k][b] is replaced
@@ -247,7 +300,7 @@ fn log_sum_exp_block(k: usize, len: usize, lp: &mut [f64], lnorm: &mut [f64]) {
             .zip(mx.iter())
             .zip(sum.iter_mut())
         {
-            let e = (*v - m).exp();
+            let e = exp_nonpositive(*v - m);
             *v = e;
             *s += e;
         }
@@ -265,6 +318,32 @@ fn log_sum_exp_block(k: usize, len: usize, lp: &mut [f64], lnorm: &mut [f64]) {
             }
             *m = f64::NEG_INFINITY;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::exp_nonpositive;
+
+    #[test]
+    fn fast_exp_matches_libm() {
+        let mut worst = 0.0f64;
+        for i in 0..200_000 {
+            let x = -750.0 * (i as f64 / 200_000.0).powi(3);
+            let (a, b) = (exp_nonpositive(x), x.exp());
+            if b > 1e-300 {
+                worst = worst.max(((a - b) / b).abs());
+            } else {
+                assert!(a <= 1e-300 || (a - b).abs() <= 4.0 * f64::EPSILON * b);
+            }
+        }
+        assert!(
+            worst <= 4.0 * f64::EPSILON,
+            "worst relative error {worst:e}"
+        );
+        assert_eq!(exp_nonpositive(0.0), 1.0);
+        assert_eq!(exp_nonpositive(f64::NEG_INFINITY), 0.0);
+        assert_eq!(exp_nonpositive(-800.0), 0.0);
     }
 }
 
@@ -293,7 +372,7 @@ fn dot4(w: &[f64; BLOCK], r: [&[f64; BLOCK]; 4]) -> [f64; 4] {
 /// Dot product with eight independent accumulators: a fixed summation
 /// order (so results are reproducible) that the compiler can still
 /// vectorise, which a plain sequential float sum forbids.
-#[inline]
+#[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     let mut acc = [0.0f64; 8];
     let ca = a.chunks_exact(8);
@@ -392,14 +471,19 @@ pub(crate) fn e_step_stats(
                 for v in &s.lnorm[..len] {
                     st.loglik += v;
                 }
-                for (c, comp) in comps.comps.iter().enumerate() {
-                    let center = centers.map_or(&comp.mean[..], |cs| &cs[c][..]);
-                    fill_diff(x, n, start, len, center, &mut s.diff);
+                for c in 0..k {
+                    let diff: &[f64] = match centers {
+                        None => &s.diff[c * d * BLOCK..(c + 1) * d * BLOCK],
+                        Some(cs) => {
+                            fill_diff(x, n, start, len, &cs[c], &mut s.diff_c);
+                            &s.diff_c
+                        }
+                    };
                     let g: &[f64; BLOCK] =
                         s.lp[c * BLOCK..(c + 1) * BLOCK].try_into().expect("block");
                     st.nk[c] += sum(g);
                     for j in 0..d {
-                        let dj = &s.diff[j * BLOCK..(j + 1) * BLOCK];
+                        let dj = &diff[j * BLOCK..(j + 1) * BLOCK];
                         let wj = &mut s.wd[j * BLOCK..(j + 1) * BLOCK];
                         for ((w, gv), dv) in wj.iter_mut().zip(g).zip(dj) {
                             *w = gv * dv;
@@ -410,18 +494,22 @@ pub(crate) fn e_step_stats(
                     for j in 0..d {
                         let wj = row(&s.wd, j);
                         if comps.diag {
-                            s2[j * d + j] += dot(wj, row(&s.diff, j));
+                            s2[j * d + j] += dot(wj, row(diff, j));
                             continue;
                         }
-                        let mut l = j;
+                        // Start at the 4-aligned column at or below j: a few
+                        // lower-triangle entries are computed for nothing
+                        // (m_step reads l ≥ j only) but every product runs
+                        // in the 4-wide kernel.
+                        let mut l = j - j % 4;
                         while l + 4 <= d {
                             let r = dot4(
                                 wj,
                                 [
-                                    row(&s.diff, l),
-                                    row(&s.diff, l + 1),
-                                    row(&s.diff, l + 2),
-                                    row(&s.diff, l + 3),
+                                    row(diff, l),
+                                    row(diff, l + 1),
+                                    row(diff, l + 2),
+                                    row(diff, l + 3),
                                 ],
                             );
                             for (q, v) in r.iter().enumerate() {
@@ -429,8 +517,8 @@ pub(crate) fn e_step_stats(
                             }
                             l += 4;
                         }
-                        for l in l..d {
-                            s2[j * d + l] += dot(wj, row(&s.diff, l));
+                        for l in l.max(j)..d {
+                            s2[j * d + l] += dot(wj, row(diff, l));
                         }
                     }
                 }
