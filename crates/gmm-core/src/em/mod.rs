@@ -9,6 +9,24 @@
 //! `sklearn.mixture.GaussianMixture(max_iter=1, weights_init=…,
 //! means_init=…, precisions_init=…)` (see `tests/em_sklearn.rs`).
 //!
+//! ```
+//! use gmm_core::em::{GmmParams, InitMethod};
+//! use nalgebra::DMatrix;
+//! // Two clusters, around 0 and around 10, with time in column 0.
+//! let data = DMatrix::from_fn(200, 2, |i, j| {
+//!     if j == 0 { i as f64 } else { 10.0 * (i / 100) as f64 + ((i * 7) % 5) as f64 * 0.1 }
+//! });
+//! let fit = GmmParams::new(2)
+//!     .init(InitMethod::KBins { column: 0 })
+//!     .tol(1e-6)
+//!     .fit(&data)?;
+//! assert!(fit.converged());
+//! let model = fit.into_model();
+//! assert_eq!(model.predict(&data)?[0], model.predict(&data)?[10]);
+//! assert_ne!(model.predict(&data)?[0], model.predict(&data)?[150]);
+//! # Ok::<(), gmm_core::GmmError>(())
+//! ```
+//!
 //! Degenerate cases are errors that say what to do, never NaN:
 //! a component whose summed responsibility falls below
 //! [`MIN_COMPONENT_MASS`] ([`GmmError::EmptyComponent`]), a covariance that
