@@ -42,5 +42,11 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+// Plots are off: criterion's plotters backend needs system fonts that CI
+// machines may lack, and the numbers are what we compare.
+criterion_group! {
+    name = benches;
+    config = Criterion::default().without_plots();
+    targets = bench
+}
 criterion_main!(benches);

@@ -81,6 +81,7 @@ def main():
     ours_single = ns["single_with_cov"]["min"]
     ours_single_d = ns["single_with_cov_and_derivative"]["min"]
     ours_batch = ns["batch_with_cov"]["min"]
+    ours_cpu = r.get("cpu_ns_per_query", {}).get("single_with_cov")
     rows = [
         ("gmr GMM.predict, 1000 queries batched (mean only)", batch_ns),
         ("gmr GMM.predict, one query per call (mean only)", single_ns),
@@ -89,7 +90,11 @@ def main():
         ("gmrnav Gmr::predict_into, one query (mean+cov+dmean)", ours_single_d),
         (f"gmrnav Gmr::predict_batch, 1000 queries ({r['threads']} threads, mean+cov)", ours_batch),
     ]
-    print(f"GMR D={r['d']} K={r['k']} 1 input, {n} queries; machine: {os.cpu_count()} cpus")
+    if ours_cpu is not None:
+        rows.append(("gmrnav Gmr::predict_into, one query, thread CPU time (mean+cov)", ours_cpu))
+    print(f"GMR D={r['d']} K={r['k']} 1 input, {n} queries; machine: {os.cpu_count()} cpus, "
+          f"load average {os.getloadavg()[0]:.1f}")
+    print("times are the minimum over repeated rounds of wall time unless marked CPU time")
     print(f"agreement with gmr: mean max rel err {rel:.2e}, covariance (query 0) {cov_rel:.2e}")
     print(f"{'':66s} {'ns/query':>12s}")
     for name, v in rows:

@@ -22,6 +22,29 @@ fn summarise(mut per_query_ns: Vec<f64>) -> (f64, f64) {
     (per_query_ns[0], per_query_ns[per_query_ns.len() / 2])
 }
 
+/// CPU time of the calling thread in ns (Linux `schedstat`), which, unlike
+/// wall time, excludes the time the thread waits for a core on a loaded
+/// machine. `None` where unavailable.
+fn thread_cpu_ns() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    s.split_whitespace().next()?.parse().ok()
+}
+
+/// CPU ns per query of `rounds` calls of `f` (each N_QUERIES queries) on
+/// this thread.
+fn cpu_per_query(rounds: usize, mut f: impl FnMut()) -> Option<f64> {
+    let start = thread_cpu_ns()?;
+    for _ in 0..rounds {
+        f();
+    }
+    let end = thread_cpu_ns()?;
+    Some((end - start) as f64 / (rounds * N_QUERIES) as f64)
+}
+
+fn json_opt(v: Option<f64>) -> String {
+    v.map_or("null".into(), |x| format!("{x:.1}"))
+}
+
 fn time_rounds(rounds: usize, mut f: impl FnMut()) -> (f64, f64) {
     f(); // warm-up
     let per_query = (0..rounds)
@@ -48,6 +71,13 @@ fn main() {
 
     let mut out = gmr.new_prediction();
     let single = time_rounds(SINGLE_ROUNDS, || {
+        for t in &times {
+            gmr.predict_into(black_box(std::slice::from_ref(t)), &mut out)
+                .expect("query");
+            black_box(out.cov[(0, 0)]);
+        }
+    });
+    let single_cpu = cpu_per_query(SINGLE_ROUNDS, || {
         for t in &times {
             gmr.predict_into(black_box(std::slice::from_ref(t)), &mut out)
                 .expect("query");
@@ -110,14 +140,16 @@ fn main() {
         s,
         "\"threads\":{},\"ns_per_query\":{{\"single_with_cov\":{{\"min\":{:.1},\"median\":{:.1}}},\
          \"single_with_cov_and_derivative\":{{\"min\":{:.1},\"median\":{:.1}}},\
-         \"batch_with_cov\":{{\"min\":{:.1},\"median\":{:.1}}}}}}}",
+         \"batch_with_cov\":{{\"min\":{:.1},\"median\":{:.1}}}}},\
+         \"cpu_ns_per_query\":{{\"single_with_cov\":{}}}}}",
         rayon::current_num_threads(),
         single.0,
         single.1,
         single_d.0,
         single_d.1,
         batch.0,
-        batch.1
+        batch.1,
+        json_opt(single_cpu)
     )
     .unwrap();
     println!("{s}");

@@ -85,6 +85,12 @@ impl GaussianEstimate {
         check_square(what, &self.precision, n)?;
         check_finite(what, self.precision.as_slice())?;
         check_symmetric(what, &self.precision)?;
+        // Fast path: a Cholesky factor exists exactly when the matrix is
+        // positive definite, the usual case; only a semi-definite or
+        // indefinite one needs the eigenvalues.
+        if self.precision.clone().cholesky().is_some() {
+            return Ok(());
+        }
         let eig = self.precision.clone().symmetric_eigenvalues();
         let scale = self.precision.amax();
         if let Some(l) = eig.iter().find(|l| **l < -SYMMETRY_TOL * scale) {

@@ -1,0 +1,96 @@
+//! `Gmr::predict_into` and `TrackingSolve::solve` allocate nothing: a
+//! counting global allocator sees zero allocations across many queries.
+//!
+//! This test binary contains only this test, so no other thread allocates
+//! while it counts.
+
+// Implementing `GlobalAlloc` requires `unsafe impl`; it only forwards to the
+// system allocator and counts.
+#![allow(unsafe_code)]
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use gmm_core::gmr::Gmr;
+use gmm_core::tracking::{TrackingSolve, TrackingState, TrackingTargets};
+use gmm_core::{CovarianceType, GaussianMixture};
+use nalgebra::{DMatrix, DVector, Matrix2};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        // SAFETY: forwarded unchanged to the system allocator.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: forwarded unchanged to the system allocator.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        // SAFETY: forwarded unchanged to the system allocator.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn queries_do_not_allocate() {
+    let (d, k) = (9, 10);
+    let weights = DVector::from_element(k, 1.0 / k as f64);
+    let means = (0..k)
+        .map(|c| DVector::from_fn(d, |i, _| (c * 7 + i * 3) as f64 % 5.0 - 2.0))
+        .collect();
+    let covs = (0..k)
+        .map(|c| {
+            let a = DMatrix::from_fn(d, d, |i, j| ((i * 5 + j * 3 + c) % 7) as f64 / 7.0 - 0.4);
+            let s = &a * a.transpose() + DMatrix::identity(d, d) * 0.2;
+            (&s + s.transpose()) * 0.5
+        })
+        .collect();
+    let gmm = GaussianMixture::from_params(weights, means, covs, CovarianceType::Full).unwrap();
+    let output: Vec<usize> = (1..d).collect();
+    let gmr = Gmr::new(&gmm, &[0], &output).unwrap();
+    let mut out = gmr.new_prediction();
+    let mut out_d = gmr.new_prediction_with_derivative();
+    let solve = TrackingSolve::new(0.05).unwrap();
+    let state = TrackingState {
+        x_k: [1.0, 2.0],
+        theta_k: 0.1,
+        goal: [6.0, 3.0],
+        obstacle_point: Some([3.0, 1.0]),
+    };
+    let targets = TrackingTargets {
+        x_hat: [1.1, 2.0],
+        w_x: Matrix2::identity(),
+        theta_hat: 0.2,
+        d_rg_hat: [4.9, 1.0],
+        w_rg: Matrix2::identity(),
+        d_ro_hat: [2.0, -1.0],
+        w_ro: Matrix2::identity(),
+    };
+
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let mut checksum = 0.0;
+    for q in 0..1000 {
+        let x = [q as f64 * 0.01 - 3.0];
+        gmr.predict_into(&x, &mut out).unwrap();
+        gmr.predict_into(&x, &mut out_d).unwrap();
+        checksum += out.cov[(0, 0)] + out_d.dmean.as_ref().unwrap()[(0, 0)];
+        checksum += solve.solve(&state, &targets).unwrap().x_dot[0];
+    }
+    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    assert!(checksum.is_finite());
+    assert_eq!(
+        after - before,
+        0,
+        "queries allocated {} times",
+        after - before
+    );
+}
