@@ -376,9 +376,9 @@ impl Gmr {
         }
         let cov = out.cov.as_mut_slice();
         cov.fill(0.0);
-        // Only the upper triangle (column j, rows 0..=j) is accumulated; the
-        // lower one is mirrored at the end, which also makes the result
-        // exactly symmetric for downstream Cholesky factorisations.
+        // Whole columns vectorise better than the upper triangle alone
+        // (measured); the upper triangle is mirrored at the end so the
+        // result is exactly symmetric for downstream Cholesky factorisations.
         for (c, &h) in out.weights.iter().enumerate() {
             if h == 0.0 {
                 continue;
@@ -387,8 +387,8 @@ impl Gmr {
             let dev = &out.dev[c * d_o..(c + 1) * d_o];
             for j in 0..d_o {
                 let dj = h * dev[j];
-                let col = &mut cov[j * d_o..j * d_o + j + 1];
-                let scol = &sc[j * d_o..j * d_o + j + 1];
+                let col = &mut cov[j * d_o..(j + 1) * d_o];
+                let scol = &sc[j * d_o..(j + 1) * d_o];
                 for ((v, s), d) in col.iter_mut().zip(scol).zip(dev) {
                     *v += h * s + d * dj;
                 }
