@@ -38,6 +38,9 @@ use rayon::prelude::*;
 use crate::error::{GmmError, Result};
 use crate::model::GaussianMixture;
 
+/// Queries per parallel task in [`Gmr::predict_batch`].
+const BATCH_CHUNK: usize = 128;
+
 /// A GMR model: a Gaussian mixture prepared for conditioning the `output`
 /// dimensions on the `input` dimensions.
 ///
@@ -231,25 +234,40 @@ impl Gmr {
             });
         }
         let n = x_in.nrows();
-        let rows: Vec<(DVector<f64>, DMatrix<f64>)> = (0..n)
+        let d_o = self.output.len();
+        // Fixed chunks of queries, each run sequentially with one scratch
+        // buffer: few tasks (cheap on a busy machine) and results that do
+        // not depend on the thread count.
+        let parts: Vec<(Vec<f64>, Vec<DMatrix<f64>>)> = (0..n.div_ceil(BATCH_CHUNK))
             .into_par_iter()
-            .with_min_len(64)
-            .map_init(
-                || (self.new_prediction(), vec![0.0; di]),
-                |(pred, buf), r| {
+            .map(|chunk| {
+                let rows = chunk * BATCH_CHUNK..((chunk + 1) * BATCH_CHUNK).min(n);
+                let mut pred = self.new_prediction();
+                let mut buf = vec![0.0; di];
+                let mut means = Vec::with_capacity(rows.len() * d_o);
+                let mut covs = Vec::with_capacity(rows.len());
+                for r in rows {
                     for (j, b) in buf.iter_mut().enumerate() {
                         *b = x_in[(r, j)];
                     }
-                    self.predict_into(buf, pred)?;
-                    Ok((pred.mean.clone(), pred.cov.clone()))
-                },
-            )
+                    self.predict_into(&buf, &mut pred)?;
+                    means.extend_from_slice(pred.mean.as_slice());
+                    covs.push(pred.cov.clone());
+                }
+                Ok((means, covs))
+            })
             .collect::<Result<_>>()?;
-        let mut means = DMatrix::zeros(n, self.output.len());
+        let mut means = DMatrix::zeros(n, d_o);
         let mut covs = Vec::with_capacity(n);
-        for (r, (m, c)) in rows.into_iter().enumerate() {
-            means.row_mut(r).copy_from(&m.transpose());
-            covs.push(c);
+        let mut r = 0;
+        for (m, c) in parts {
+            for row in m.chunks_exact(d_o) {
+                for (o, v) in row.iter().enumerate() {
+                    means[(r, o)] = *v;
+                }
+                r += 1;
+            }
+            covs.extend(c);
         }
         Ok((means, covs))
     }
