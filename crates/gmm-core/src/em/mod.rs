@@ -466,7 +466,11 @@ fn m_step(
         // As scikit-learn: 10ε keeps the division finite; it changes
         // nothing above MIN_COMPONENT_MASS beyond the last bits.
         let nk = raw + 10.0 * f64::EPSILON;
-        let delta: Vec<f64> = (0..d).map(|j| st.s1[c * d + j] / nk).collect();
+        // μ = Σγx / n_k with n_k = raw + 10ε exactly as scikit-learn,
+        // written about the centre c: μ − c = (s1 − c·10ε) / n_k.
+        let s1 = &st.s1[c * d..(c + 1) * d];
+        let mean: Vec<f64> = (0..d).map(|j| (center[j] * raw + s1[j]) / nk).collect();
+        let delta: Vec<f64> = (0..d).map(|j| mean[j] - center[j]).collect();
         let s2 = &st.s2[c * d * d..(c + 1) * d * d];
         let mut cov = vec![0.0; d * d];
         for j in 0..d {
@@ -474,7 +478,10 @@ fn m_step(
                 if diag && l != j {
                     continue;
                 }
-                let v = s2[j * d + l] / nk - delta[j] * delta[l];
+                // Σγ(x−μ)(x−μ)ᵀ = S − δ s1ᵀ − s1 δᵀ + raw δδᵀ (δ = μ − c).
+                let v = (s2[j * d + l] - delta[j] * s1[l] - s1[j] * delta[l]
+                    + raw * delta[j] * delta[l])
+                    / nk;
                 cov[j * d + l] = v;
                 cov[l * d + j] = v;
             }
@@ -485,7 +492,7 @@ fn m_step(
             cov[j * d + j] += reg;
         }
         weights.push(nk);
-        means.push(center.iter().zip(&delta).map(|(a, b)| a + b).collect());
+        means.push(mean);
         covs.push(cov);
     }
     let total: f64 = weights.iter().sum();
@@ -544,5 +551,75 @@ impl FittedGmm {
     /// were skipped.
     pub fn failed_restarts(&self) -> usize {
         self.failed_restarts
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One EM step against the textbook two-pass M-step computed from the
+    /// initial model's responsibilities, including a start so far off that
+    /// the shifted one-pass formula would cancel (δ² ≈ 1e6 Σ) and the
+    /// statistics are recomputed about the new means.
+    #[test]
+    fn one_step_equals_two_pass_m_step_even_after_cancellation() {
+        let n = 500;
+        let data = DMatrix::from_fn(n, 2, |i, j| {
+            let t = i as f64 / n as f64;
+            if j == 0 {
+                (17.0 * t).sin()
+            } else {
+                (5.0 * t).cos() + 0.3 * t
+            }
+        });
+        for (far, diag) in [(1e3, false), (1e3, true), (0.5, false)] {
+            let init = GaussianMixture::from_params(
+                DVector::from_vec(vec![0.4, 0.6]),
+                vec![
+                    DVector::from_vec(vec![far, -far]),
+                    DVector::from_vec(vec![0.2, 0.1]),
+                ],
+                vec![
+                    DMatrix::from_diagonal_element(2, 2, 1e6),
+                    DMatrix::identity(2, 2),
+                ],
+                if diag {
+                    CovarianceType::Diag
+                } else {
+                    CovarianceType::Full
+                },
+            )
+            .unwrap();
+            let resp = init.predict_proba(&data).unwrap();
+            let want = init::params_from_resp(&data, &resp, 1e-6, diag);
+            let got = GmmParams::new(2)
+                .covariance_type(init.covariance_type())
+                .max_iter(1)
+                .init(InitMethod::Given {
+                    weights: init.weights().clone(),
+                    means: init.means().to_vec(),
+                    covariances: init.covariances().to_vec(),
+                })
+                .fit(&data)
+                .unwrap()
+                .into_model();
+            let gp = Params::from_model(&got);
+            for c in 0..2 {
+                assert!((gp.weights[c] - want.weights[c]).abs() < 1e-13);
+                for j in 0..2 {
+                    assert!(
+                        (gp.means[c][j] - want.means[c][j]).abs() < 1e-12,
+                        "far {far}: mean"
+                    );
+                }
+                for (a, b) in gp.covs[c].iter().zip(&want.covs[c]) {
+                    assert!(
+                        (a - b).abs() < 1e-12 * b.abs().max(1e-3),
+                        "far {far}: {a} vs {b}"
+                    );
+                }
+            }
+        }
     }
 }
