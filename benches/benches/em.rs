@@ -25,5 +25,11 @@ fn em_iteration(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, em_iteration);
+// No plots: criterion's plotters backend needs system fonts, which this
+// machine and CI do not have (it panics with FontUnavailable).
+criterion_group! {
+    name = benches;
+    config = Criterion::default().without_plots();
+    targets = em_iteration
+}
 criterion_main!(benches);
