@@ -354,6 +354,23 @@ fn row(v: &[f64], j: usize) -> &[f64; BLOCK] {
         .expect("BLOCK-long slice")
 }
 
+/// The 2 × 4 dot products of `w0`, `w1` with `r[0..4]`: 8 two-lane
+/// accumulators, each operand loaded once per step.
+#[inline(always)]
+fn dot2x4(w0: &[f64; BLOCK], w1: &[f64; BLOCK], r: [&[f64; BLOCK]; 4]) -> [[f64; 4]; 2] {
+    let mut a0 = [[0.0f64; 2]; 4];
+    let mut a1 = [[0.0f64; 2]; 4];
+    for b in (0..BLOCK).step_by(2) {
+        for q in 0..4 {
+            for t in 0..2 {
+                a0[q][t] += w0[b + t] * r[q][b + t];
+                a1[q][t] += w1[b + t] * r[q][b + t];
+            }
+        }
+    }
+    [a0.map(|a| a[0] + a[1]), a1.map(|a| a[0] + a[1])]
+}
+
 /// Four dot products of `w` with `r[0..4]` at once: `w` is loaded once
 /// per lane group and the 4 × 4 lane accumulators stay in registers.
 #[inline]
@@ -491,35 +508,49 @@ pub(crate) fn e_step_stats(
                         st.s1[c * d + j] += sum(wj);
                     }
                     let s2 = &mut st.s2[c * d * d..(c + 1) * d * d];
-                    for j in 0..d {
-                        let wj = row(&s.wd, j);
-                        if comps.diag {
-                            s2[j * d + j] += dot(wj, row(diff, j));
-                            continue;
+                    if comps.diag {
+                        for j in 0..d {
+                            s2[j * d + j] += dot(row(&s.wd, j), row(diff, j));
                         }
-                        // Start at the 4-aligned column at or below j: a few
-                        // lower-triangle entries are computed for nothing
-                        // (m_step reads l ≥ j only) but every product runs
-                        // in the 4-wide kernel.
+                        continue;
+                    }
+                    // Rows in pairs, columns in fours from the 4-aligned
+                    // column at or below the pair: a 2 × 4 tile of S keeps
+                    // its accumulators in registers and loads each
+                    // weighted row once per four columns. A few
+                    // lower-triangle entries are computed for nothing
+                    // (m_step reads l ≥ j only).
+                    let mut j = 0;
+                    while j < d {
+                        let pair = j + 1 < d;
                         let mut l = j - j % 4;
                         while l + 4 <= d {
-                            let r = dot4(
-                                wj,
-                                [
-                                    row(diff, l),
-                                    row(diff, l + 1),
-                                    row(diff, l + 2),
-                                    row(diff, l + 3),
-                                ],
-                            );
-                            for (q, v) in r.iter().enumerate() {
-                                s2[j * d + l + q] += v;
+                            let r = [
+                                row(diff, l),
+                                row(diff, l + 1),
+                                row(diff, l + 2),
+                                row(diff, l + 3),
+                            ];
+                            if pair {
+                                let t = dot2x4(row(&s.wd, j), row(&s.wd, j + 1), r);
+                                for q in 0..4 {
+                                    s2[j * d + l + q] += t[0][q];
+                                    s2[(j + 1) * d + l + q] += t[1][q];
+                                }
+                            } else {
+                                let t = dot4(row(&s.wd, j), r);
+                                for q in 0..4 {
+                                    s2[j * d + l + q] += t[q];
+                                }
                             }
                             l += 4;
                         }
-                        for l in l.max(j)..d {
-                            s2[j * d + l] += dot(wj, row(diff, l));
+                        for jj in j..(j + 2).min(d) {
+                            for l in l.max(jj)..d {
+                                s2[jj * d + l] += dot(row(&s.wd, jj), row(diff, l));
+                            }
                         }
+                        j += 2;
                     }
                 }
                 start += len;
