@@ -52,6 +52,25 @@ pub enum ControlError {
     /// An error from the simulator.
     #[error(transparent)]
     Sim(#[from] sim2d::SimError),
+    /// An error from the mixture-model math (EM, selection, GMR, the tracking solve).
+    #[error(transparent)]
+    Gmm(#[from] gmm_core::GmmError),
+    /// The recorded demonstrations cannot be used for training.
+    #[error("demonstrations {path}: {reason}")]
+    Dataset {
+        /// The folder or file at fault.
+        path: String,
+        /// What is wrong and how to fix it.
+        reason: String,
+    },
+    /// A policy model file is missing, corrupt, of another version, or for another map.
+    #[error("policy model {path}: {reason}")]
+    Model {
+        /// The file (or source name) at fault.
+        path: String,
+        /// What is wrong and how to fix it.
+        reason: String,
+    },
 }
 
 /// Result alias of the control crate.

@@ -15,3 +15,7 @@ pub mod path;
 pub mod planner;
 
 pub use error::{ControlError, Result};
+pub mod dataset;
+pub mod policy;
+pub mod policy_model;
+pub mod training;

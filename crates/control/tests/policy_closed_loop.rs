@@ -1,0 +1,154 @@
+//! Demonstrations recorded in the test (the demonstrator in sim2d) →
+//! preprocessing → training → the GMR tracking policy in closed loop from
+//! unseen in-region starts, on both paper maps.
+//!
+//! `GMRNAV_POLICY_RUNS` sets the number of closed-loop runs per map (default
+//! 12, to keep the dev-profile test short; the README's numbers use 50).
+
+use std::path::Path;
+
+use control::dataset::{PreprocessConfig, load_dataset};
+use control::demonstrator::{Demonstrator, DemonstratorConfig};
+use control::episode::{Episode, EpisodeLimits, Outcome, run_episode};
+use control::policy::{PolicyConfig, TimeIndexing, TrackingPolicy};
+use control::policy_model::PolicyModel;
+use control::training::{TrainConfig, train};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use sim2d::Map;
+use sim2d::record::Recorder;
+use sim2d::world::{World, WorldConfig};
+
+/// Records `n` demonstrations of `map` into `dir/demos/` (no index.json:
+/// the dataset then takes every .mcap).
+fn record_demos(map: &Map, n: u64, dir: &Path) {
+    let demos = dir.join("demos");
+    std::fs::create_dir_all(&demos).unwrap();
+    let cfg = WorldConfig::default();
+    let mut world = World::new(map, cfg).unwrap();
+    let mut d = Demonstrator::new(DemonstratorConfig::for_world(&cfg)).unwrap();
+    for k in 0..n {
+        let mut rng = ChaCha8Rng::seed_from_u64(k);
+        let start = map.sample_start(&mut rng);
+        let path = demos.join(format!("demo_{k:03}.mcap"));
+        let mut rec = Recorder::create(&path, map).unwrap();
+        let ep = run_episode(
+            &mut world,
+            &mut d,
+            start,
+            k,
+            EpisodeLimits::default(),
+            Some(&mut rec),
+        )
+        .unwrap();
+        assert_eq!(ep.outcome, Outcome::Reached, "demonstration {k} failed");
+        rec.finish().unwrap();
+    }
+}
+
+fn trained_model(map: &Map, n_demos: u64, k: usize) -> PolicyModel {
+    let dir = tempfile::tempdir().unwrap();
+    record_demos(map, n_demos, dir.path());
+    let ds = load_dataset(dir.path(), &PreprocessConfig::default()).unwrap();
+    let cfg = TrainConfig {
+        forced_k: Some(k),
+        ..TrainConfig::default()
+    };
+    let fits = train(&ds, &cfg, &mut |_| {}).unwrap();
+    PolicyModel::from_training(&ds, &cfg, fits)
+}
+
+fn closed_loop(map: &Map, model: &PolicyModel, config: PolicyConfig, runs: u64) -> Vec<Episode> {
+    (0..runs)
+        .into_par_iter()
+        .map(|k| {
+            let wc = WorldConfig::default();
+            let mut world = World::new(map, wc).unwrap();
+            let mut policy = TrackingPolicy::new(model.clone(), config).unwrap();
+            // Seeds far from the demonstrations' 0..n: unseen starts.
+            let mut rng = ChaCha8Rng::seed_from_u64(10_000 + k);
+            let start = map.sample_start(&mut rng);
+            run_episode(
+                &mut world,
+                &mut policy,
+                start,
+                k,
+                EpisodeLimits::default(),
+                None,
+            )
+            .unwrap()
+        })
+        .collect()
+}
+
+fn runs() -> u64 {
+    std::env::var("GMRNAV_POLICY_RUNS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(12)
+}
+
+fn summarise(name: &str, eps: &[Episode]) -> f64 {
+    let ok = eps.iter().filter(|e| e.outcome == Outcome::Reached).count();
+    let coll = eps.iter().filter(|e| e.collisions > 0).count();
+    let clear = eps
+        .iter()
+        .map(|e| e.min_clearance_m)
+        .fold(f64::INFINITY, f64::min);
+    let tmax = eps.iter().map(|e| e.time_s).fold(0.0, f64::max);
+    eprintln!(
+        "{name}: {ok}/{} reached, {coll} with contact, min clearance {clear:.3} m, longest {tmax:.1} s",
+        eps.len()
+    );
+    for e in eps.iter().filter(|e| e.outcome != Outcome::Reached) {
+        eprintln!(
+            "  start {:?}: {:?}, {:.3} m from the goal after {:.1} s",
+            e.start, e.outcome, e.final_goal_distance_m, e.time_s
+        );
+    }
+    ok as f64 / eps.len() as f64
+}
+
+/// The paper's experiment on both maps (K as the paper chose: 6 and 10).
+#[test]
+fn policy_reaches_the_goal_from_unseen_in_region_starts_on_both_maps() {
+    for (name, k) in [("task1", 6), ("task2", 10)] {
+        let map = Map::builtin(name).unwrap();
+        let model = trained_model(&map, 8, k);
+        let config = PolicyConfig::for_world(&WorldConfig::default());
+        let eps = closed_loop(&map, &model, config, runs());
+        let rate = summarise(name, &eps);
+        assert!(rate >= 0.9, "{name}: success rate {rate}");
+        assert!(eps.iter().all(|e| e.collisions == 0), "{name}: a collision");
+    }
+}
+
+/// Compares the time indexings (prints; run with --nocapture and
+/// GMRNAV_POLICY_RUNS=50 to reproduce the README's table).
+#[test]
+#[ignore = "measurement: run explicitly"]
+fn compare_time_indexing() {
+    for (name, k) in [("task1", 6), ("task2", 10)] {
+        let map = Map::builtin(name).unwrap();
+        let model = trained_model(&map, 10, k);
+        let base = PolicyConfig::for_world(&WorldConfig::default());
+        for ti in [
+            TimeIndexing::Clock,
+            TimeIndexing::Phase {
+                lag_free_m: 0.10,
+                lag_stop_m: 0.30,
+            },
+            TimeIndexing::Nearest { window_s: 1.0 },
+        ] {
+            let cfg = PolicyConfig {
+                time_indexing: ti,
+                ..base
+            };
+            summarise(
+                &format!("{name} {ti:?}"),
+                &closed_loop(&map, &model, cfg, runs()),
+            );
+        }
+    }
+}
