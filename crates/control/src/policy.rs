@@ -8,7 +8,7 @@
 //!    the clock (τ = time since reset, the paper), a phase that pauses while
 //!    the robot lags behind x̂(τ), or the nearest point of the GMR mean curve.
 //!    The default, chosen by measuring closed-loop success (README "Tracking
-//!    policy"), is [`TimeIndexing::Phase`].
+//!    policy"), is the clock with a 0.5 s look-ahead (h = 10 steps).
 //! 2. **GMR** of every variable at τ + h gives x̂, θ̂, d̂_ro, d̂_rg with
 //!    covariances; weights W = Σ̂⁻¹.
 //! 3. **Solve** (gmm-core's [`TrackingSolve`]): x* fuses x̂, o − d̂_rg (o the
@@ -79,8 +79,14 @@ pub struct PolicyConfig {
     pub heading_gain: f64,
     /// Heading error (rad) at which v is scaled to 0 (cos-like taper below it).
     pub turn_in_place_rad: f64,
+    /// Distance over which a robot off the path rejoins it (m), see the module docs.
+    pub rejoin_m: f64,
+    /// Braking deceleration of the goal slow-down (m/s²).
+    pub brake_decel: f64,
     /// Stop within this distance of the goal (m).
     pub stop_tolerance_m: f64,
+    /// Mahalanobis² gate of the obstacle term (default 4.0, the χ²₂ 86 % quantile).
+    pub obstacle_gate: f64,
     /// Whether to use the obstacle term at all.
     pub use_obstacle: bool,
     /// |v| limit (m/s).
@@ -97,14 +103,14 @@ impl PolicyConfig {
     /// Defaults matched to a world: its robot limits, control period and sensor offset.
     pub fn for_world(world: &WorldConfig) -> Self {
         Self {
-            time_indexing: TimeIndexing::Phase {
-                lag_free_m: 0.10,
-                lag_stop_m: 0.30,
-            },
-            horizon_steps: 1,
+            time_indexing: TimeIndexing::Clock,
+            horizon_steps: 10,
             heading_gain: 4.0,
             turn_in_place_rad: std::f64::consts::FRAC_PI_2,
+            rejoin_m: 0.3,
+            brake_decel: 0.5 * world.robot.max_accel,
             stop_tolerance_m: 0.05,
+            obstacle_gate: 4.0,
             use_obstacle: true,
             max_v: world.robot.max_v,
             max_omega: world.robot.max_omega,
@@ -118,6 +124,9 @@ impl PolicyConfig {
         positive("PolicyConfig.heading_gain", self.heading_gain)?;
         positive("PolicyConfig.turn_in_place_rad", self.turn_in_place_rad)?;
         positive("PolicyConfig.stop_tolerance_m", self.stop_tolerance_m)?;
+        positive("PolicyConfig.rejoin_m", self.rejoin_m)?;
+        positive("PolicyConfig.obstacle_gate", self.obstacle_gate)?;
+        positive("PolicyConfig.brake_decel", self.brake_decel)?;
         positive("PolicyConfig.max_v", self.max_v)?;
         positive("PolicyConfig.max_omega", self.max_omega)?;
         positive("PolicyConfig.dt", self.dt)?;
@@ -192,6 +201,10 @@ pub struct TrackingPolicy {
     curve: Vec<(f64, [f64; 2])>,
     goal: Option<[f64; 2]>,
     tau: f64,
+    /// x̂(τ), the reference point of the current time.
+    reference: [f64; 2],
+    /// dτ/dt of the last step (1 for the clock).
+    rate: f64,
     stopped: bool,
     last: Option<StepInfo>,
 }
@@ -286,6 +299,8 @@ impl TrackingPolicy {
             curve,
             goal: None,
             tau: 0.0,
+            rate: 1.0,
+            reference: [0.0; 2],
             stopped: false,
             last: None,
         })
@@ -333,6 +348,7 @@ impl TrackingPolicy {
                     let x_ref = self.expected_position(self.tau)?;
                     let lag = (x_ref[0] - x_k[0]).hypot(x_ref[1] - x_k[1]);
                     let s = (1.0 - (lag - lag_free_m) / (lag_stop_m - lag_free_m)).clamp(0.0, 1.0);
+                    self.rate = s;
                     self.tau + dt * s
                 }
             }
@@ -360,6 +376,7 @@ impl Controller for TrackingPolicy {
     fn reset(&mut self, map: &Map, _obs: &Observation) -> Result<()> {
         self.goal = Some(map.goal);
         self.tau = 0.0;
+        self.rate = 1.0;
         self.stopped = false;
         self.last = None;
         Ok(())
@@ -378,14 +395,25 @@ impl Controller for TrackingPolicy {
             return Ok(Twist { v: 0.0, omega: 0.0 });
         }
         self.advance_tau(obs, x_k)?;
+        self.reference = self.expected_position(self.tau)?;
         let h = self.config.dt * self.config.horizon_steps as f64;
         let tq = (self.tau + h).min(self.model.mean_duration);
         for (g, p) in self.gmr.iter().zip(self.pred.iter_mut()) {
             g.predict_into(&[tq], p)?;
         }
         let [px, pth, pro, prg] = &self.pred;
+        let w_ro = weight_from_covariance(&m2(&pro.cov))?;
+        // Gate: the seen point must be one the demonstrations could have
+        // seen here (measured d_ro within the chi-square gate of d̂_ro);
+        // otherwise it is another obstacle and its term would drag x* away.
         let obstacle_point = if self.config.use_obstacle {
-            closest_scan_point(&obs.scan, &pose, self.config.sensor_offset)
+            closest_scan_point(&obs.scan, &pose, self.config.sensor_offset).filter(|p| {
+                let e = nalgebra::Vector2::new(
+                    p[0] - x_k[0] - pro.mean[0],
+                    p[1] - x_k[1] - pro.mean[1],
+                );
+                (e.transpose() * w_ro * e)[(0, 0)] <= self.config.obstacle_gate
+            })
         } else {
             None
         };
@@ -402,7 +430,7 @@ impl Controller for TrackingPolicy {
             d_rg_hat: [prg.mean[0], prg.mean[1]],
             w_rg: weight_from_covariance(&m2(&prg.cov))?,
             d_ro_hat: [pro.mean[0], pro.mean[1]],
-            w_ro: weight_from_covariance(&m2(&pro.cov))?,
+            w_ro,
         };
         let sol = self.solve.solve(&state, &targets)?;
         let step = [sol.x_star[0] - x_k[0], sol.x_star[1] - x_k[1]];
@@ -421,7 +449,12 @@ impl Controller for TrackingPolicy {
         } else {
             f64::INFINITY
         };
-        let var_theta = pth.cov[(0, 0)];
+        // θ̂ is the demonstrations' heading *at x̂*: a robot a lateral
+        // distance e⊥ off the path that rejoins it over `rejoin_m` must point
+        // about e⊥/rejoin_m away from θ̂, so θ̂'s variance grows by that squared.
+        let x_ref = self.reference;
+        let off = (x_ref[0] - x_k[0]).hypot(x_ref[1] - x_k[1]);
+        let var_theta = pth.cov[(0, 0)] + (off / self.config.rejoin_m).powi(2);
         let heading_target = fuse_heading(phi, var_phi, pth.mean[0], var_theta);
         // Feed-forward only while the reference moves (dθ̂/dt·dτ/dt is 0 at the end).
         let omega_ff = if tq < self.model.mean_duration {
@@ -429,13 +462,17 @@ impl Controller for TrackingPolicy {
         } else {
             0.0
         };
-        let cmd = diff_drive_command(
+        let mut cmd = diff_drive_command(
             sol.x_dot,
             pose.theta,
             heading_target,
-            omega_ff,
+            omega_ff * self.rate,
             &self.config,
         );
+        // Goal slow-down: never faster than what stops at the goal with the
+        // braking deceleration, so the latched stop does not overshoot.
+        let d_goal = (goal[0] - x_k[0]).hypot(goal[1] - x_k[1]);
+        cmd.v = cmd.v.min((2.0 * self.config.brake_decel * d_goal).sqrt());
         let (s, c) = pose.theta.sin_cos();
         self.last = Some(StepInfo {
             t_query: tq,
