@@ -119,7 +119,7 @@ fn policy_reaches_the_goal_from_unseen_in_region_starts_on_both_maps() {
         let config = PolicyConfig::for_world(&WorldConfig::default());
         let eps = closed_loop(&map, &model, config, runs());
         let rate = summarise(name, &eps);
-        assert!(rate >= 0.9, "{name}: success rate {rate}");
+        assert!(rate >= 0.98, "{name}: success rate {rate}");
         assert!(eps.iter().all(|e| e.collisions == 0), "{name}: a collision");
     }
 }
