@@ -124,29 +124,62 @@ fn policy_reaches_the_goal_from_unseen_in_region_starts_on_both_maps() {
     }
 }
 
-/// Compares the time indexings (prints; run with --nocapture and
-/// GMRNAV_POLICY_RUNS=50 to reproduce the README's table).
+/// Compares the design choices on the same demonstrations and starts
+/// (prints; run with `--ignored --nocapture` and GMRNAV_POLICY_RUNS=50 to
+/// reproduce the README's table).
 #[test]
 #[ignore = "measurement: run explicitly"]
-fn compare_time_indexing() {
+fn compare_design_choices() {
     for (name, k) in [("task1", 6), ("task2", 10)] {
         let map = Map::builtin(name).unwrap();
-        let model = trained_model(&map, 10, k);
+        let model = trained_model(&map, 8, k);
         let base = PolicyConfig::for_world(&WorldConfig::default());
-        for ti in [
-            TimeIndexing::Clock,
-            TimeIndexing::Phase {
-                lag_free_m: 0.10,
-                lag_stop_m: 0.30,
-            },
-            TimeIndexing::Nearest { window_s: 1.0 },
-        ] {
-            let cfg = PolicyConfig {
-                time_indexing: ti,
-                ..base
-            };
+        let phase = TimeIndexing::Phase {
+            lag_free_m: 0.10,
+            lag_stop_m: 0.30,
+        };
+        let nearest = TimeIndexing::Nearest { window_s: 1.0 };
+        let variants = [
+            ("default (clock, h = 10)", base),
+            (
+                "clock, h = 1 (paper)",
+                PolicyConfig {
+                    horizon_steps: 1,
+                    ..base
+                },
+            ),
+            (
+                "phase, h = 10",
+                PolicyConfig {
+                    time_indexing: phase,
+                    ..base
+                },
+            ),
+            (
+                "nearest, h = 10",
+                PolicyConfig {
+                    time_indexing: nearest,
+                    ..base
+                },
+            ),
+            (
+                "no obstacle term",
+                PolicyConfig {
+                    use_obstacle: false,
+                    ..base
+                },
+            ),
+            (
+                "obstacle gate 9.21",
+                PolicyConfig {
+                    obstacle_gate: 9.21,
+                    ..base
+                },
+            ),
+        ];
+        for (label, cfg) in variants {
             summarise(
-                &format!("{name} {ti:?}"),
+                &format!("{name} {label}"),
                 &closed_loop(&map, &model, cfg, runs()),
             );
         }

@@ -137,7 +137,10 @@ fn config() -> PolicyConfig {
 
 /// The imitation metric P(x) of METHOD §8 with every constraint substituted:
 /// −Σ_v (v(x) − v̂)ᵀ W_v (v(x) − v̂), x the next position.
-fn metric(x: Vector2<f64>, terms: &[(Vector2<f64>, Matrix2<f64>, Vector2<f64>, f64)]) -> f64 {
+/// One term of the metric: v(x) = s·x + c, as (c, W, v̂, s).
+type Term = (Vector2<f64>, Matrix2<f64>, Vector2<f64>, f64);
+
+fn metric(x: Vector2<f64>, terms: &[Term]) -> f64 {
     // Each term: v(x) = s·x + c with s = ±1; (c, W, v̂, s).
     -terms
         .iter()
