@@ -10,9 +10,17 @@
 //!   each, stepped with rayon on a 1-thread and a 2-thread pool. Target:
 //!   the 2-thread figure ≥ 1.8× the 1-thread one.
 //!
+//! - `sim_task1_kinect/one_world_cpu`: the same, timed by this thread's CPU
+//!   time (Linux `/proc/thread-self/schedstat`) instead of the wall clock, so
+//!   a machine shared with other jobs still shows what one core does.
+//! - `sim_task1_no_sensor/one_world`: diagnostic, physics and control only.
+//! - `sim_batch_cpu/threads_{1,2}`: diagnostic, the batches timed by the
+//!   workers' summed CPU time (equal figures = no shared bottleneck).
+//!
 //! Run: `cargo bench -p gmrnav-benches --bench sim`.
 
 use std::hint::black_box;
+use std::time::Duration;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rayon::prelude::*;
@@ -42,6 +50,14 @@ fn run(world: &mut World, start: Pose2, seed: u64, steps: usize) -> f64 {
     x
 }
 
+/// CPU time this thread has run (Linux scheduler accounting, ns), if the
+/// kernel exposes it.
+fn thread_cpu_time() -> Option<Duration> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: u64 = text.split_whitespace().next()?.parse().ok()?;
+    Some(Duration::from_nanos(ns))
+}
+
 fn one_world(c: &mut Criterion) {
     let map = Map::builtin("task1").expect("task1");
     let mut world = World::new(&map, WorldConfig::default()).expect("world");
@@ -54,6 +70,17 @@ fn one_world(c: &mut Criterion) {
     g.bench_function("one_world", |b| {
         b.iter(|| black_box(run(&mut world, start, 1, steps)))
     });
+    if thread_cpu_time().is_some() {
+        g.bench_function("one_world_cpu", |b| {
+            b.iter_custom(|iters| {
+                let t0 = thread_cpu_time().unwrap_or_default();
+                for _ in 0..iters {
+                    black_box(run(&mut world, start, 1, steps));
+                }
+                thread_cpu_time().unwrap_or_default().saturating_sub(t0)
+            })
+        });
+    }
     g.finish();
 }
 
@@ -94,7 +121,68 @@ fn batch(c: &mut Criterion) {
         });
     }
     g.finish();
+
+    // Diagnostic: the same batches timed by the CPU time the workers spent
+    // (summed over threads). Equal figures for 1 and 2 threads mean the
+    // worlds share nothing that serialises them, whatever else the machine
+    // is running; the wall-clock pair above is the scaling itself.
+    if thread_cpu_time().is_none() {
+        return;
+    }
+    let mut g = c.benchmark_group("sim_batch_cpu");
+    g.throughput(Throughput::Elements((n_worlds as f64 * sim_seconds) as u64));
+    g.sample_size(20);
+    for threads in [1usize, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("thread pool");
+        g.bench_function(format!("threads_{threads}"), |b| {
+            b.iter_custom(|iters| {
+                let mut total = Duration::ZERO;
+                for _ in 0..iters {
+                    total += pool.install(|| {
+                        worlds
+                            .par_iter_mut()
+                            .zip(starts.par_iter())
+                            .enumerate()
+                            .map(|(i, (w, s))| {
+                                let t0 = thread_cpu_time().unwrap_or_default();
+                                black_box(run(w, *s, i as u64, steps));
+                                thread_cpu_time().unwrap_or_default().saturating_sub(t0)
+                            })
+                            .sum::<Duration>()
+                    });
+                }
+                total
+            })
+        });
+    }
+    g.finish();
 }
 
-criterion_group!(benches, one_world, batch);
+/// Diagnostic: the same run with the sensor almost off, to split the cost
+/// between physics and ray casting.
+fn physics_only(c: &mut Criterion) {
+    let map = Map::builtin("task1").expect("task1");
+    let mut cfg = WorldConfig::default();
+    cfg.sensor.rate_hz = 1e-3;
+    let mut world = World::new(&map, cfg).expect("world");
+    let start = map.start_centre();
+    let mut g = c.benchmark_group("sim_task1_no_sensor");
+    g.throughput(Throughput::Elements(10));
+    g.sample_size(20);
+    g.bench_function("one_world", |b| {
+        b.iter(|| black_box(run(&mut world, start, 1, 200)))
+    });
+    g.finish();
+}
+
+criterion_group! {
+    name = benches;
+    // No plots: criterion's plotters backend needs system fonts that CI
+    // machines may lack, and the numbers are what we report.
+    config = Criterion::default().without_plots();
+    targets = one_world, physics_only, batch
+}
 criterion_main!(benches);

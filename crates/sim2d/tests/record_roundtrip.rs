@@ -247,6 +247,9 @@ fn bad_frames_are_rejected_by_field_and_write_nothing() {
     f.scan.ranges[3] = f64::NAN;
     rejected(&mut rec, &f, "frame.scan.ranges");
     let mut f = good[2].clone();
+    f.scan.stamp = -0.5;
+    rejected(&mut rec, &f, "frame.scan.stamp");
+    let mut f = good[2].clone();
     f.scan.range_max = f64::NAN;
     rejected(&mut rec, &f, "frame.scan");
     // Frame 3 shares frame 2's scan stamp; changing its content is an error.
@@ -282,4 +285,24 @@ fn bad_paths_are_errors() {
         read_run(&dir.path().join("absent.mcap")),
         Err(SimError::Io { .. })
     ));
+}
+
+#[test]
+fn the_same_frames_give_the_same_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = record(&dir.path().join("a.mcap"), &frames(25), BTreeMap::new());
+    let b = record(&dir.path().join("b.mcap"), &frames(25), BTreeMap::new());
+    assert_eq!(std::fs::read(a).unwrap(), std::fs::read(b).unwrap());
+}
+
+#[test]
+fn a_recorder_can_move_to_another_thread() {
+    fn send<T: Send>(_: &T) {}
+    let dir = tempfile::tempdir().unwrap();
+    let rec = Recorder::create(&dir.path().join("t.mcap"), &test_map()).unwrap();
+    send(&rec);
+    let path = std::thread::spawn(move || rec.finish().unwrap())
+        .join()
+        .unwrap();
+    assert!(read_run(&path).unwrap().is_empty());
 }
