@@ -343,6 +343,20 @@ fn clean_run(source: &str, run: &RecordedRun, cfg: &PreprocessConfig) -> Result<
             format!("has {n} frames; a demonstration needs at least 2"),
         ));
     }
+    for (what, len) in [
+        ("odometry", run.odom.len()),
+        ("closest points", run.closest_point.len()),
+        ("paper variables", run.paper.len()),
+    ] {
+        if len != n {
+            return Err(data_err(
+                path,
+                format!(
+                    "has {n} frames but {len} {what}; the recording is inconsistent, re-record it"
+                ),
+            ));
+        }
+    }
     let b = cfg.half_track;
     let motion = DMatrix::from_fn(n, 3, |i, j| {
         let p = &run.odom[i].pose;

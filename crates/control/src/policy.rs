@@ -14,17 +14,20 @@
 //! 3. **Solve** (gmm-core's [`TrackingSolve`]): x* fuses x̂, o − d̂_rg (o the
 //!    goal of the map the policy was reset on) and p_k − d̂_ro, where p_k is
 //!    the closest point of the current scan (the shortest valid beam, put in
-//!    the world with the odometry pose); without a valid beam the obstacle
-//!    term is dropped. ẋ* = (x* − x_k)/h.
+//!    the world with the odometry pose). The obstacle term is dropped without
+//!    a valid beam, and when the measured d_ro = p_k − x_k falls outside the
+//!    Mahalanobis gate `obstacle_gate` of d̂_ro (it is then another surface
+//!    than the one the demonstrations saw). ẋ* = (x* − x_k)/h.
 //! 4. **Non-holonomic conversion** ([`diff_drive_command`]): v = u_x with
 //!    u = R(θ_k)ᵀ ẋ* (forward only: the demonstrations never reverse);
 //!    the heading target fuses the motion direction φ = atan2(ẋ*_y, ẋ*_x)
 //!    (variance σ_⊥²/‖x* − x_k‖², the spread of x* across the motion over the
-//!    step length) with θ̂ (the GMR variance) by their precisions; ω =
+//!    step length) with θ̂ (the GMR variance plus (‖x_k − x̂(τ)‖/`rejoin_m`)²:
+//!    θ̂ is the heading *on* the path) by their precisions; ω =
 //!    dθ̂/dt (feed-forward, the GMR mean's derivative) + k_θ · wrap(target − θ_k).
 //!    Then both are saturated to the robot's limits; v is also scaled down
 //!    while the heading error is large, so the robot turns before it drives
-//!    off sideways.
+//!    off sideways, and capped by √(2·`brake_decel`·d_goal) near the goal.
 //! 5. **Stop** once the goal is within `stop_tolerance_m` of the odometry
 //!    position: (0, 0) from then on (latched). Past the end of the learned
 //!    trajectory the query is clamped to D̄, whose x̂ and o − d̂_rg both sit at
