@@ -62,6 +62,13 @@ pub enum TimeIndexing {
         /// Lag at which time stops (m).
         lag_stop_m: f64,
     },
+    /// The clock, but never behind the robot: τ = max(τ_prev + Δt, the time
+    /// of the nearest point of the GMR mean curve within `window_s` ahead),
+    /// so a robot that starts (or gets) ahead of x̂ is not sent back.
+    ClockCatchUp {
+        /// Search window ahead of the previous τ (s).
+        window_s: f64,
+    },
     /// τ = the time of the nearest point of the GMR mean curve x̂(·) to x_k,
     /// searched forward from the previous τ over `window_s` seconds (never
     /// backwards, so the robot cannot be sent back along the path).
@@ -161,7 +168,7 @@ impl PolicyConfig {
                 }
                 positive("PolicyConfig.time_indexing.lag_stop_m", lag_stop_m)?;
             }
-            TimeIndexing::Nearest { window_s } => {
+            TimeIndexing::Nearest { window_s } | TimeIndexing::ClockCatchUp { window_s } => {
                 positive("PolicyConfig.time_indexing.window_s", window_s)?
             }
         }
@@ -336,6 +343,22 @@ impl TrackingPolicy {
         Ok([self.pred[0].mean[0], self.pred[0].mean[1]])
     }
 
+    /// Time of the point of the GMR mean curve nearest to `x_k` in
+    /// [τ, τ + `window_s`].
+    fn nearest_ahead(&self, x_k: [f64; 2], window_s: f64) -> f64 {
+        let (lo, hi) = (self.tau, self.tau + window_s);
+        let mut best = (f64::INFINITY, self.tau);
+        for &(t, p) in &self.curve {
+            if t >= lo && t <= hi {
+                let d = (p[0] - x_k[0]).hypot(p[1] - x_k[1]);
+                if d < best.0 {
+                    best = (d, t);
+                }
+            }
+        }
+        best.1
+    }
+
     fn advance_tau(&mut self, obs: &Observation, x_k: [f64; 2]) -> Result<()> {
         let dt = self.config.dt;
         let end = self.model.mean_duration;
@@ -355,19 +378,14 @@ impl TrackingPolicy {
                     self.tau + dt * s
                 }
             }
-            TimeIndexing::Nearest { window_s } => {
-                let lo = self.tau;
-                let hi = self.tau + window_s;
-                let mut best = (f64::INFINITY, self.tau);
-                for &(t, p) in &self.curve {
-                    if t >= lo && t <= hi {
-                        let d = (p[0] - x_k[0]).hypot(p[1] - x_k[1]);
-                        if d < best.0 {
-                            best = (d, t);
-                        }
-                    }
-                }
-                best.1
+            TimeIndexing::Nearest { window_s } => self.nearest_ahead(x_k, window_s),
+            TimeIndexing::ClockCatchUp { window_s } => {
+                let clock = if self.last.is_none() {
+                    0.0
+                } else {
+                    self.tau + dt
+                };
+                clock.max(self.nearest_ahead(x_k, window_s))
             }
         }
         .min(end);

@@ -60,6 +60,17 @@ fn trained_model(map: &Map, n_demos: u64, k: usize) -> PolicyModel {
 }
 
 fn closed_loop(map: &Map, model: &PolicyModel, config: PolicyConfig, runs: u64) -> Vec<Episode> {
+    closed_loop_from(map, map, model, config, runs)
+}
+
+/// Like [`closed_loop`], with the starts drawn from `starts`' start region.
+fn closed_loop_from(
+    map: &Map,
+    starts: &Map,
+    model: &PolicyModel,
+    config: PolicyConfig,
+    runs: u64,
+) -> Vec<Episode> {
     (0..runs)
         .into_par_iter()
         .map(|k| {
@@ -68,7 +79,7 @@ fn closed_loop(map: &Map, model: &PolicyModel, config: PolicyConfig, runs: u64) 
             let mut policy = TrackingPolicy::new(model.clone(), config).unwrap();
             // Seeds far from the demonstrations' 0..n: unseen starts.
             let mut rng = ChaCha8Rng::seed_from_u64(10_000 + k);
-            let start = map.sample_start(&mut rng);
+            let start = starts.sample_start(&mut rng);
             run_episode(
                 &mut world,
                 &mut policy,
@@ -139,6 +150,7 @@ fn compare_design_choices() {
             lag_stop_m: 0.30,
         };
         let nearest = TimeIndexing::Nearest { window_s: 1.0 };
+        let catch_up = TimeIndexing::ClockCatchUp { window_s: 1.0 };
         let variants = [
             ("default (clock, h = 10)", base),
             (
@@ -163,6 +175,13 @@ fn compare_design_choices() {
                 },
             ),
             (
+                "clock catch-up, h = 10",
+                PolicyConfig {
+                    time_indexing: catch_up,
+                    ..base
+                },
+            ),
+            (
                 "no obstacle term",
                 PolicyConfig {
                     use_obstacle: false,
@@ -181,6 +200,25 @@ fn compare_design_choices() {
             summarise(
                 &format!("{name} {label}"),
                 &closed_loop(&map, &model, cfg, runs()),
+            );
+        }
+        // Starts beyond the region: grown by 0.5 m on each side, kept 0.3 m
+        // from the border walls.
+        let mut grown = map.clone();
+        let r = &mut grown.start;
+        r.x = [(r.x[0] - 0.5).max(0.3), r.x[1] + 0.5];
+        r.y = [
+            (r.y[0] - 0.5).max(0.3),
+            (r.y[1] + 0.5).min(map.size[1] - 0.3),
+        ];
+        for (label, ti) in [("clock", TimeIndexing::Clock), ("clock catch-up", catch_up)] {
+            let cfg = PolicyConfig {
+                time_indexing: ti,
+                ..base
+            };
+            summarise(
+                &format!("{name} beyond the region, {label}"),
+                &closed_loop_from(&map, &grown, &model, cfg, runs()),
             );
         }
     }
