@@ -15,3 +15,6 @@ pub mod path;
 pub mod planner;
 
 pub use error::{ControlError, Result};
+pub mod eval;
+pub mod report;
+pub mod tracking_experiment;

@@ -1,0 +1,551 @@
+//! The generalisation suite (METHOD §9): seeded closed-loop runs of any
+//! [`Controller`] on the cases the paper claims but does not measure.
+//!
+//! # Cases
+//! Each run `k` of a case draws everything it changes from its own
+//! `ChaCha8Rng::seed_from_u64(run_seed(seed, case, k))`, so a run does not
+//! depend on how many runs come before it, and both controllers see exactly the
+//! same start, map and world seed.
+//! - [`Case::InRegion`]: start drawn from the map's start region (`Map::sample_start`).
+//! - [`Case::BeyondRegion`]: start drawn uniformly from the region grown by
+//!   [`SuiteConfig::grow_m`] (0.5 m) on each side, *outside* the original
+//!   region (so every start is really beyond it), clipped to the map; the
+//!   heading range is the region's.
+//! - [`Case::GoalMoved`]: start in the region; the goal moved to a point drawn
+//!   uniformly from the disc of radius [`SuiteConfig::goal_shift_m`] (0.5 m).
+//! - [`Case::ObstacleMoved`]: start in the region; one static obstacle (drawn
+//!   uniformly) translated by a vector drawn uniformly from the disc of radius
+//!   [`SuiteConfig::obstacle_shift_m`] (0.2 m). A box is clipped to the map, so
+//!   one that hangs from a wall still hangs from it.
+//! - [`Case::MovingObstacle`]: start in the region, and one circular moving
+//!   obstacle added to the map (see [`crossing_obstacle`]): it shuttles across
+//!   the demonstrator's nominal path at 60 % of its length, perpendicular to
+//!   it, from a random point of its track.
+//!
+//! Every drawn start and goal keeps at least the demonstrator's inflation
+//! radius (robot radius + margin, 0.277 m) plus 1 cm from the static geometry
+//! (rejection sampling, at most [`MAX_DRAWS`] draws): a start a planner would
+//! refuse says nothing about either controller.
+//!
+//! Runs go through rayon and are collected in run order, so the results do
+//! not depend on the number of threads.
+
+use rand::{Rng, RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::Serialize;
+use sim2d::map::{Map, MovingObstacle, Shape};
+use sim2d::record::{RecordOptions, Recorder};
+use sim2d::world::{World, WorldConfig};
+use sim2d::{Pose2, Twist};
+
+use crate::demonstrator::DemonstratorConfig;
+use crate::episode::{Controller, EpisodeLimits, Outcome, run_episode};
+use crate::error::{ControlError, Result, non_negative, positive};
+use crate::grid::OccupancyGrid;
+use crate::planner::plan;
+
+/// At most this many draws per start, goal or obstacle move before giving up.
+pub const MAX_DRAWS: usize = 10_000;
+
+/// One case of the suite.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Case {
+    /// Starts inside the start region.
+    InRegion,
+    /// Starts in the grown region, outside the original one.
+    BeyondRegion,
+    /// The goal moved.
+    GoalMoved,
+    /// A static obstacle moved.
+    ObstacleMoved,
+    /// A moving obstacle crossing the path.
+    MovingObstacle,
+}
+
+impl Case {
+    /// All the cases, in report order.
+    pub const ALL: [Case; 5] = [
+        Case::InRegion,
+        Case::BeyondRegion,
+        Case::GoalMoved,
+        Case::ObstacleMoved,
+        Case::MovingObstacle,
+    ];
+
+    /// The case's name in reports and file names.
+    pub fn name(self) -> &'static str {
+        match self {
+            Case::InRegion => "in_region",
+            Case::BeyondRegion => "beyond_region",
+            Case::GoalMoved => "goal_moved",
+            Case::ObstacleMoved => "obstacle_moved",
+            Case::MovingObstacle => "moving_obstacle",
+        }
+    }
+
+    /// A one-line description for reports.
+    pub fn description(self, cfg: &SuiteConfig) -> String {
+        match self {
+            Case::InRegion => "starts inside the start region".into(),
+            Case::BeyondRegion => format!(
+                "starts in the start region grown by {} m each side, outside the original region",
+                cfg.grow_m
+            ),
+            Case::GoalMoved => format!("goal moved by up to {} m", cfg.goal_shift_m),
+            Case::ObstacleMoved => {
+                format!("one obstacle moved by up to {} m", cfg.obstacle_shift_m)
+            }
+            Case::MovingObstacle => format!(
+                "a circular obstacle (radius {} m, {} m/s) shuttling across the path",
+                cfg.moving_radius_m, cfg.moving_speed_mps
+            ),
+        }
+    }
+
+    fn index(self) -> u64 {
+        Case::ALL.iter().position(|&c| c == self).unwrap_or(0) as u64
+    }
+}
+
+/// Parameters of the suite.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SuiteConfig {
+    /// Base seed of every run.
+    pub seed: u64,
+    /// Runs per case and controller (default 50).
+    pub runs: usize,
+    /// Growth of the start region on each side for [`Case::BeyondRegion`] (m).
+    pub grow_m: f64,
+    /// Largest goal shift for [`Case::GoalMoved`] (m).
+    pub goal_shift_m: f64,
+    /// Largest obstacle shift for [`Case::ObstacleMoved`] (m).
+    pub obstacle_shift_m: f64,
+    /// Radius of the moving obstacle (m).
+    pub moving_radius_m: f64,
+    /// Speed of the moving obstacle (m/s).
+    pub moving_speed_mps: f64,
+    /// Half-length of the moving obstacle's track, each side of the path (m).
+    pub moving_half_track_m: f64,
+    /// Clearance every drawn start and goal keeps from the static geometry (m).
+    pub min_clearance_m: f64,
+    /// Episode limits; success = within `goal_tolerance_m` (0.15) of the goal,
+    /// no contact, within `max_time_s`.
+    pub limits: EpisodeLimits,
+}
+
+impl Default for SuiteConfig {
+    fn default() -> Self {
+        let inflation = DemonstratorConfig::default().grid.inflation_radius();
+        Self {
+            seed: 0,
+            runs: 50,
+            grow_m: 0.5,
+            goal_shift_m: 0.5,
+            obstacle_shift_m: 0.2,
+            moving_radius_m: 0.15,
+            moving_speed_mps: 0.2,
+            moving_half_track_m: 1.2,
+            min_clearance_m: inflation + 0.01,
+            limits: EpisodeLimits {
+                goal_tolerance_m: 0.15,
+                ..EpisodeLimits::default()
+            },
+        }
+    }
+}
+
+impl SuiteConfig {
+    /// Checks every field.
+    pub fn validate(&self) -> Result<()> {
+        if self.runs == 0 {
+            return Err(ControlError::InvalidArgument {
+                name: "SuiteConfig.runs",
+                reason: "0 runs: ask for at least 1".into(),
+            });
+        }
+        non_negative("SuiteConfig.grow_m", self.grow_m)?;
+        non_negative("SuiteConfig.goal_shift_m", self.goal_shift_m)?;
+        non_negative("SuiteConfig.obstacle_shift_m", self.obstacle_shift_m)?;
+        positive("SuiteConfig.moving_radius_m", self.moving_radius_m)?;
+        positive("SuiteConfig.moving_speed_mps", self.moving_speed_mps)?;
+        positive("SuiteConfig.moving_half_track_m", self.moving_half_track_m)?;
+        non_negative("SuiteConfig.min_clearance_m", self.min_clearance_m)?;
+        self.limits.validate()
+    }
+}
+
+/// The seed of run `k` of `case` (SplitMix64 of the three): distinct from the
+/// `demo` binary's run seeds (a different salt), so the starts are unseen.
+pub fn run_seed(seed: u64, case: Case, k: usize) -> u64 {
+    fn mix(mut z: u64) -> u64 {
+        z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    const SALT: u64 = 0x7472_6163_6b00_0000; // "track"
+    mix(mix(seed ^ SALT) ^ mix((case.index() << 32) ^ k as u64))
+}
+
+/// One prepared run: the map it runs on, its start and its world seed.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunSetup {
+    /// The case.
+    pub case: Case,
+    /// Run index within the case.
+    pub index: usize,
+    /// The world's seed (also the seed everything was drawn from).
+    pub seed: u64,
+    /// The map of this run (goal, obstacles and moving obstacles as changed by the case).
+    pub map: Map,
+    /// The start pose.
+    pub start: Pose2,
+}
+
+fn too_many(what: &'static str) -> ControlError {
+    ControlError::InvalidArgument {
+        name: what,
+        reason: format!(
+            "no valid draw in {MAX_DRAWS} tries: the map leaves no free space for it; lower SuiteConfig.min_clearance_m or check the map"
+        ),
+    }
+}
+
+fn draw(rng: &mut impl Rng, [lo, hi]: [f64; 2]) -> f64 {
+    lo + (hi - lo) * rng.random::<f64>()
+}
+
+/// A point drawn uniformly from the disc of radius `r` round the origin.
+fn draw_disc(rng: &mut impl Rng, r: f64) -> [f64; 2] {
+    let rho = r * rng.random::<f64>().sqrt();
+    let a = std::f64::consts::TAU * rng.random::<f64>();
+    [rho * a.cos(), rho * a.sin()]
+}
+
+fn free(map: &Map, p: [f64; 2], clearance: f64) -> bool {
+    map.distance_to_obstacles(p) >= clearance
+}
+
+/// A start drawn from the region (rejecting starts closer than the clearance).
+fn start_in_region(map: &Map, rng: &mut impl Rng, clearance: f64) -> Result<Pose2> {
+    for _ in 0..MAX_DRAWS {
+        let s = map.sample_start(rng);
+        if free(map, [s.x, s.y], clearance) {
+            return Ok(s);
+        }
+    }
+    Err(too_many("start"))
+}
+
+/// A start in the region grown by `grow` each side (clipped to the map), outside the region.
+fn start_beyond(map: &Map, rng: &mut impl Rng, grow: f64, clearance: f64) -> Result<Pose2> {
+    let r = map.start;
+    let gx = [(r.x[0] - grow).max(0.0), (r.x[1] + grow).min(map.size[0])];
+    let gy = [(r.y[0] - grow).max(0.0), (r.y[1] + grow).min(map.size[1])];
+    for _ in 0..MAX_DRAWS {
+        let (x, y, theta) = (draw(rng, gx), draw(rng, gy), draw(rng, r.theta));
+        let inside = x >= r.x[0] && x <= r.x[1] && y >= r.y[0] && y <= r.y[1];
+        if !inside && free(map, [x, y], clearance) {
+            return Ok(Pose2 { x, y, theta });
+        }
+    }
+    Err(too_many("start"))
+}
+
+/// `shape` translated by `d`; a box is then clipped to the map.
+fn moved_shape(shape: &Shape, d: [f64; 2], size: [f64; 2]) -> Shape {
+    match shape.translated(d[0], d[1]) {
+        Shape::Box([x0, y0, x1, y1]) => {
+            Shape::Box([x0.max(0.0), y0.max(0.0), x1.min(size[0]), y1.min(size[1])])
+        }
+        other => other,
+    }
+}
+
+fn shape_inside(shape: &Shape, size: [f64; 2]) -> bool {
+    let [x0, y0, x1, y1] = shape.bounds();
+    x0 >= 0.0 && y0 >= 0.0 && x1 <= size[0] && y1 <= size[1] && x1 > x0 && y1 > y0
+}
+
+/// The moving obstacle of [`Case::MovingObstacle`] on `map`: a circle of
+/// `cfg.moving_radius_m` shuttling at `cfg.moving_speed_mps` along a straight
+/// track through the point at 60 % of the demonstrator's plan from the centre
+/// of the start region to the goal, perpendicular to the plan there, reaching
+/// `cfg.moving_half_track_m` each side (shortened so the circle stays 5 cm off
+/// the static geometry). `phase` in [0, 1) picks where on its closed track it
+/// is at t = 0.
+pub fn crossing_obstacle(map: &Map, cfg: &SuiteConfig, phase: f64) -> Result<MovingObstacle> {
+    let dconf = DemonstratorConfig::default();
+    let grid = OccupancyGrid::from_map(map, &dconf.grid)?;
+    let c = map.start_centre();
+    let path = plan(&grid, [c.x, c.y], map.goal, &dconf.planner)?;
+    let s = 0.6 * path.length();
+    let p = path.point_at(s);
+    let a = path.point_at((s - 0.1).max(0.0));
+    let b = path.point_at((s + 0.1).min(path.length()));
+    let (tx, ty) = (b[0] - a[0], b[1] - a[1]);
+    let norm = tx.hypot(ty).max(1e-12);
+    let n = [-ty / norm, tx / norm];
+    let keep = cfg.moving_radius_m + 0.05;
+    let reach = |sign: f64| {
+        // Walk out along the normal until the circle would come too close to the geometry.
+        let mut d = 0.0;
+        let step = 0.01;
+        while d + step <= cfg.moving_half_track_m {
+            let q = [
+                p[0] + sign * (d + step) * n[0],
+                p[1] + sign * (d + step) * n[1],
+            ];
+            if !free(map, q, keep) {
+                break;
+            }
+            d += step;
+        }
+        [p[0] + sign * d * n[0], p[1] + sign * d * n[1]]
+    };
+    let (e0, e1) = (reach(-1.0), reach(1.0));
+    // A closed track e0 → e1 → e0 started at `phase` of its perimeter.
+    let u = phase.clamp(0.0, 1.0);
+    let lerp = |t: f64| [e0[0] + t * (e1[0] - e0[0]), e0[1] + t * (e1[1] - e0[1])];
+    let path = if u < 0.5 {
+        vec![lerp(2.0 * u), e1, e0]
+    } else {
+        vec![lerp(2.0 - 2.0 * u), e0, e1]
+    };
+    Ok(MovingObstacle {
+        shape: Shape::Circle([0.0, 0.0, cfg.moving_radius_m]),
+        path,
+        speed: cfg.moving_speed_mps,
+    })
+}
+
+/// Prepares run `k` of `case` on `base` (pure: the same arguments give the same setup).
+pub fn setup_run(base: &Map, case: Case, k: usize, cfg: &SuiteConfig) -> Result<RunSetup> {
+    let seed = run_seed(cfg.seed, case, k);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let clearance = cfg.min_clearance_m;
+    let mut map = base.clone();
+    let start = match case {
+        Case::InRegion => start_in_region(&map, &mut rng, clearance)?,
+        Case::BeyondRegion => start_beyond(&map, &mut rng, cfg.grow_m, clearance)?,
+        Case::GoalMoved => {
+            let start = start_in_region(&map, &mut rng, clearance)?;
+            let mut goal = None;
+            for _ in 0..MAX_DRAWS {
+                let d = draw_disc(&mut rng, cfg.goal_shift_m);
+                let g = [base.goal[0] + d[0], base.goal[1] + d[1]];
+                if free(&map, g, clearance) {
+                    goal = Some(g);
+                    break;
+                }
+            }
+            map.goal = goal.ok_or_else(|| too_many("goal"))?;
+            start
+        }
+        Case::ObstacleMoved => {
+            if map.obstacles.is_empty() {
+                return Err(ControlError::InvalidArgument {
+                    name: "map.obstacles",
+                    reason: format!(
+                        "map `{}` has no static obstacle to move: the obstacle_moved case needs one",
+                        map.name
+                    ),
+                });
+            }
+            let mut moved = None;
+            for _ in 0..MAX_DRAWS {
+                let i = (rng.random::<f64>() * map.obstacles.len() as f64) as usize;
+                let i = i.min(map.obstacles.len() - 1);
+                let d = draw_disc(&mut rng, cfg.obstacle_shift_m);
+                let shape = moved_shape(&base.obstacles[i].shape, d, map.size);
+                let mut m = base.clone();
+                m.obstacles[i].shape = shape;
+                if shape_inside(&m.obstacles[i].shape, m.size) && free(&m, m.goal, clearance) {
+                    moved = Some(m);
+                    break;
+                }
+            }
+            map = moved.ok_or_else(|| too_many("obstacle"))?;
+            start_in_region(&map, &mut rng, clearance)?
+        }
+        Case::MovingObstacle => {
+            let start = start_in_region(&map, &mut rng, clearance)?;
+            let phase = rng.random::<f64>();
+            map.moving.push(crossing_obstacle(base, cfg, phase)?);
+            start
+        }
+    };
+    map.validate()?;
+    Ok(RunSetup {
+        case,
+        index: k,
+        seed,
+        map,
+        start,
+    })
+}
+
+/// What one run gave.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunResult {
+    /// The run's setup (map, start, seed).
+    pub setup: RunSetup,
+    /// The controller's name.
+    pub controller: String,
+    /// `None` when the controller refused the run (e.g. the demonstrator found
+    /// no path); then `error` says why.
+    pub outcome: Option<Outcome>,
+    /// Why the run did not take place.
+    pub error: Option<String>,
+    /// Success: within the goal tolerance, no contact, within the time limit.
+    pub success: bool,
+    /// Contacts during the run.
+    pub collisions: u64,
+    /// Minimum robot-surface clearance (m).
+    pub min_clearance_m: f64,
+    /// Ground-truth path length (m).
+    pub path_length_m: f64,
+    /// Duration (s).
+    pub time_s: f64,
+    /// Distance from the goal at the end (m).
+    pub final_goal_distance_m: f64,
+    /// Ground-truth path, for figures.
+    pub path: Vec<[f64; 2]>,
+    /// Commands issued.
+    pub cmds: Vec<Twist>,
+    /// The MCAP file of the run, when recorded.
+    pub file: Option<String>,
+}
+
+/// Where and how runs are recorded.
+#[derive(Debug, Clone)]
+pub struct RecordTo {
+    /// Folder of the MCAP files.
+    pub dir: std::path::PathBuf,
+}
+
+/// Runs one setup with a fresh controller from `make`; records to
+/// `record/<case>/<controller>_<k>.mcap` when asked.
+pub fn run_one(
+    setup: RunSetup,
+    make: &(dyn Fn() -> Result<Box<dyn Controller>> + Sync),
+    world_config: &WorldConfig,
+    limits: EpisodeLimits,
+    record: Option<&RecordTo>,
+) -> Result<RunResult> {
+    let mut controller = make()?;
+    let name = controller.name().to_string();
+    let mut world = World::new(&setup.map, *world_config)?;
+    let mut recorder = None;
+    let mut file = None;
+    if let Some(rec) = record {
+        let rel = format!("{}/{}_{:03}.mcap", setup.case.name(), name, setup.index);
+        let path = rec.dir.join(&rel);
+        if let Some(parent) = path.parent() {
+            std::fs::create_dir_all(parent).map_err(|e| ControlError::InvalidArgument {
+                name: "output folder",
+                reason: format!("cannot create {}: {e}", parent.display()),
+            })?;
+        }
+        let mut metadata = std::collections::BTreeMap::new();
+        metadata.insert("map".to_string(), setup.map.name.clone());
+        metadata.insert("case".to_string(), setup.case.name().to_string());
+        metadata.insert("run".to_string(), setup.index.to_string());
+        metadata.insert("run_seed".to_string(), setup.seed.to_string());
+        metadata.insert("controller".to_string(), name.clone());
+        let s = setup.start;
+        metadata.insert(
+            "start".to_string(),
+            format!("[{}, {}, {}]", s.x, s.y, s.theta),
+        );
+        let options = RecordOptions {
+            metadata,
+            sensor_offset: world_config.sensor.mount_offset,
+        };
+        recorder = Some(Recorder::create_with(&path, &setup.map, options)?);
+        file = Some(rel);
+    }
+    let ep = run_episode(
+        &mut world,
+        controller.as_mut(),
+        setup.start,
+        setup.seed,
+        limits,
+        recorder.as_mut(),
+    );
+    let ep = match ep {
+        Ok(ep) => {
+            if let Some(r) = recorder {
+                r.finish()?;
+            }
+            ep
+        }
+        Err(e @ (ControlError::Blocked { .. } | ControlError::NoPath { .. })) => {
+            if let Some(r) = recorder {
+                let partial = r.partial_path().to_path_buf();
+                drop(r);
+                let _ = std::fs::remove_file(partial);
+            }
+            let start_clearance = setup
+                .map
+                .distance_to_obstacles([setup.start.x, setup.start.y])
+                - world_config.robot.radius;
+            return Ok(RunResult {
+                setup,
+                controller: name,
+                outcome: None,
+                error: Some(e.to_string()),
+                success: false,
+                collisions: 0,
+                min_clearance_m: start_clearance,
+                path_length_m: 0.0,
+                time_s: 0.0,
+                final_goal_distance_m: 0.0,
+                path: Vec::new(),
+                cmds: Vec::new(),
+                file: None,
+            });
+        }
+        Err(e) => return Err(e),
+    };
+    Ok(RunResult {
+        success: ep.outcome == Outcome::Reached,
+        controller: name,
+        outcome: Some(ep.outcome),
+        error: None,
+        collisions: ep.collisions,
+        min_clearance_m: ep.min_clearance_m,
+        path_length_m: ep.path_length_m,
+        time_s: ep.time_s,
+        final_goal_distance_m: ep.final_goal_distance_m,
+        path: ep.poses.iter().map(|p| [p.x, p.y]).collect(),
+        cmds: ep.cmds,
+        file,
+        setup,
+    })
+}
+
+/// Runs `cfg.runs` runs of `case` with controllers from `make`, in parallel,
+/// results in run order; `progress` is called once per finished run.
+pub fn run_case(
+    base: &Map,
+    case: Case,
+    cfg: &SuiteConfig,
+    make: &(dyn Fn() -> Result<Box<dyn Controller>> + Sync),
+    world_config: &WorldConfig,
+    record: Option<&RecordTo>,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Vec<RunResult>> {
+    cfg.validate()?;
+    (0..cfg.runs)
+        .into_par_iter()
+        .map(|k| {
+            let setup = setup_run(base, case, k, cfg)?;
+            let r = run_one(setup, make, world_config, cfg.limits, record);
+            progress();
+            r
+        })
+        .collect()
+}

@@ -1,0 +1,313 @@
+//! `report.json` of the `track` binary: per case and per controller, the
+//! statistics of its runs, and the paper's tracking experiment. Every field
+//! is documented in the root README ("report.json fields").
+//!
+//! Means are over runs; a mean that has no run to average (e.g. the path
+//! length of successful runs when none succeeded) is `null`, never NaN.
+
+use std::path::Path;
+
+use serde::Serialize;
+
+use crate::episode::Outcome;
+use crate::error::{ControlError, Result};
+use crate::eval::{Case, RunResult, SuiteConfig};
+use crate::tracking_experiment::TrackingMetrics;
+
+/// Format tag of `report.json`.
+pub const FORMAT: &str = "gmrnav-track-report";
+/// Version of `report.json`.
+pub const VERSION: u32 = 1;
+
+/// Statistics of one controller on one case.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ControllerStats {
+    /// The controller ("gmr", "demonstrator").
+    pub controller: String,
+    /// Number of runs.
+    pub runs: usize,
+    /// Runs that succeeded.
+    pub successes: usize,
+    /// successes / runs.
+    pub success_rate: f64,
+    /// Runs with at least one contact.
+    pub collisions: usize,
+    /// Contacts over all runs.
+    pub contacts: u64,
+    /// Runs that neither reached the goal nor collided within the time limit.
+    pub timeouts: usize,
+    /// Runs the controller refused (no path / blocked start).
+    pub refused: usize,
+    /// Mean over runs of the run's minimum surface clearance (m).
+    pub min_clearance_m: Option<f64>,
+    /// The smallest clearance of any run (m).
+    pub worst_clearance_m: Option<f64>,
+    /// Mean path length of the successful runs (m).
+    pub path_length_m: Option<f64>,
+    /// Mean duration of the successful runs (s).
+    pub time_s: Option<f64>,
+    /// Mean distance from the goal at the end, over all runs (m).
+    pub final_goal_distance_m: Option<f64>,
+}
+
+fn mean(xs: impl Iterator<Item = f64>) -> Option<f64> {
+    let (mut s, mut n) = (0.0, 0usize);
+    for x in xs {
+        s += x;
+        n += 1;
+    }
+    (n > 0).then(|| s / n as f64).filter(|m| m.is_finite())
+}
+
+impl ControllerStats {
+    /// Aggregates the runs of one controller.
+    pub fn from_runs(controller: &str, runs: &[RunResult]) -> Self {
+        let ran: Vec<&RunResult> = runs.iter().filter(|r| r.outcome.is_some()).collect();
+        let ok: Vec<&RunResult> = runs.iter().filter(|r| r.success).collect();
+        let successes = ok.len();
+        Self {
+            controller: controller.to_string(),
+            runs: runs.len(),
+            successes,
+            success_rate: if runs.is_empty() {
+                0.0
+            } else {
+                successes as f64 / runs.len() as f64
+            },
+            collisions: runs.iter().filter(|r| r.collisions > 0).count(),
+            contacts: runs.iter().map(|r| r.collisions).sum(),
+            timeouts: runs
+                .iter()
+                .filter(|r| r.outcome == Some(Outcome::TimedOut))
+                .count(),
+            refused: runs.len() - ran.len(),
+            min_clearance_m: mean(ran.iter().map(|r| r.min_clearance_m)),
+            worst_clearance_m: ran
+                .iter()
+                .map(|r| r.min_clearance_m)
+                .filter(|c| c.is_finite())
+                .reduce(f64::min),
+            path_length_m: mean(ok.iter().map(|r| r.path_length_m)),
+            time_s: mean(ok.iter().map(|r| r.time_s)),
+            final_goal_distance_m: mean(ran.iter().map(|r| r.final_goal_distance_m)),
+        }
+    }
+}
+
+/// One run in the report (no trajectories: those are in the MCAP files).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunEntry {
+    /// Run index.
+    pub run: usize,
+    /// The run's seed.
+    pub seed: u64,
+    /// Start [x, y, θ].
+    pub start: [f64; 3],
+    /// The goal of the run's map.
+    pub goal: [f64; 2],
+    /// "reached", "collided", "timed_out" or "refused".
+    pub outcome: String,
+    /// Success.
+    pub success: bool,
+    /// Contacts.
+    pub collisions: u64,
+    /// Minimum clearance (m).
+    pub min_clearance_m: f64,
+    /// Path length (m).
+    pub path_length_m: f64,
+    /// Duration (s).
+    pub time_s: f64,
+    /// Distance from the goal at the end (m).
+    pub final_goal_distance_m: f64,
+    /// MCAP file, relative to the track folder.
+    pub file: Option<String>,
+    /// Why the run was refused.
+    pub error: Option<String>,
+}
+
+impl RunEntry {
+    /// The entry of one run.
+    pub fn from_run(r: &RunResult) -> Self {
+        let s = r.setup.start;
+        Self {
+            run: r.setup.index,
+            seed: r.setup.seed,
+            start: [s.x, s.y, s.theta],
+            goal: r.setup.map.goal,
+            outcome: outcome_name(r).to_string(),
+            success: r.success,
+            collisions: r.collisions,
+            min_clearance_m: r.min_clearance_m,
+            path_length_m: r.path_length_m,
+            time_s: r.time_s,
+            final_goal_distance_m: r.final_goal_distance_m,
+            file: r.file.clone(),
+            error: r.error.clone(),
+        }
+    }
+}
+
+/// The outcome of a run as a word.
+pub fn outcome_name(r: &RunResult) -> &'static str {
+    match r.outcome {
+        Some(Outcome::Reached) => "reached",
+        Some(Outcome::Collided) => "collided",
+        Some(Outcome::TimedOut) => "timed_out",
+        None => "refused",
+    }
+}
+
+/// One controller on one case: its statistics and its runs.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ControllerReport {
+    /// The statistics.
+    #[serde(flatten)]
+    pub stats: ControllerStats,
+    /// Every run, in run order.
+    pub run_list: Vec<RunEntry>,
+}
+
+/// One case.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CaseReport {
+    /// The case's name.
+    pub case: Case,
+    /// What it changes.
+    pub description: String,
+    /// One entry per controller, the policy first.
+    pub controllers: Vec<ControllerReport>,
+}
+
+impl CaseReport {
+    /// The report of `case` from each controller's runs.
+    pub fn new(case: Case, cfg: &SuiteConfig, per_controller: &[(String, Vec<RunResult>)]) -> Self {
+        Self {
+            case,
+            description: case.description(cfg),
+            controllers: per_controller
+                .iter()
+                .map(|(name, runs)| ControllerReport {
+                    stats: ControllerStats::from_runs(name, runs),
+                    run_list: runs.iter().map(RunEntry::from_run).collect(),
+                })
+                .collect(),
+        }
+    }
+
+    /// The statistics of `controller`, if it ran.
+    pub fn stats(&self, controller: &str) -> Option<&ControllerStats> {
+        self.controllers
+            .iter()
+            .map(|c| &c.stats)
+            .find(|s| s.controller == controller)
+    }
+}
+
+/// The whole `report.json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Report {
+    /// "gmrnav-track-report".
+    pub format: &'static str,
+    /// 1.
+    pub version: u32,
+    /// The map's name.
+    pub map: String,
+    /// The model file used.
+    pub model: String,
+    /// Whether the whole suite ran (`--eval`) or only the in-region case.
+    pub eval: bool,
+    /// The suite's parameters (seed, runs, shifts, limits).
+    pub suite: SuiteConfig,
+    /// The cases.
+    pub cases: Vec<CaseReport>,
+    /// The paper's tracking experiment, per controller.
+    pub tracking: Vec<TrackingMetrics>,
+}
+
+impl Report {
+    /// The case `case`, if it ran.
+    pub fn case(&self, case: Case) -> Option<&CaseReport> {
+        self.cases.iter().find(|c| c.case == case)
+    }
+
+    /// Pretty JSON (no NaN or infinity can occur: every float is finite or `null`).
+    pub fn to_json(&self) -> Result<String> {
+        serde_json::to_string_pretty(self)
+            .map(|s| s + "\n")
+            .map_err(|e| ControlError::InvalidArgument {
+                name: "report",
+                reason: format!("cannot serialise: {e}"),
+            })
+    }
+
+    /// Writes the report to `path`.
+    pub fn write(&self, path: &Path) -> Result<()> {
+        std::fs::write(path, self.to_json()?).map_err(|e| ControlError::InvalidArgument {
+            name: "output folder",
+            reason: format!("cannot write {}: {e}", path.display()),
+        })
+    }
+
+    /// The console summary: one row per case and controller, then the tracking experiment.
+    pub fn table(&self) -> String {
+        let f =
+            |x: Option<f64>, p: usize| x.map_or_else(|| "-".to_string(), |v| format!("{v:.p$}"));
+        let mut s = String::new();
+        s.push_str(&format!(
+            "{:<16} {:<13} {:>5} {:>8} {:>6} {:>6} {:>7} {:>10} {:>8} {:>7}\n",
+            "case",
+            "controller",
+            "runs",
+            "success",
+            "coll.",
+            "t-out",
+            "refused",
+            "clear. m",
+            "path m",
+            "time s"
+        ));
+        for c in &self.cases {
+            for r in &c.controllers {
+                let st = &r.stats;
+                s.push_str(&format!(
+                    "{:<16} {:<13} {:>5} {:>7.1}% {:>6} {:>6} {:>7} {:>10} {:>8} {:>7}\n",
+                    c.case.name(),
+                    st.controller,
+                    st.runs,
+                    100.0 * st.success_rate,
+                    st.collisions,
+                    st.timeouts,
+                    st.refused,
+                    f(st.min_clearance_m, 3),
+                    f(st.path_length_m, 2),
+                    f(st.time_s, 1),
+                ));
+            }
+        }
+        if !self.tracking.is_empty() {
+            s.push_str(&format!(
+                "\ntracking experiment (demo {}): {:<13} {:>11} {:>8} {:>10} {:>7} {:>8}\n",
+                self.tracking[0].demo,
+                "controller",
+                "path RMSE m",
+                "dtw_v",
+                "dtw_omega",
+                "corr_v",
+                "corr_ω"
+            ));
+            for t in &self.tracking {
+                s.push_str(&format!(
+                    "{:<29} {:<13} {:>11.4} {:>8.4} {:>10.4} {:>7} {:>8}\n",
+                    "",
+                    t.controller,
+                    t.path_rmse_m,
+                    t.dtw_v,
+                    t.dtw_omega,
+                    f(t.corr_v, 3),
+                    f(t.corr_omega, 3),
+                ));
+            }
+        }
+        s
+    }
+}

@@ -1,0 +1,270 @@
+//! The paper's tracking experiment (§5, figs. 11–12): follow a desired
+//! trajectory in closed loop from the start of a recorded demonstration
+//! (the paper uses its second one), then compare
+//! - the expected path (the desired trajectory, e.g. the GMR mean x̂(t)) with
+//!   the actual one: [`path_rmse`];
+//! - the computed body velocities (u_x, u_y, ω) with the demonstrator's
+//!   recorded commands (v, ω) after dynamic time warping
+//!   ([`gmm_core::dtw::dtw`]): [`compare_series`].
+//!
+//! # Definitions
+//! - `path_rmse_m`: symmetric RMSE between the two paths as curves: the root
+//!   mean square, over every actual point and every expected point, of its
+//!   distance to the *other* polyline. Being symmetric, a robot that stops
+//!   half-way is penalised for the half it left out; being spatial, it does
+//!   not penalise a robot for following the path later than the reference
+//!   clock (the policy's phase may pause).
+//! - `dtw_v`, `dtw_omega`: the DTW distance (sum of |a_i − b_j| along the
+//!   optimal alignment, unconstrained band) divided by the alignment's length,
+//!   i.e. the mean absolute difference after alignment (m/s, rad/s).
+//! - `corr_v`, `corr_omega`: Pearson correlation of the aligned series
+//!   (`null` when a series is constant).
+//! - v is compared as computed u_x against the recorded commanded v, ω as the
+//!   issued ω against the recorded commanded ω. u_y is reported for the
+//!   figure (it stays near 0 for a differential drive's policy).
+
+use gmm_core::dtw::dtw;
+use serde::Serialize;
+use sim2d::map::Map;
+use sim2d::world::World;
+use sim2d::{Observation, Pose2, Twist};
+
+use crate::episode::{Controller, Episode, EpisodeLimits, run_episode};
+use crate::error::{ControlError, Result};
+
+/// Distance from `p` to the polyline `line` (≥ 1 point).
+pub fn distance_to_polyline(p: [f64; 2], line: &[[f64; 2]]) -> f64 {
+    if line.len() == 1 {
+        return (p[0] - line[0][0]).hypot(p[1] - line[0][1]);
+    }
+    line.windows(2)
+        .map(|w| {
+            let (a, b) = (w[0], w[1]);
+            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+            let l2 = dx * dx + dy * dy;
+            let u = if l2 > 0.0 {
+                (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            (p[0] - a[0] - u * dx).hypot(p[1] - a[1] - u * dy)
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn check_path(name: &'static str, path: &[[f64; 2]]) -> Result<()> {
+    if path.is_empty() {
+        return Err(ControlError::InvalidArgument {
+            name,
+            reason: "empty path: need at least one point".into(),
+        });
+    }
+    if let Some(i) = path
+        .iter()
+        .position(|p| !(p[0].is_finite() && p[1].is_finite()))
+    {
+        return Err(ControlError::InvalidArgument {
+            name,
+            reason: format!("point {i} is not finite: {:?}", path[i]),
+        });
+    }
+    Ok(())
+}
+
+/// Symmetric path RMSE (module docs) between `expected` and `actual`.
+pub fn path_rmse(expected: &[[f64; 2]], actual: &[[f64; 2]]) -> Result<f64> {
+    check_path("expected path", expected)?;
+    check_path("actual path", actual)?;
+    let mut s = 0.0;
+    for &p in actual {
+        s += distance_to_polyline(p, expected).powi(2);
+    }
+    for &p in expected {
+        s += distance_to_polyline(p, actual).powi(2);
+    }
+    Ok((s / (expected.len() + actual.len()) as f64).sqrt())
+}
+
+/// Two series compared after DTW.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SeriesComparison {
+    /// DTW distance over the alignment length (mean |a − b| after alignment).
+    pub dtw: f64,
+    /// Pearson correlation after alignment (None when a series is constant).
+    pub corr: Option<f64>,
+    /// The alignment (i in the computed series, j in the recorded one).
+    #[serde(skip)]
+    pub path: Vec<(usize, usize)>,
+}
+
+/// Compares a computed series with a recorded one after DTW.
+pub fn compare_series(computed: &[f64], recorded: &[f64]) -> Result<SeriesComparison> {
+    let r = dtw(computed, recorded, None).map_err(|e| ControlError::InvalidArgument {
+        name: "velocity series",
+        reason: e.to_string(),
+    })?;
+    Ok(SeriesComparison {
+        dtw: r.distance / r.path.len().max(1) as f64,
+        corr: r.correlation.filter(|c| c.is_finite()),
+        path: r.path,
+    })
+}
+
+/// The aligned pairs (computed, recorded) along a DTW path, for figure 12.
+pub fn aligned_pairs(computed: &[f64], recorded: &[f64], path: &[(usize, usize)]) -> Vec<[f64; 2]> {
+    path.iter()
+        .filter(|&&(i, j)| i < computed.len() && j < recorded.len())
+        .map(|&(i, j)| [computed[i], recorded[j]])
+        .collect()
+}
+
+/// The tracking experiment's numbers for one controller (a `report.json` entry).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TrackingMetrics {
+    /// The controller.
+    pub controller: String,
+    /// The demonstration followed (its file name).
+    pub demo: String,
+    /// Symmetric path RMSE, expected vs actual (m).
+    pub path_rmse_m: f64,
+    /// Mean |u_x − v_rec| after DTW (m/s).
+    pub dtw_v: f64,
+    /// Mean |ω − ω_rec| after DTW (rad/s).
+    pub dtw_omega: f64,
+    /// Correlation of u_x and v_rec after DTW.
+    pub corr_v: Option<f64>,
+    /// Correlation of ω and ω_rec after DTW.
+    pub corr_omega: Option<f64>,
+    /// Largest |u_y| computed (m/s).
+    pub max_abs_u_y: f64,
+    /// Whether the goal was reached.
+    pub reached: bool,
+    /// Contacts.
+    pub collisions: u64,
+    /// Control steps.
+    pub steps: usize,
+}
+
+/// Everything behind figures 11 and 12.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrackingRun {
+    /// The metrics.
+    pub metrics: TrackingMetrics,
+    /// The expected path.
+    pub expected: Vec<[f64; 2]>,
+    /// The actual (ground-truth) path.
+    pub actual: Vec<[f64; 2]>,
+    /// Computed (u_x, u_y, ω) per control step.
+    pub computed: Vec<[f64; 3]>,
+    /// Recorded (v, ω) of the demonstration.
+    pub recorded: Vec<[f64; 2]>,
+    /// DTW alignment of v.
+    pub align_v: Vec<(usize, usize)>,
+    /// DTW alignment of ω.
+    pub align_omega: Vec<(usize, usize)>,
+}
+
+/// A controller wrapper that records the body velocities a probe reads after
+/// each command.
+struct Probed<'a, C, F> {
+    inner: &'a mut C,
+    probe: F,
+    out: Vec<[f64; 3]>,
+}
+
+impl<C: Controller, F: FnMut(&C, &Twist) -> [f64; 3]> Controller for Probed<'_, C, F> {
+    fn reset(&mut self, map: &Map, obs: &Observation) -> Result<()> {
+        self.out.clear();
+        self.inner.reset(map, obs)
+    }
+
+    fn command(&mut self, obs: &Observation) -> Result<Twist> {
+        let cmd = self.inner.command(obs)?;
+        self.out.push((self.probe)(self.inner, &cmd));
+        Ok(cmd)
+    }
+
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+}
+
+/// The demonstration to follow: its name, start and recorded commands.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DemoReference {
+    /// File name, for the report.
+    pub name: String,
+    /// Its start pose.
+    pub start: Pose2,
+    /// Its world seed.
+    pub seed: u64,
+    /// Its recorded commands (v, ω), one per frame.
+    pub recorded: Vec<[f64; 2]>,
+}
+
+/// Runs the experiment: `controller` from the demo's start in `world`;
+/// `expected` is the desired path; `probe` reads (u_x, u_y, ω) after each
+/// command (for a controller without a body-velocity estimate, (v, 0, ω)).
+pub fn run_tracking<C: Controller>(
+    world: &mut World,
+    controller: &mut C,
+    reference: &DemoReference,
+    expected: Vec<[f64; 2]>,
+    limits: EpisodeLimits,
+    probe: impl FnMut(&C, &Twist) -> [f64; 3],
+) -> Result<TrackingRun> {
+    if reference.recorded.len() < 2 {
+        return Err(ControlError::InvalidArgument {
+            name: "demonstration",
+            reason: format!(
+                "`{}` has {} recorded commands: need at least 2",
+                reference.name,
+                reference.recorded.len()
+            ),
+        });
+    }
+    let mut probed = Probed {
+        inner: controller,
+        probe,
+        out: Vec::new(),
+    };
+    let ep: Episode = run_episode(
+        world,
+        &mut probed,
+        reference.start,
+        reference.seed,
+        limits,
+        None,
+    )?;
+    let computed = probed.out;
+    let actual: Vec<[f64; 2]> = ep.poses.iter().map(|p| [p.x, p.y]).collect();
+    let rmse = path_rmse(&expected, &actual)?;
+    let ux: Vec<f64> = computed.iter().map(|c| c[0]).collect();
+    let w: Vec<f64> = computed.iter().map(|c| c[2]).collect();
+    let rv: Vec<f64> = reference.recorded.iter().map(|c| c[0]).collect();
+    let rw: Vec<f64> = reference.recorded.iter().map(|c| c[1]).collect();
+    let cv = compare_series(&ux, &rv)?;
+    let cw = compare_series(&w, &rw)?;
+    let metrics = TrackingMetrics {
+        controller: ep.controller.clone(),
+        demo: reference.name.clone(),
+        path_rmse_m: rmse,
+        dtw_v: cv.dtw,
+        dtw_omega: cw.dtw,
+        corr_v: cv.corr,
+        corr_omega: cw.corr,
+        max_abs_u_y: computed.iter().map(|c| c[1].abs()).fold(0.0, f64::max),
+        reached: ep.reached,
+        collisions: ep.collisions,
+        steps: computed.len(),
+    };
+    Ok(TrackingRun {
+        metrics,
+        expected,
+        actual,
+        computed,
+        recorded: reference.recorded.clone(),
+        align_v: cv.path,
+        align_omega: cw.path,
+    })
+}
