@@ -18,3 +18,4 @@ pub use error::{ControlError, Result};
 pub mod eval;
 pub mod report;
 pub mod tracking_experiment;
+pub mod figures;
