@@ -38,11 +38,15 @@ const FAMILY: &str = "sans-serif";
 
 fn register_font() -> Result<()> {
     static DONE: OnceLock<bool> = OnceLock::new();
-    let ok = *DONE.get_or_init(|| plotters::style::register_font(FAMILY, FontStyle::Normal, FONT).is_ok());
+    let ok = *DONE
+        .get_or_init(|| plotters::style::register_font(FAMILY, FontStyle::Normal, FONT).is_ok());
     if ok {
         Ok(())
     } else {
-        Err(fig_err("font", "the embedded DejaVu Sans could not be parsed"))
+        Err(fig_err(
+            "font",
+            "the embedded DejaVu Sans could not be parsed",
+        ))
     }
 }
 
@@ -53,7 +57,9 @@ fn fig_err(what: &str, reason: impl std::fmt::Display) -> ControlError {
     }
 }
 
-fn draw_err<E: std::error::Error + Send + Sync>(path: &Path) -> impl Fn(DrawingAreaErrorKind<E>) -> ControlError + '_ {
+fn draw_err<E: std::error::Error + Send + Sync>(
+    path: &Path,
+) -> impl Fn(DrawingAreaErrorKind<E>) -> ControlError + '_ {
     move |e| fig_err(&path.display().to_string(), e)
 }
 
@@ -68,7 +74,10 @@ pub fn ellipse_points(mean: [f64; 2], cov: [[f64; 2]; 2], n_sigma: f64, n: usize
         .map(|i| {
             let t = std::f64::consts::TAU * i as f64 / n as f64;
             let (s, c) = t.sin_cos();
-            [mean[0] + n_sigma * l11 * c, mean[1] + n_sigma * (l21 * c + l22 * s)]
+            [
+                mean[0] + n_sigma * l11 * c,
+                mean[1] + n_sigma * (l21 * c + l22 * s),
+            ]
         })
         .collect()
 }
@@ -78,7 +87,11 @@ pub fn component_ellipses(gmm: &GaussianMixture, dim: usize) -> Result<Vec<Vec<[
     if dim == 0 || dim >= gmm.n_features() {
         return Err(ControlError::InvalidArgument {
             name: "dim",
-            reason: format!("{dim} is not an output feature of a {}-feature model (1..{})", gmm.n_features(), gmm.n_features()),
+            reason: format!(
+                "{dim} is not an output feature of a {}-feature model (1..{})",
+                gmm.n_features(),
+                gmm.n_features()
+            ),
         });
     }
     Ok(gmm
@@ -129,7 +142,9 @@ pub fn linspace(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     match n {
         0 => Vec::new(),
         1 => vec![lo],
-        _ => (0..n).map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64).collect(),
+        _ => (0..n)
+            .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+            .collect(),
     }
 }
 
@@ -146,9 +161,17 @@ fn map_outline(shape: &Shape) -> Vec<(f64, f64)> {
     }
 }
 
-type MapChart<'a, 'b> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
+type MapChart<'a, 'b> = ChartContext<
+    'a,
+    BitMapBackend<'b>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
 
-fn map_chart<'a, 'b>(area: &'a DrawingArea<BitMapBackend<'b>, Shift>, map: &Map, title: &str) -> std::result::Result<MapChart<'a, 'b>, DErr>
+fn map_chart<'a, 'b>(
+    area: &'a DrawingArea<BitMapBackend<'b>, Shift>,
+    map: &Map,
+    title: &str,
+) -> std::result::Result<MapChart<'a, 'b>, DErr>
 where
     'b: 'a,
 {
@@ -171,22 +194,35 @@ where
 
 fn draw_map(chart: &mut MapChart<'_, '_>, map: &Map) -> std::result::Result<(), DErr> {
     for o in &map.obstacles {
-        chart.draw_series(std::iter::once(Polygon::new(map_outline(&o.shape), RGBColor(120, 120, 120).filled())))?;
+        chart.draw_series(std::iter::once(Polygon::new(
+            map_outline(&o.shape),
+            RGBColor(120, 120, 120).filled(),
+        )))?;
     }
     for m in &map.moving {
         let mut track: Vec<(f64, f64)> = m.path.iter().map(|p| (p[0], p[1])).collect();
         track.push(track[0]);
-        chart.draw_series(LineSeries::new(track, RGBColor(150, 80, 200).stroke_width(2)))?;
+        chart.draw_series(LineSeries::new(
+            track,
+            RGBColor(150, 80, 200).stroke_width(2),
+        ))?;
         let at = m.path[0];
         let outline: Vec<(f64, f64)> = map_outline(&m.shape.translated(at[0], at[1]));
-        chart.draw_series(std::iter::once(Polygon::new(outline, RGBColor(150, 80, 200).mix(0.5).filled())))?;
+        chart.draw_series(std::iter::once(Polygon::new(
+            outline,
+            RGBColor(150, 80, 200).mix(0.5).filled(),
+        )))?;
     }
     let r = map.start;
     chart.draw_series(std::iter::once(Rectangle::new(
         [(r.x[0], r.y[0]), (r.x[1], r.y[1])],
         RGBColor(30, 120, 200).stroke_width(1),
     )))?;
-    chart.draw_series(std::iter::once(Circle::new((map.goal[0], map.goal[1]), 6, RGBColor(220, 40, 40).filled())))?;
+    chart.draw_series(std::iter::once(Circle::new(
+        (map.goal[0], map.goal[1]),
+        6,
+        RGBColor(220, 40, 40).filled(),
+    )))?;
     Ok(())
 }
 
@@ -203,7 +239,10 @@ fn create_parent(path: &Path) -> Result<()> {
 }
 
 fn px(map: &Map, scale: f64) -> (u32, u32) {
-    ((map.size[0] * scale) as u32 + 60, (map.size[1] * scale) as u32 + 70)
+    (
+        (map.size[0] * scale) as u32 + 60,
+        (map.size[1] * scale) as u32 + 70,
+    )
 }
 
 /// Fig. 6: the demonstrations' paths on the map.
@@ -211,11 +250,19 @@ pub fn demonstrations(path: &Path, map: &Map, paths: &[Vec<[f64; 2]>]) -> Result
     create_parent(path)?;
     let root = BitMapBackend::new(path, px(map, 120.0)).into_drawing_area();
     root.fill(&WHITE).map_err(draw_err(path))?;
-    let mut chart = map_chart(&root, map, &format!("{}: {} demonstrations", map.name, paths.len())).map_err(draw_err(path))?;
+    let mut chart = map_chart(
+        &root,
+        map,
+        &format!("{}: {} demonstrations", map.name, paths.len()),
+    )
+    .map_err(draw_err(path))?;
     for (i, p) in paths.iter().enumerate() {
         let colour = Palette99::pick(i).mix(0.9);
         chart
-            .draw_series(LineSeries::new(p.iter().map(|q| (q[0], q[1])), colour.stroke_width(2)))
+            .draw_series(LineSeries::new(
+                p.iter().map(|q| (q[0], q[1])),
+                colour.stroke_width(2),
+            ))
             .map_err(draw_err(path))?;
     }
     save(&root, path)
@@ -224,7 +271,13 @@ pub fn demonstrations(path: &Path, map: &Map, paths: &[Vec<[f64; 2]>]) -> Result
 /// Figs. 7–10: for the variable `name` (data columns: t, then its
 /// components, named in `components`), a row per component: the data with
 /// the GMM's 2σ ellipses, and the data with the GMR mean and ±2σ band.
-pub fn variable_figure(path: &Path, name: &str, components: &[&str], data: &DMatrix<f64>, gmm: &GaussianMixture) -> Result<()> {
+pub fn variable_figure(
+    path: &Path,
+    name: &str,
+    components: &[&str],
+    data: &DMatrix<f64>,
+    gmm: &GaussianMixture,
+) -> Result<()> {
     if data.ncols() != components.len() + 1 || gmm.n_features() != data.ncols() {
         return Err(ControlError::InvalidArgument {
             name: "data",
@@ -264,7 +317,10 @@ pub fn variable_figure(path: &Path, name: &str, components: &[&str], data: &DMat
         let (lo, hi) = (lo - pad, hi + pad);
         for (j, panel) in panels[2 * d..2 * d + 2].iter().enumerate() {
             let title = if j == 0 {
-                format!("{name}: GMM (K = {}), 2σ ellipses — {comp}", gmm.n_components())
+                format!(
+                    "{name}: GMM (K = {}), 2σ ellipses — {comp}",
+                    gmm.n_components()
+                )
             } else {
                 format!("{name}: GMR mean ± 2σ — {comp}")
             };
@@ -283,24 +339,38 @@ pub fn variable_figure(path: &Path, name: &str, components: &[&str], data: &DMat
                 .draw()
                 .map_err(draw_err(path))?;
             chart
-                .draw_series(
-                    (0..data.nrows()).map(|i| Circle::new((data[(i, 0)], data[(i, dim)]), 1, RGBColor(90, 90, 90).mix(0.35).filled())),
-                )
+                .draw_series((0..data.nrows()).map(|i| {
+                    Circle::new(
+                        (data[(i, 0)], data[(i, dim)]),
+                        1,
+                        RGBColor(90, 90, 90).mix(0.35).filled(),
+                    )
+                }))
                 .map_err(draw_err(path))?;
             if j == 0 {
                 for (k, e) in ellipses.iter().enumerate() {
                     chart
-                        .draw_series(LineSeries::new(e.iter().map(|p| (p[0], p[1])), Palette99::pick(k).stroke_width(2)))
+                        .draw_series(LineSeries::new(
+                            e.iter().map(|p| (p[0], p[1])),
+                            Palette99::pick(k).stroke_width(2),
+                        ))
                         .map_err(draw_err(path))?;
                 }
             } else {
-                let mut poly: Vec<(f64, f64)> = band.iter().map(|b| (b.t, b.mean + 2.0 * b.sd)).collect();
+                let mut poly: Vec<(f64, f64)> =
+                    band.iter().map(|b| (b.t, b.mean + 2.0 * b.sd)).collect();
                 poly.extend(band.iter().rev().map(|b| (b.t, b.mean - 2.0 * b.sd)));
                 chart
-                    .draw_series(std::iter::once(Polygon::new(poly, RGBColor(30, 120, 200).mix(0.3).filled())))
+                    .draw_series(std::iter::once(Polygon::new(
+                        poly,
+                        RGBColor(30, 120, 200).mix(0.3).filled(),
+                    )))
                     .map_err(draw_err(path))?;
                 chart
-                    .draw_series(LineSeries::new(band.iter().map(|b| (b.t, b.mean)), RGBColor(20, 60, 160).stroke_width(2)))
+                    .draw_series(LineSeries::new(
+                        band.iter().map(|b| (b.t, b.mean)),
+                        RGBColor(20, 60, 160).stroke_width(2),
+                    ))
                     .map_err(draw_err(path))?;
             }
         }
@@ -321,12 +391,18 @@ pub fn tracking_paths(path: &Path, map: &Map, run: &TrackingRun) -> Result<()> {
     let exp = RGBColor(20, 60, 160);
     let act = RGBColor(230, 120, 20);
     chart
-        .draw_series(LineSeries::new(run.expected.iter().map(|p| (p[0], p[1])), exp.stroke_width(3)))
+        .draw_series(LineSeries::new(
+            run.expected.iter().map(|p| (p[0], p[1])),
+            exp.stroke_width(3),
+        ))
         .map_err(draw_err(path))?
         .label("expected (GMR mean)")
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], exp.stroke_width(3)));
     chart
-        .draw_series(LineSeries::new(run.actual.iter().map(|p| (p[0], p[1])), act.stroke_width(2)))
+        .draw_series(LineSeries::new(
+            run.actual.iter().map(|p| (p[0], p[1])),
+            act.stroke_width(2),
+        ))
         .map_err(draw_err(path))?
         .label("actual")
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], act.stroke_width(2)));
@@ -365,7 +441,11 @@ pub fn velocities(path: &Path, title: &str, run: &TrackingRun) -> Result<()> {
     let root = BitMapBackend::new(path, (900, 780)).into_drawing_area();
     root.fill(&WHITE).map_err(draw_err(path))?;
     let panels = root.split_evenly((3, 1));
-    let names = ["u_x vs recorded v (m/s)", "u_y (m/s)", "ω vs recorded ω (rad/s)"];
+    let names = [
+        "u_x vs recorded v (m/s)",
+        "u_y (m/s)",
+        "ω vs recorded ω (rad/s)",
+    ];
     let corr = [run.metrics.corr_v, None, run.metrics.corr_omega];
     for ((panel, s), (name, c)) in panels.iter().zip(&series).zip(names.iter().zip(corr)) {
         let (mut lo, mut hi) = (-0.1f64, 0.1f64);
@@ -394,12 +474,20 @@ pub fn velocities(path: &Path, title: &str, run: &TrackingRun) -> Result<()> {
         let comp = RGBColor(20, 60, 160);
         let rec = RGBColor(230, 120, 20);
         chart
-            .draw_series(LineSeries::new(s.iter().enumerate().map(|(i, p)| (i as f64, p[0])), comp.stroke_width(2)))
+            .draw_series(LineSeries::new(
+                s.iter().enumerate().map(|(i, p)| (i as f64, p[0])),
+                comp.stroke_width(2),
+            ))
             .map_err(draw_err(path))?
             .label("computed (policy)")
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], comp.stroke_width(2)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], comp.stroke_width(2))
+            });
         chart
-            .draw_series(LineSeries::new(s.iter().enumerate().map(|(i, p)| (i as f64, p[1])), rec.stroke_width(2)))
+            .draw_series(LineSeries::new(
+                s.iter().enumerate().map(|(i, p)| (i as f64, p[1])),
+                rec.stroke_width(2),
+            ))
             .map_err(draw_err(path))?
             .label("recorded (demonstration)")
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], rec.stroke_width(2)));
@@ -440,9 +528,10 @@ pub fn eval_overview(path: &Path, title: &str, cases: &[(String, Vec<RunResult>)
     let cols = cases.len().min(3);
     let rows = cases.len().div_ceil(cols);
     let (w, h) = px(map0, 75.0);
-    let root = BitMapBackend::new(path, (w * cols as u32, h * rows as u32 + 40)).into_drawing_area();
+    let root =
+        BitMapBackend::new(path, (w * cols as u32, h * rows as u32 + 40)).into_drawing_area();
     root.fill(&WHITE).map_err(draw_err(path))?;
-    let root = root.titled(title, (FAMILY, 22)).map_err(draw_err(path))?;
+    let root = root.titled(title, (FAMILY, 16)).map_err(draw_err(path))?;
     let panels = root.split_evenly((rows, cols));
     for ((name, runs), panel) in cases.iter().zip(panels.iter()) {
         let Some(r0) = runs.first() else { continue };
@@ -462,12 +551,19 @@ pub fn eval_overview(path: &Path, title: &str, cases: &[(String, Vec<RunResult>)
             if r.setup.map.goal != r0.setup.map.goal {
                 let g = r.setup.map.goal;
                 chart
-                    .draw_series(std::iter::once(Circle::new((g[0], g[1]), 3, RGBColor(220, 40, 40).mix(0.6).filled())))
+                    .draw_series(std::iter::once(Circle::new(
+                        (g[0], g[1]),
+                        3,
+                        RGBColor(220, 40, 40).mix(0.6).filled(),
+                    )))
                     .map_err(draw_err(path))?;
             }
             let colour = outcome_colour(r);
             chart
-                .draw_series(LineSeries::new(r.path.iter().map(|p| (p[0], p[1])), colour.mix(0.7).stroke_width(1)))
+                .draw_series(LineSeries::new(
+                    r.path.iter().map(|p| (p[0], p[1])),
+                    colour.mix(0.7).stroke_width(1),
+                ))
                 .map_err(draw_err(path))?;
             let s = r.setup.start;
             chart

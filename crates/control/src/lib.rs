@@ -6,7 +6,7 @@
 //! - [`episode`]: the [`episode::Controller`] trait and closed-loop runs.
 //! - [`dataset`], [`training`], [`policy_model`], [`policy`]: preprocessing,
 //!   GMM training, the model bundle and the GMR tracking policy.
-//! - [`eval`], [`tracking_experiment`], [`report`], [`figures`], [`track`]:
+//! - [`eval`], [`tracking_experiment`], [`report`], [`figures`], [`track_job`]:
 //!   the generalisation suite, the paper's tracking experiment, `report.json`,
 //!   the figures and the `track` job.
 
@@ -24,6 +24,7 @@ pub mod planner;
 pub mod policy;
 pub mod policy_model;
 pub mod report;
+pub mod track_job;
 pub mod tracking_experiment;
 pub mod training;
 

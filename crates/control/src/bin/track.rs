@@ -1,2 +1,98 @@
-//! `track`: runs the learned GMR policy in closed loop (placeholder until the control crate lands).
-fn main() {}
+//! `track`: runs the learned GMR policy in closed loop from seeded unseen
+//! starts, side by side with the demonstrator, and writes an MCAP per policy
+//! run, `report.json`, the figures and a console summary
+//! (see `control::track_job`).
+//!
+//! Exit codes: 0 success, 2 bad input (missing or corrupt model, a model
+//! trained for another map, unknown or invalid map, bad options), 1 anything else.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Parser;
+use control::track_job::{TrackError, TrackOptions, run_track};
+use indicatif::{ProgressBar, ProgressStyle};
+
+/// Run the GMR tracking policy (and the demonstrator) from seeded unseen
+/// starts; with --eval, the whole generalisation suite.
+#[derive(Debug, Parser)]
+#[command(version, about)]
+struct Args {
+    /// The model bundle written by `train`.
+    #[arg(long, default_value = "runs/task1/model.json")]
+    model: PathBuf,
+    /// A builtin map name (task1, task2) or the path of a JSON map file.
+    #[arg(long, default_value = "task1")]
+    map: String,
+    /// Runs per case and controller.
+    #[arg(long, default_value_t = 50, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    n: u32,
+    /// Base seed of the runs (starts, moved goals/obstacles, world noise).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Run the whole generalisation suite (in region, beyond it, goal moved,
+    /// obstacle moved, moving obstacle), not only the in-region case.
+    #[arg(long)]
+    eval: bool,
+    /// Output folder (default: the model's folder + /track).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Figure folder (default: the model's folder + /figures).
+    #[arg(long)]
+    figures: Option<PathBuf>,
+    /// Do not draw figures.
+    #[arg(long)]
+    no_figures: bool,
+    /// Time limit of one run (simulated seconds).
+    #[arg(long, default_value_t = 60.0)]
+    max_time: f64,
+    /// Also record the demonstrator's runs to MCAP.
+    #[arg(long)]
+    record_demonstrator: bool,
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    let opts = TrackOptions {
+        model: args.model.clone(),
+        map: args.map.clone(),
+        n: args.n as usize,
+        seed: args.seed,
+        eval: args.eval,
+        out: args.out.clone(),
+        figures_dir: args.figures.clone(),
+        figures: !args.no_figures,
+        max_time: args.max_time,
+        record_demonstrator: args.record_demonstrator,
+    };
+    let bar = ProgressBar::new(0);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "track [{bar:40}] {pos}/{len} runs {msg} ({elapsed}, eta {eta})",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    match run_track(&opts, Some(&bar)) {
+        Ok(out) => {
+            bar.finish_and_clear();
+            print!("{}", out.report.table());
+            for n in &out.notes {
+                println!("note: {n}");
+            }
+            println!("wrote {}", out.report_path.display());
+            if let Some(f) = out.figures.first().and_then(|p| p.parent()) {
+                println!("wrote {} figures to {}", out.figures.len(), f.display());
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            bar.abandon();
+            eprintln!("track: error: {e}");
+            match e {
+                TrackError::BadInput(_) => ExitCode::from(2),
+                TrackError::Failed(_) => ExitCode::from(1),
+            }
+        }
+    }
+}

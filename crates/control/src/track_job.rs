@@ -1,0 +1,498 @@
+//! The `track` job, as a library entry point (the binary and the end-to-end
+//! test both call [`run_track`]).
+//!
+//! 1. Loads the map and the model bundle, and checks that the model was
+//!    trained for this map (by digest).
+//! 2. Runs the GMR policy and, side by side, the demonstrator on the in-region
+//!    case (or, with `eval`, on every case of [`crate::eval`]), `n` seeded runs
+//!    each, in parallel; the policy's runs are recorded to MCAP.
+//! 3. Runs the paper's tracking experiment on the second demonstration of the
+//!    model's runs folder (the first if there is only one).
+//! 4. Writes `report.json` and the figures.
+//!
+//! Everything goes to temporary folders next to the outputs
+//! (`.track.tmp-<pid>`, `.figures.tmp-<pid>`) that replace `track/` and
+//! `figures/` only at the end: an interrupted or failed run leaves the previous
+//! outputs intact (the next run removes such leftovers).
+
+use std::path::{Path, PathBuf};
+
+use indicatif::ProgressBar;
+use sim2d::map::Map;
+use sim2d::read::RecordedRun;
+use sim2d::world::{World, WorldConfig};
+
+use crate::dataset::{Dataset, Variable, build_dataset, read_runs};
+use crate::demonstrator::{Demonstrator, DemonstratorConfig};
+use crate::episode::Controller;
+use crate::error::ControlError;
+use crate::eval::{Case, RecordTo, RunResult, SuiteConfig, run_case};
+use crate::figures;
+use crate::policy::{PolicyConfig, TrackingPolicy};
+use crate::policy_model::PolicyModel;
+use crate::report::{CaseReport, FORMAT, Report, VERSION};
+use crate::tracking_experiment::{DemoReference, TrackingRun, run_tracking};
+
+/// The runs of one case, per controller (name, runs).
+type CaseRuns = (Case, Vec<(String, Vec<RunResult>)>);
+
+/// Options of [`run_track`] (the binary's arguments).
+#[derive(Debug, Clone)]
+pub struct TrackOptions {
+    /// The model bundle (`runs/task1/model.json`).
+    pub model: PathBuf,
+    /// A builtin map name or a map file.
+    pub map: String,
+    /// Runs per case and controller.
+    pub n: usize,
+    /// Base seed.
+    pub seed: u64,
+    /// Run the whole suite (else only the in-region case).
+    pub eval: bool,
+    /// Output folder (default: `<model's folder>/track`).
+    pub out: Option<PathBuf>,
+    /// Figure folder (default: `<model's folder>/figures`); `None` with
+    /// `figures = false` draws none.
+    pub figures_dir: Option<PathBuf>,
+    /// Whether to draw the figures.
+    pub figures: bool,
+    /// Time limit of one run (s).
+    pub max_time: f64,
+    /// Also record the demonstrator's runs to MCAP.
+    pub record_demonstrator: bool,
+}
+
+impl TrackOptions {
+    /// The defaults of the binary for `model` and `map`.
+    pub fn new(model: impl Into<PathBuf>, map: &str) -> Self {
+        Self {
+            model: model.into(),
+            map: map.to_string(),
+            n: 50,
+            seed: 0,
+            eval: false,
+            out: None,
+            figures_dir: None,
+            figures: true,
+            max_time: 60.0,
+            record_demonstrator: false,
+        }
+    }
+}
+
+/// Why [`run_track`] failed.
+#[derive(Debug, thiserror::Error)]
+pub enum TrackError {
+    /// The user's to fix (exit code 2): missing or corrupt model, a model
+    /// of another map, a missing map, bad options.
+    #[error("{0}")]
+    BadInput(String),
+    /// Anything else (exit code 1).
+    #[error(transparent)]
+    Failed(#[from] ControlError),
+}
+
+/// What [`run_track`] produced.
+#[derive(Debug, Clone)]
+pub struct TrackOutput {
+    /// The report (also in `report.json`).
+    pub report: Report,
+    /// The track folder.
+    pub out_dir: PathBuf,
+    /// `report.json`.
+    pub report_path: PathBuf,
+    /// The figures written.
+    pub figures: Vec<PathBuf>,
+    /// Notes for the user (e.g. what was skipped and why).
+    pub notes: Vec<String>,
+}
+
+fn bad(msg: impl Into<String>) -> TrackError {
+    TrackError::BadInput(msg.into())
+}
+
+/// Loads `arg` as a builtin map name or a map file.
+pub fn load_map(arg: &str) -> Result<Map, TrackError> {
+    let path = Path::new(arg);
+    let looks_like_path = arg.ends_with(".json") || arg.contains('/') || path.exists();
+    let map = if looks_like_path {
+        Map::load(path)
+    } else {
+        Map::builtin(arg)
+    };
+    map.map_err(|e| {
+        bad(format!(
+            "--map {arg}: {e} (use a builtin name, task1 or task2, or the path of a JSON map)"
+        ))
+    })
+}
+
+/// Loads the model and checks it against `map`.
+pub fn load_model(path: &Path, map: &Map) -> Result<PolicyModel, TrackError> {
+    if !path.exists() {
+        return Err(bad(format!(
+            "--model {}: no such file; train one first (`train --runs <folder>`) or pass --model",
+            path.display()
+        )));
+    }
+    let model =
+        PolicyModel::load(path).map_err(|e| bad(format!("--model {}: {e}", path.display())))?;
+    model
+        .check_map(map)
+        .map_err(|e| bad(format!("--model {}: {e}", path.display())))?;
+    Ok(model)
+}
+
+fn io_err(what: &Path, e: std::io::Error) -> TrackError {
+    bad(format!("{}: {e}", what.display()))
+}
+
+/// Removes leftovers `<dir>/.<stem>.*` of interrupted runs and creates a fresh temp folder.
+fn fresh_tmp(dest: &Path) -> Result<PathBuf, TrackError> {
+    let parent = dest
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let stem = dest
+        .file_name()
+        .map(|s| s.to_string_lossy().to_string())
+        .ok_or_else(|| bad(format!("{}: not a folder name", dest.display())))?;
+    std::fs::create_dir_all(parent).map_err(|e| io_err(parent, e))?;
+    if let Ok(entries) = std::fs::read_dir(parent) {
+        let prefix = format!(".{stem}.");
+        for e in entries.flatten() {
+            if e.file_name().to_string_lossy().starts_with(&prefix) {
+                let _ = std::fs::remove_dir_all(e.path());
+            }
+        }
+    }
+    let tmp = parent.join(format!(".{stem}.tmp-{}", std::process::id()));
+    std::fs::create_dir(&tmp).map_err(|e| io_err(&tmp, e))?;
+    Ok(tmp)
+}
+
+/// Replaces `dest` by `tmp`, keeping the old folder until the new one is in place.
+fn swap_in(tmp: &Path, dest: &Path) -> Result<(), TrackError> {
+    let stem = dest
+        .file_name()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_default();
+    let old = dest.with_file_name(format!(".{stem}.old-{}", std::process::id()));
+    if dest.exists() {
+        std::fs::rename(dest, &old).map_err(|e| io_err(dest, e))?;
+    }
+    std::fs::rename(tmp, dest).map_err(|e| io_err(dest, e))?;
+    if old.exists() {
+        let _ = std::fs::remove_dir_all(&old);
+    }
+    Ok(())
+}
+
+/// The model's runs folder (where `demos/` is).
+fn runs_dir(model: &Path) -> PathBuf {
+    model
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .map_or_else(|| PathBuf::from("."), Path::to_path_buf)
+}
+
+/// The demonstration the tracking experiment follows: the second (the paper's), or the first.
+fn reference_demo(runs: &[(String, RecordedRun)], seed: u64) -> Option<DemoReference> {
+    let (name, run) = runs.get(1).or_else(|| runs.first())?;
+    let start = *run.pose.first()?;
+    Some(DemoReference {
+        name: Path::new(name)
+            .file_name()
+            .map_or_else(|| name.clone(), |f| f.to_string_lossy().to_string()),
+        start,
+        seed,
+        recorded: run.cmd.iter().map(|c| [c.v, c.omega]).collect(),
+    })
+}
+
+/// The GMR mean path x̂(t) over the model's duration, one point per control period.
+pub fn expected_path(policy: &mut TrackingPolicy) -> Result<Vec<[f64; 2]>, ControlError> {
+    let d = policy.model().mean_duration;
+    let dt = policy.config().dt;
+    let n = (d / dt).ceil() as usize;
+    (0..=n)
+        .map(|i| policy.expected_position((i as f64 * dt).min(d)))
+        .collect()
+}
+
+/// The tracking experiment for the policy and the demonstrator.
+fn tracking(
+    map: &Map,
+    model: &PolicyModel,
+    world_config: &WorldConfig,
+    reference: &DemoReference,
+    limits: crate::episode::EpisodeLimits,
+) -> Result<Vec<TrackingRun>, ControlError> {
+    let pconf = PolicyConfig::for_world(world_config);
+    let mut policy = TrackingPolicy::new(model.clone(), pconf)?;
+    let expected = expected_path(&mut policy)?;
+    let mut world = World::new(map, *world_config)?;
+    let gmr = run_tracking(
+        &mut world,
+        &mut policy,
+        reference,
+        expected.clone(),
+        limits,
+        |p, cmd| {
+            let u = p.last_step().map_or([cmd.v, 0.0], |s| s.u);
+            [u[0], u[1], cmd.omega]
+        },
+    )?;
+    let mut demo = Demonstrator::new(DemonstratorConfig::for_world(world_config))?;
+    let dem = run_tracking(
+        &mut world,
+        &mut demo,
+        reference,
+        expected,
+        limits,
+        |_, cmd| [cmd.v, 0.0, cmd.omega],
+    )?;
+    Ok(vec![gmr, dem])
+}
+
+/// Names of a variable's components for the figures.
+fn component_names(v: Variable) -> &'static [&'static str] {
+    match v {
+        Variable::X => &["x (m)", "y (m)"],
+        Variable::Theta => &["θ (rad)"],
+        Variable::DRo => &["d_ro,x (m)", "d_ro,y (m)"],
+        Variable::DRg => &["d_rg,x (m)", "d_rg,y (m)"],
+    }
+}
+
+/// Figures 6–10 (need the demonstrations), 11–12 (tracking), overview.
+fn draw_figures(
+    dir: &Path,
+    map: &Map,
+    model: &PolicyModel,
+    demos: Option<(&[(String, RecordedRun)], &Dataset)>,
+    tracking: &[TrackingRun],
+    cases: &[CaseRuns],
+) -> Result<Vec<PathBuf>, ControlError> {
+    let mut out = Vec::new();
+    if let Some((runs, dataset)) = demos {
+        let p = dir.join("fig06_demonstrations.png");
+        let paths: Vec<Vec<[f64; 2]>> = runs
+            .iter()
+            .map(|(_, r)| r.pose.iter().map(|q| [q.x, q.y]).collect())
+            .collect();
+        figures::demonstrations(&p, map, &paths)?;
+        out.push(p);
+        for (i, v) in Variable::ALL.iter().enumerate() {
+            let p = dir.join(format!("fig{:02}_{}.png", 7 + i, v.name()));
+            figures::variable_figure(
+                &p,
+                v.name(),
+                component_names(*v),
+                &dataset.data(*v),
+                &model.variable(*v).gmm,
+            )?;
+            out.push(p);
+        }
+    }
+    if let Some(gmr) = tracking.first() {
+        let p = dir.join("fig11_tracking_path.png");
+        figures::tracking_paths(&p, map, gmr)?;
+        out.push(p);
+        let p = dir.join("fig12_velocities.png");
+        figures::velocities(&p, &format!("{} {}", map.name, gmr.metrics.demo), gmr)?;
+        out.push(p);
+    }
+    for ctrl in ["gmr", "demonstrator"] {
+        let per_case: Vec<(String, Vec<RunResult>)> = cases
+            .iter()
+            .filter_map(|(case, per)| {
+                per.iter()
+                    .find(|(n, _)| n == ctrl)
+                    .map(|(_, runs)| (case.name().to_string(), runs.clone()))
+            })
+            .collect();
+        if per_case.is_empty() {
+            continue;
+        }
+        let p = dir.join(format!("eval_overview_{ctrl}.png"));
+        figures::eval_overview(
+            &p,
+            &format!(
+                "{}: {ctrl} — runs by outcome (green reached, red collided, orange timed out)",
+                map.name
+            ),
+            &per_case,
+        )?;
+        out.push(p);
+    }
+    Ok(out)
+}
+
+/// Runs the `track` job (module docs). `bar`, when given, shows the runs' progress.
+pub fn run_track(
+    opts: &TrackOptions,
+    bar: Option<&ProgressBar>,
+) -> Result<TrackOutput, TrackError> {
+    if opts.n == 0 {
+        return Err(bad("--n 0: ask for at least 1 run"));
+    }
+    if !(opts.max_time.is_finite() && opts.max_time > 0.0) {
+        return Err(bad(format!(
+            "--max-time {}: must be a number of seconds > 0",
+            opts.max_time
+        )));
+    }
+    let map = load_map(&opts.map)?;
+    let model = load_model(&opts.model, &map)?;
+    let world_config = WorldConfig::default();
+    World::new(&map, world_config).map_err(|e| bad(format!("--map {}: {e}", opts.map)))?;
+    let runs_folder = runs_dir(&opts.model);
+    let out_dir = opts
+        .out
+        .clone()
+        .unwrap_or_else(|| runs_folder.join("track"));
+    let fig_dir = opts
+        .figures_dir
+        .clone()
+        .unwrap_or_else(|| runs_folder.join("figures"));
+    let mut notes = Vec::new();
+
+    let suite = SuiteConfig {
+        seed: opts.seed,
+        runs: opts.n,
+        limits: crate::episode::EpisodeLimits {
+            max_time_s: opts.max_time,
+            ..SuiteConfig::default().limits
+        },
+        ..SuiteConfig::default()
+    };
+    let cases: Vec<Case> = if opts.eval {
+        Case::ALL.to_vec()
+    } else {
+        vec![Case::InRegion]
+    };
+    let tmp = fresh_tmp(&out_dir)?;
+    let result = (|| -> Result<TrackOutput, TrackError> {
+        let pconf = PolicyConfig::for_world(&world_config);
+        let make_gmr = |m: &PolicyModel| -> crate::error::Result<Box<dyn Controller>> {
+            Ok(Box::new(TrackingPolicy::new(m.clone(), pconf)?))
+        };
+        let make_policy = || make_gmr(&model);
+        let dconf = DemonstratorConfig::for_world(&world_config);
+        let make_demo = || -> crate::error::Result<Box<dyn Controller>> {
+            Ok(Box::new(Demonstrator::new(dconf)?))
+        };
+        if let Some(b) = bar {
+            b.set_length((cases.len() * opts.n * 2) as u64);
+        }
+        let tick = || {
+            if let Some(b) = bar {
+                b.inc(1);
+            }
+        };
+        let rec = RecordTo { dir: tmp.clone() };
+        let mut results: Vec<CaseRuns> = Vec::new();
+        for &case in &cases {
+            if let Some(b) = bar {
+                b.set_message(case.name());
+            }
+            let gmr = run_case(
+                &map,
+                case,
+                &suite,
+                &make_policy,
+                &world_config,
+                Some(&rec),
+                &tick,
+            )?;
+            let dem_rec = opts.record_demonstrator.then_some(&rec);
+            let dem = run_case(
+                &map,
+                case,
+                &suite,
+                &make_demo,
+                &world_config,
+                dem_rec,
+                &tick,
+            )?;
+            results.push((
+                case,
+                vec![("gmr".to_string(), gmr), ("demonstrator".to_string(), dem)],
+            ));
+        }
+
+        // The tracking experiment and figures 6-10 need the demonstrations.
+        let demos = match read_runs(&runs_folder) {
+            Ok(runs) => match build_dataset(&runs, &model.preprocess) {
+                Ok(ds) => Some((runs, ds)),
+                Err(e) => {
+                    notes.push(format!("demonstrations in {} not usable ({e}): tracking experiment and figures 6-10 skipped", runs_folder.display()));
+                    None
+                }
+            },
+            Err(e) => {
+                notes.push(format!("no demonstrations next to the model ({e}): tracking experiment and figures 6-10 skipped"));
+                None
+            }
+        };
+        let tracking_runs = match demos
+            .as_ref()
+            .and_then(|(runs, _)| reference_demo(runs, opts.seed))
+        {
+            Some(reference) => tracking(&map, &model, &world_config, &reference, suite.limits)?,
+            None => Vec::new(),
+        };
+        let report = Report {
+            format: FORMAT,
+            version: VERSION,
+            map: map.name.clone(),
+            model: opts.model.display().to_string(),
+            eval: opts.eval,
+            suite,
+            cases: results
+                .iter()
+                .map(|(case, per)| CaseReport::new(*case, &suite, per))
+                .collect(),
+            tracking: tracking_runs.iter().map(|t| t.metrics.clone()).collect(),
+        };
+        report.write(&tmp.join("report.json"))?;
+        let mut figs = Vec::new();
+        if opts.figures {
+            let ftmp = fresh_tmp(&fig_dir)?;
+            let drawn = draw_figures(
+                &ftmp,
+                &map,
+                &model,
+                demos.as_ref().map(|(r, d)| (r.as_slice(), d)),
+                &tracking_runs,
+                &results,
+            );
+            match drawn {
+                Ok(list) => {
+                    swap_in(&ftmp, &fig_dir)?;
+                    figs = list
+                        .iter()
+                        .filter_map(|p| p.file_name().map(|f| fig_dir.join(f)))
+                        .collect();
+                }
+                Err(e) => {
+                    let _ = std::fs::remove_dir_all(&ftmp);
+                    return Err(e.into());
+                }
+            }
+        }
+        swap_in(&tmp, &out_dir)?;
+        Ok(TrackOutput {
+            report,
+            report_path: out_dir.join("report.json"),
+            out_dir: out_dir.clone(),
+            figures: figs,
+            notes: std::mem::take(&mut notes),
+        })
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_dir_all(&tmp);
+    }
+    result
+}
