@@ -207,6 +207,7 @@ fn reference_demo(runs: &[(String, RecordedRun)], seed: u64) -> Option<DemoRefer
         start,
         seed,
         recorded: run.cmd.iter().map(|c| [c.v, c.omega]).collect(),
+        path: run.pose.iter().map(|p| [p.x, p.y]).collect(),
     })
 }
 

@@ -14,6 +14,9 @@
 //!   half-way is penalised for the half it left out; being spatial, it does
 //!   not penalise a robot for following the path later than the reference
 //!   clock (the policy's phase may pause).
+//! - `demo_path_rmse_m`: the same between the followed demonstration's
+//!   recorded path and the actual one (how closely the run reproduces that
+//!   demonstration rather than the mean).
 //! - `dtw_v`, `dtw_omega`: the DTW distance (sum of |a_i − b_j| along the
 //!   optimal alignment, unconstrained band) divided by the alignment's length,
 //!   i.e. the mean absolute difference after alignment (m/s, rad/s).
@@ -127,6 +130,8 @@ pub struct TrackingMetrics {
     pub demo: String,
     /// Symmetric path RMSE, expected vs actual (m).
     pub path_rmse_m: f64,
+    /// Symmetric path RMSE, the followed demonstration's recorded path vs actual (m).
+    pub demo_path_rmse_m: f64,
     /// Mean |u_x − v_rec| after DTW (m/s).
     pub dtw_v: f64,
     /// Mean |ω − ω_rec| after DTW (rad/s).
@@ -200,6 +205,8 @@ pub struct DemoReference {
     pub seed: u64,
     /// Its recorded commands (v, ω), one per frame.
     pub recorded: Vec<[f64; 2]>,
+    /// Its recorded (ground-truth) path.
+    pub path: Vec<[f64; 2]>,
 }
 
 /// Runs the experiment: `controller` from the demo's start in `world`;
@@ -239,6 +246,7 @@ pub fn run_tracking<C: Controller>(
     let computed = probed.out;
     let actual: Vec<[f64; 2]> = ep.poses.iter().map(|p| [p.x, p.y]).collect();
     let rmse = path_rmse(&expected, &actual)?;
+    let demo_rmse = path_rmse(&reference.path, &actual)?;
     let ux: Vec<f64> = computed.iter().map(|c| c[0]).collect();
     let w: Vec<f64> = computed.iter().map(|c| c[2]).collect();
     let rv: Vec<f64> = reference.recorded.iter().map(|c| c[0]).collect();
@@ -249,6 +257,7 @@ pub fn run_tracking<C: Controller>(
         controller: ep.controller.clone(),
         demo: reference.name.clone(),
         path_rmse_m: rmse,
+        demo_path_rmse_m: demo_rmse,
         dtw_v: cv.dtw,
         dtw_omega: cw.dtw,
         corr_v: cv.corr,

@@ -66,6 +66,7 @@ fn velocity_series_pairs_along_the_dtw_path() {
             controller: "test".into(),
             demo: "demo_001.mcap".into(),
             path_rmse_m: 0.0,
+            demo_path_rmse_m: 0.0,
             dtw_v: cv.dtw,
             dtw_omega: cw.dtw,
             corr_v: cv.corr,
