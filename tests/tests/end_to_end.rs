@@ -1,0 +1,149 @@
+//! demo → train → track on task1 with small n, through the library entry
+//! points the binaries use: the report's fields, the in-region success, the
+//! figures, bad input and the atomic output swap.
+
+use control::eval::Case;
+use control::track_job::{TrackError, TrackOptions, run_track};
+use gmrnav_tests::{record_demos, train_model};
+use sim2d::Map;
+
+fn bad_input(r: Result<control::track_job::TrackOutput, TrackError>) -> String {
+    match r {
+        Err(TrackError::BadInput(m)) => m,
+        Err(e) => panic!("expected bad input, got {e}"),
+        Ok(_) => panic!("expected bad input, got success"),
+    }
+}
+
+#[test]
+fn demo_train_track_on_task1() {
+    let dir = tempfile::tempdir().unwrap();
+    let runs = dir.path().join("task1");
+    let map = Map::builtin("task1").unwrap();
+    record_demos(&map, 6, &runs).unwrap();
+    train_model(&runs, (1..=8).collect()).unwrap();
+    let model = runs.join("model.json");
+
+    // Bad input first (cheap): each is exit code 2 with a message naming it.
+    let m = bad_input(run_track(
+        &TrackOptions::new(runs.join("nope.json"), "task1"),
+        None,
+    ));
+    assert!(m.contains("--model") && m.contains("no such file"), "{m}");
+    let corrupt = runs.join("corrupt.json");
+    std::fs::write(&corrupt, "{\"format\": \"gmrnav-policy\", ").unwrap();
+    let m = bad_input(run_track(&TrackOptions::new(&corrupt, "task1"), None));
+    assert!(m.contains("--model"), "{m}");
+    let m = bad_input(run_track(&TrackOptions::new(&model, "task2"), None));
+    assert!(m.contains("another map"), "{m}");
+    let m = bad_input(run_track(
+        &TrackOptions::new(&model, "no/such/map.json"),
+        None,
+    ));
+    assert!(m.contains("--map"), "{m}");
+
+    // Previous outputs and a leftover of an interrupted run.
+    let track_dir = runs.join("track");
+    std::fs::create_dir_all(&track_dir).unwrap();
+    std::fs::write(track_dir.join("old.txt"), "previous").unwrap();
+    std::fs::create_dir_all(runs.join(".track.tmp-1")).unwrap();
+    let failing = TrackOptions {
+        max_time: -1.0,
+        ..TrackOptions::new(&model, "task1")
+    };
+    bad_input(run_track(&failing, None));
+    assert!(
+        track_dir.join("old.txt").exists(),
+        "a failed run touched the previous outputs"
+    );
+
+    let opts = TrackOptions {
+        n: 10,
+        ..TrackOptions::new(&model, "task1")
+    };
+    let out = run_track(&opts, None).unwrap();
+    assert!(
+        !track_dir.join("old.txt").exists(),
+        "outputs were not replaced"
+    );
+    assert!(!runs.join(".track.tmp-1").exists(), "leftover not removed");
+
+    let text = std::fs::read_to_string(track_dir.join("report.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(v["format"], "gmrnav-track-report");
+    assert_eq!(v["map"], "task1");
+    let cases = v["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 1);
+    assert_eq!(cases[0]["case"], "in_region");
+    let ctrls = cases[0]["controllers"].as_array().unwrap();
+    assert_eq!(ctrls.len(), 2);
+    for c in ctrls {
+        for f in [
+            "runs",
+            "success_rate",
+            "collisions",
+            "min_clearance_m",
+            "path_length_m",
+            "time_s",
+        ] {
+            assert!(c.get(f).is_some(), "field {f} missing in {c}");
+        }
+        assert_eq!(c["runs"], 10);
+        assert_eq!(c["run_list"].as_array().unwrap().len(), 10);
+    }
+    let tracking = v["tracking"].as_array().unwrap();
+    assert_eq!(tracking[0]["controller"], "gmr");
+    for f in ["path_rmse_m", "dtw_v", "dtw_omega", "corr_v", "corr_omega"] {
+        assert!(tracking[0].get(f).is_some(), "tracking field {f} missing");
+    }
+    assert!(tracking[0]["path_rmse_m"].as_f64().unwrap().is_finite());
+
+    // MCAP per policy run.
+    for k in 0..10 {
+        let f = track_dir.join(format!("in_region/gmr_{k:03}.mcap"));
+        assert!(
+            std::fs::metadata(&f)
+                .map(|m| m.len() > 1000)
+                .unwrap_or(false),
+            "{}",
+            f.display()
+        );
+    }
+    // Figures.
+    assert_eq!(out.figures.len(), 9, "{:?}", out.figures);
+    for f in &out.figures {
+        let len = std::fs::metadata(f).unwrap().len();
+        assert!(len > 10_000, "{} is only {len} bytes", f.display());
+    }
+
+    let gmr = out
+        .report
+        .case(Case::InRegion)
+        .unwrap()
+        .stats("gmr")
+        .unwrap();
+    let dem = out
+        .report
+        .case(Case::InRegion)
+        .unwrap()
+        .stats("demonstrator")
+        .unwrap();
+    assert_eq!(dem.success_rate, 1.0, "the demonstrator failed: {dem:?}");
+    assert_eq!(gmr.collisions, 0, "policy collided: {gmr:?}");
+    assert!(
+        gmr.success_rate >= 0.9,
+        "policy in-region success {:.2}: {gmr:?}",
+        gmr.success_rate
+    );
+
+    // Same seed, same report.
+    let again = run_track(
+        &TrackOptions {
+            figures: false,
+            ..opts
+        },
+        None,
+    )
+    .unwrap();
+    assert_eq!(again.report, out.report);
+}
