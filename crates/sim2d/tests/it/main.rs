@@ -1,7 +1,9 @@
 //! sim2d integration tests: one binary, shared helpers in this file.
 
+mod bad_input;
 mod collision;
 mod determinism;
+mod fuzz;
 mod kinematics;
 mod maps;
 mod sensor;
