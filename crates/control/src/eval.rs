@@ -19,8 +19,9 @@
 //!   one that hangs from a wall still hangs from it.
 //! - [`Case::MovingObstacle`]: start in the region, and one circular moving
 //!   obstacle added to the map (see [`crossing_obstacle`]): it shuttles across
-//!   the demonstrator's nominal path at 60 % of its length, perpendicular to
-//!   it, from a random point of its track.
+//!   the demonstrator's nominal path where the free space across it is widest
+//!   (between 55 % and 85 % of its length), perpendicular to it, from a random
+//!   point of its track.
 //!
 //! Every drawn start and goal keeps at least the demonstrator's inflation
 //! radius (robot radius + margin, 0.277 m) plus 1 cm from the static geometry
@@ -271,41 +272,57 @@ fn shape_inside(shape: &Shape, size: [f64; 2]) -> bool {
 
 /// The moving obstacle of [`Case::MovingObstacle`] on `map`: a circle of
 /// `cfg.moving_radius_m` shuttling at `cfg.moving_speed_mps` along a straight
-/// track through the point at 60 % of the demonstrator's plan from the centre
-/// of the start region to the goal, perpendicular to the plan there, reaching
-/// `cfg.moving_half_track_m` each side (shortened so the circle stays 5 cm off
-/// the static geometry). `phase` in [0, 1) picks where on its closed track it
+/// track across the demonstrator's plan from the centre of the start region to
+/// the goal, perpendicular to the plan, reaching `cfg.moving_half_track_m`
+/// each side (shortened so the circle stays 5 cm off the static geometry),
+/// through the point between 55 % and 85 % of the plan's length (steps of 5 %)
+/// where that track is longest: it crosses the path in the open rather than
+/// shuttling inside a gap. `phase` in [0, 1) picks where on its closed track it
 /// is at t = 0.
 pub fn crossing_obstacle(map: &Map, cfg: &SuiteConfig, phase: f64) -> Result<MovingObstacle> {
     let dconf = DemonstratorConfig::default();
     let grid = OccupancyGrid::from_map(map, &dconf.grid)?;
     let c = map.start_centre();
     let path = plan(&grid, [c.x, c.y], map.goal, &dconf.planner)?;
-    let s = 0.6 * path.length();
-    let p = path.point_at(s);
-    let a = path.point_at((s - 0.1).max(0.0));
-    let b = path.point_at((s + 0.1).min(path.length()));
-    let (tx, ty) = (b[0] - a[0], b[1] - a[1]);
-    let norm = tx.hypot(ty).max(1e-12);
-    let n = [-ty / norm, tx / norm];
     let keep = cfg.moving_radius_m + 0.05;
-    let reach = |sign: f64| {
-        // Walk out along the normal until the circle would come too close to the geometry.
-        let mut d = 0.0;
-        let step = 0.01;
-        while d + step <= cfg.moving_half_track_m {
-            let q = [
-                p[0] + sign * (d + step) * n[0],
-                p[1] + sign * (d + step) * n[1],
-            ];
-            if !free(map, q, keep) {
-                break;
+    // The track through the point at fraction `f` of the plan, perpendicular to it.
+    let track_at = |f: f64| {
+        let s = f * path.length();
+        let p = path.point_at(s);
+        let a = path.point_at((s - 0.1).max(0.0));
+        let b = path.point_at((s + 0.1).min(path.length()));
+        let (tx, ty) = (b[0] - a[0], b[1] - a[1]);
+        let norm = tx.hypot(ty).max(1e-12);
+        let n = [-ty / norm, tx / norm];
+        let reach = |sign: f64| {
+            // Walk out along the normal until the circle would come too close to the geometry.
+            let mut d = 0.0;
+            let step = 0.01;
+            while d + step <= cfg.moving_half_track_m {
+                let q = [
+                    p[0] + sign * (d + step) * n[0],
+                    p[1] + sign * (d + step) * n[1],
+                ];
+                if !free(map, q, keep) {
+                    break;
+                }
+                d += step;
             }
-            d += step;
-        }
-        [p[0] + sign * d * n[0], p[1] + sign * d * n[1]]
+            [p[0] + sign * d * n[0], p[1] + sign * d * n[1]]
+        };
+        (reach(-1.0), reach(1.0))
     };
-    let (e0, e1) = (reach(-1.0), reach(1.0));
+    let len = |(e0, e1): ([f64; 2], [f64; 2])| (e1[0] - e0[0]).hypot(e1[1] - e0[1]);
+    // Where the free space across the path is widest (first maximum), so the
+    // obstacle crosses the path rather than plugging a gap.
+    let mut best = track_at(0.55);
+    for i in 1..=6 {
+        let t = track_at(0.55 + 0.05 * i as f64);
+        if len(t) > len(best) + 1e-9 {
+            best = t;
+        }
+    }
+    let (e0, e1) = best;
     // A closed track e0 → e1 → e0 started at `phase` of its perimeter.
     let u = phase.clamp(0.0, 1.0);
     let lerp = |t: f64| [e0[0] + t * (e1[0] - e0[0]), e0[1] + t * (e1[1] - e0[1])];

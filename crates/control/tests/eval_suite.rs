@@ -241,3 +241,37 @@ fn stats_count_outcomes_and_average_successes_only() {
     assert_eq!(none.path_length_m, None);
     assert_eq!(none.time_s, None);
 }
+
+#[test]
+fn the_moving_obstacle_crosses_the_nominal_path() {
+    use control::grid::OccupancyGrid;
+    use control::planner::plan;
+    for name in ["task1", "task2"] {
+        let map = Map::builtin(name).unwrap();
+        let c = cfg(1);
+        let m = control::eval::crossing_obstacle(&map, &c, 0.25).unwrap();
+        assert_eq!(m.path.len(), 3);
+        assert_eq!(m.speed, c.moving_speed_mps);
+        // The track's two ends lie on opposite sides of the nominal path.
+        let d = DemonstratorConfig::default();
+        let grid = OccupancyGrid::from_map(&map, &d.grid).unwrap();
+        let s = map.start_centre();
+        let path = plan(&grid, [s.x, s.y], map.goal, &d.planner).unwrap();
+        let (e0, e1) = (m.path[2], m.path[1]);
+        let t = [e1[0] - e0[0], e1[1] - e0[1]];
+        let len = t[0].hypot(t[1]);
+        assert!(len > 1.0, "{name}: track only {len} m long");
+        // The plan passes through the track.
+        let closest = path
+            .points()
+            .iter()
+            .map(|p| control::tracking_experiment::distance_to_polyline(*p, &[e0, e1]))
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            closest < 0.03,
+            "{name}: the plan passes {closest} m from the track"
+        );
+        // Phase 0.25 starts half-way along e0 → e1.
+        assert!((m.path[0][0] - 0.5 * (e0[0] + e1[0])).abs() < 1e-12);
+    }
+}
