@@ -286,11 +286,12 @@ impl Report {
         }
         if !self.tracking.is_empty() {
             s.push_str(&format!(
-                "\ntracking experiment (following {}):\n{:<13} {:>11} {:>11} {:>8} {:>10} {:>7} {:>8}\n",
+                "\ntracking experiment (following {}):\n{:<13} {:>11} {:>11} {:>13} {:>8} {:>10} {:>7} {:>8}\n",
                 self.tracking[0].demo,
                 "controller",
                 "path RMSE m",
                 "vs demo m",
+                "from x̂(0) m",
                 "dtw_v",
                 "dtw_omega",
                 "corr_v",
@@ -298,10 +299,11 @@ impl Report {
             ));
             for t in &self.tracking {
                 s.push_str(&format!(
-                    "{:<13} {:>11.4} {:>11.4} {:>8.4} {:>10.4} {:>7} {:>8}\n",
+                    "{:<13} {:>11.4} {:>11.4} {:>13} {:>8.4} {:>10.4} {:>7} {:>8}\n",
                     t.controller,
                     t.path_rmse_m,
                     t.demo_path_rmse_m,
+                    f(t.path_rmse_from_gmr_start_m, 4),
                     t.dtw_v,
                     t.dtw_omega,
                     f(t.corr_v, 3),

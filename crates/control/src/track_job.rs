@@ -22,6 +22,8 @@ use sim2d::map::Map;
 use sim2d::read::RecordedRun;
 use sim2d::world::{World, WorldConfig};
 
+use gmm_core::gmr::Gmr;
+
 use crate::dataset::{Dataset, Variable, build_dataset, read_runs};
 use crate::demonstrator::{Demonstrator, DemonstratorConfig};
 use crate::episode::Controller;
@@ -233,17 +235,41 @@ fn tracking(
     let mut policy = TrackingPolicy::new(model.clone(), pconf)?;
     let expected = expected_path(&mut policy)?;
     let mut world = World::new(map, *world_config)?;
-    let gmr = run_tracking(
+    let probe = |p: &TrackingPolicy, cmd: &sim2d::Twist| {
+        // v is the issued u_x (saturated: what the robot was told); u_y the
+        // lateral part of ẋ* that a differential drive cannot follow.
+        let u_y = p.last_step().map_or(0.0, |s| s.u[1]);
+        [cmd.v, u_y, cmd.omega]
+    };
+    let mut gmr = run_tracking(
         &mut world,
         &mut policy,
         reference,
         expected.clone(),
         limits,
-        |p, cmd| {
-            let u = p.last_step().map_or([cmd.v, 0.0], |s| s.u);
-            [u[0], u[1], cmd.omega]
-        },
+        probe,
     )?;
+    // The same from the expected path's own start: the tracking error alone.
+    let theta0 = Gmr::new(&model.variable(Variable::Theta).gmm, &[0], &[1])?
+        .predict(&[0.0])?
+        .mean[0];
+    let own = DemoReference {
+        start: sim2d::Pose2 {
+            x: expected[0][0],
+            y: expected[0][1],
+            theta: theta0,
+        },
+        ..reference.clone()
+    };
+    let from_start = run_tracking(
+        &mut world,
+        &mut policy,
+        &own,
+        expected.clone(),
+        limits,
+        probe,
+    )?;
+    gmr.metrics.path_rmse_from_gmr_start_m = Some(from_start.metrics.path_rmse_m);
     let mut demo = Demonstrator::new(DemonstratorConfig::for_world(world_config))?;
     let dem = run_tracking(
         &mut world,

@@ -132,6 +132,10 @@ pub struct TrackingMetrics {
     pub path_rmse_m: f64,
     /// Symmetric path RMSE, the followed demonstration's recorded path vs actual (m).
     pub demo_path_rmse_m: f64,
+    /// Symmetric path RMSE, expected vs actual, of a second run started at the
+    /// expected path's own start (x̂(0), θ̂(0)) instead of the demonstration's:
+    /// the tracking error without the start offset (m; set by the caller).
+    pub path_rmse_from_gmr_start_m: Option<f64>,
     /// Mean |u_x − v_rec| after DTW (m/s).
     pub dtw_v: f64,
     /// Mean |ω − ω_rec| after DTW (rad/s).
@@ -258,6 +262,7 @@ pub fn run_tracking<C: Controller>(
         demo: reference.name.clone(),
         path_rmse_m: rmse,
         demo_path_rmse_m: demo_rmse,
+        path_rmse_from_gmr_start_m: None,
         dtw_v: cv.dtw,
         dtw_omega: cw.dtw,
         corr_v: cv.corr,

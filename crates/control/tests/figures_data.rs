@@ -67,6 +67,7 @@ fn velocity_series_pairs_along_the_dtw_path() {
             demo: "demo_001.mcap".into(),
             path_rmse_m: 0.0,
             demo_path_rmse_m: 0.0,
+            path_rmse_from_gmr_start_m: None,
             dtw_v: cv.dtw,
             dtw_omega: cw.dtw,
             corr_v: cv.corr,
