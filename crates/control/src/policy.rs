@@ -14,17 +14,20 @@
 //! 3. **Solve** (gmm-core's [`TrackingSolve`]): x* fuses x̂, o − d̂_rg (o the
 //!    goal of the map the policy was reset on) and p_k − d̂_ro, where p_k is
 //!    the closest point of the current scan (the shortest valid beam, put in
-//!    the world with the odometry pose); without a valid beam the obstacle
-//!    term is dropped. ẋ* = (x* − x_k)/h.
+//!    the world with the odometry pose). The obstacle term is dropped without
+//!    a valid beam, and when the measured d_ro = p_k − x_k falls outside the
+//!    Mahalanobis gate `obstacle_gate` of d̂_ro (it is then another surface
+//!    than the one the demonstrations saw). ẋ* = (x* − x_k)/h.
 //! 4. **Non-holonomic conversion** ([`diff_drive_command`]): v = u_x with
 //!    u = R(θ_k)ᵀ ẋ* (forward only: the demonstrations never reverse);
 //!    the heading target fuses the motion direction φ = atan2(ẋ*_y, ẋ*_x)
 //!    (variance σ_⊥²/‖x* − x_k‖², the spread of x* across the motion over the
-//!    step length) with θ̂ (the GMR variance) by their precisions; ω =
+//!    step length) with θ̂ (the GMR variance plus (‖x_k − x̂(τ)‖/`rejoin_m`)²:
+//!    θ̂ is the heading *on* the path) by their precisions; ω =
 //!    dθ̂/dt (feed-forward, the GMR mean's derivative) + k_θ · wrap(target − θ_k).
 //!    Then both are saturated to the robot's limits; v is also scaled down
 //!    while the heading error is large, so the robot turns before it drives
-//!    off sideways.
+//!    off sideways, and capped by √(2·`brake_decel`·d_goal) near the goal.
 //! 5. **Stop** once the goal is within `stop_tolerance_m` of the odometry
 //!    position: (0, 0) from then on (latched). Past the end of the learned
 //!    trajectory the query is clamped to D̄, whose x̂ and o − d̂_rg both sit at
@@ -58,6 +61,13 @@ pub enum TimeIndexing {
         lag_free_m: f64,
         /// Lag at which time stops (m).
         lag_stop_m: f64,
+    },
+    /// The clock, but never behind the robot: τ = max(τ_prev + Δt, the time
+    /// of the nearest point of the GMR mean curve within `window_s` ahead),
+    /// so a robot that starts (or gets) ahead of x̂ is not sent back.
+    ClockCatchUp {
+        /// Search window ahead of the previous τ (s).
+        window_s: f64,
     },
     /// τ = the time of the nearest point of the GMR mean curve x̂(·) to x_k,
     /// searched forward from the previous τ over `window_s` seconds (never
@@ -158,7 +168,7 @@ impl PolicyConfig {
                 }
                 positive("PolicyConfig.time_indexing.lag_stop_m", lag_stop_m)?;
             }
-            TimeIndexing::Nearest { window_s } => {
+            TimeIndexing::Nearest { window_s } | TimeIndexing::ClockCatchUp { window_s } => {
                 positive("PolicyConfig.time_indexing.window_s", window_s)?
             }
         }
@@ -333,6 +343,22 @@ impl TrackingPolicy {
         Ok([self.pred[0].mean[0], self.pred[0].mean[1]])
     }
 
+    /// Time of the point of the GMR mean curve nearest to `x_k` in
+    /// [τ, τ + `window_s`].
+    fn nearest_ahead(&self, x_k: [f64; 2], window_s: f64) -> f64 {
+        let (lo, hi) = (self.tau, self.tau + window_s);
+        let mut best = (f64::INFINITY, self.tau);
+        for &(t, p) in &self.curve {
+            if t >= lo && t <= hi {
+                let d = (p[0] - x_k[0]).hypot(p[1] - x_k[1]);
+                if d < best.0 {
+                    best = (d, t);
+                }
+            }
+        }
+        best.1
+    }
+
     fn advance_tau(&mut self, obs: &Observation, x_k: [f64; 2]) -> Result<()> {
         let dt = self.config.dt;
         let end = self.model.mean_duration;
@@ -352,19 +378,14 @@ impl TrackingPolicy {
                     self.tau + dt * s
                 }
             }
-            TimeIndexing::Nearest { window_s } => {
-                let lo = self.tau;
-                let hi = self.tau + window_s;
-                let mut best = (f64::INFINITY, self.tau);
-                for &(t, p) in &self.curve {
-                    if t >= lo && t <= hi {
-                        let d = (p[0] - x_k[0]).hypot(p[1] - x_k[1]);
-                        if d < best.0 {
-                            best = (d, t);
-                        }
-                    }
-                }
-                best.1
+            TimeIndexing::Nearest { window_s } => self.nearest_ahead(x_k, window_s),
+            TimeIndexing::ClockCatchUp { window_s } => {
+                let clock = if self.last.is_none() {
+                    0.0
+                } else {
+                    self.tau + dt
+                };
+                clock.max(self.nearest_ahead(x_k, window_s))
             }
         }
         .min(end);
