@@ -148,6 +148,32 @@ pub fn linspace(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     }
 }
 
+/// `pts` without consecutive repeats and without immediate reversals, so a
+/// thick polyline's mitre joins stay finite (a robot turning in place repeats
+/// its position).
+pub fn thick_path(pts: &[[f64; 2]]) -> Vec<(f64, f64)> {
+    let mut out: Vec<(f64, f64)> = Vec::with_capacity(pts.len());
+    for p in pts {
+        let q = (p[0], p[1]);
+        if let Some(&l) = out.last() {
+            if (q.0 - l.0).hypot(q.1 - l.1) < 1e-3 {
+                continue;
+            }
+            if out.len() >= 2 {
+                let k = out[out.len() - 2];
+                let (ax, ay) = (l.0 - k.0, l.1 - k.1);
+                let (bx, by) = (q.0 - l.0, q.1 - l.1);
+                // A turn sharper than ~170° is drawn as a restart at q's side.
+                if ax * bx + ay * by < -0.985 * ax.hypot(ay) * bx.hypot(by) {
+                    out.pop();
+                }
+            }
+        }
+        out.push(q);
+    }
+    out
+}
+
 fn map_outline(shape: &Shape) -> Vec<(f64, f64)> {
     match shape {
         Shape::Box([x0, y0, x1, y1]) => vec![(*x0, *y0), (*x1, *y0), (*x1, *y1), (*x0, *y1)],
@@ -200,12 +226,16 @@ fn draw_map(chart: &mut MapChart<'_, '_>, map: &Map) -> std::result::Result<(), 
         )))?;
     }
     for m in &map.moving {
-        let mut track: Vec<(f64, f64)> = m.path.iter().map(|p| (p[0], p[1])).collect();
-        track.push(track[0]);
-        chart.draw_series(LineSeries::new(
-            track,
-            RGBColor(150, 80, 200).stroke_width(2),
-        ))?;
+        // Segment by segment: plotters joins a thick polyline with mitres,
+        // which shoot off to infinity where the shuttle track turns back.
+        let n = m.path.len();
+        for i in 0..n {
+            let (a, b) = (m.path[i], m.path[(i + 1) % n]);
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![(a[0], a[1]), (b[0], b[1])],
+                RGBColor(150, 80, 200).stroke_width(2),
+            )))?;
+        }
         let at = m.path[0];
         let outline: Vec<(f64, f64)> = map_outline(&m.shape.translated(at[0], at[1]));
         chart.draw_series(std::iter::once(Polygon::new(
@@ -259,10 +289,7 @@ pub fn demonstrations(path: &Path, map: &Map, paths: &[Vec<[f64; 2]>]) -> Result
     for (i, p) in paths.iter().enumerate() {
         let colour = Palette99::pick(i).mix(0.9);
         chart
-            .draw_series(LineSeries::new(
-                p.iter().map(|q| (q[0], q[1])),
-                colour.stroke_width(2),
-            ))
+            .draw_series(LineSeries::new(thick_path(p), colour.stroke_width(2)))
             .map_err(draw_err(path))?;
     }
     save(&root, path)
@@ -392,7 +419,7 @@ pub fn tracking_paths(path: &Path, map: &Map, run: &TrackingRun) -> Result<()> {
     let act = RGBColor(230, 120, 20);
     chart
         .draw_series(LineSeries::new(
-            run.expected.iter().map(|p| (p[0], p[1])),
+            thick_path(&run.expected),
             exp.stroke_width(3),
         ))
         .map_err(draw_err(path))?
@@ -400,7 +427,7 @@ pub fn tracking_paths(path: &Path, map: &Map, run: &TrackingRun) -> Result<()> {
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], exp.stroke_width(3)));
     chart
         .draw_series(LineSeries::new(
-            run.actual.iter().map(|p| (p[0], p[1])),
+            thick_path(&run.actual),
             act.stroke_width(2),
         ))
         .map_err(draw_err(path))?

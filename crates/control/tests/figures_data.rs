@@ -155,3 +155,21 @@ fn eval_overview_is_written() {
     assert!(std::fs::metadata(&f).unwrap().len() > 10_000);
     assert!(eval_overview(&f, "test", &[]).is_err());
 }
+
+#[test]
+fn thick_paths_drop_repeats_and_reversals() {
+    use control::figures::thick_path;
+    let pts = [
+        [0.0, 0.0],
+        [0.0, 0.0],
+        [1.0, 0.0],
+        [1.0, 0.0],
+        [0.5, 0.0],
+        [0.5, 1.0],
+    ];
+    let out = thick_path(&pts);
+    // The repeat goes; the 180° turn at (1, 0) is cut so no mitre shoots off.
+    assert_eq!(out, vec![(0.0, 0.0), (0.5, 0.0), (0.5, 1.0)]);
+    let straight = [[0.0, 0.0], [1.0, 0.0], [2.0, 0.5]];
+    assert_eq!(thick_path(&straight).len(), 3);
+}
