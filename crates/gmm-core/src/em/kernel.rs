@@ -397,9 +397,9 @@ fn log_sum_exp_block(k: usize, len: usize, lp: &mut [f64], lnorm: &mut [f64]) {
                 t[i] = v[i] - m[i];
             }
             let e = exp_nonpositive_lanes(&t);
-            v.copy_from_slice(&e);
-            for (s, e) in s.iter_mut().zip(&e) {
-                *s += e;
+            for i in 0..LANES {
+                v[i] = e[i];
+                s[i] += e[i];
             }
         }
     }
@@ -445,16 +445,7 @@ mod tests {
         for (x, y) in xs.iter().zip(ys) {
             assert_eq!(y.to_bits(), exp_nonpositive(*x).to_bits());
         }
-        let edge = [
-            0.0,
-            -708.0,
-            -708.5,
-            f64::NEG_INFINITY,
-            -1e-300,
-            -0.5,
-            -745.0,
-            -3.0,
-        ];
+        let edge = [0.0, -708.0, -708.5, f64::NEG_INFINITY, -1e-300, -0.5, -745.0, -3.0];
         for (x, y) in edge.iter().zip(super::exp_nonpositive_lanes(&edge)) {
             assert_eq!(y.to_bits(), exp_nonpositive(*x).to_bits(), "x = {x}");
         }
