@@ -202,47 +202,19 @@ pub(crate) fn log_prob_block(
                     }
                 }
             } else {
-                // Rows of L⁻¹ (lower triangular: row j has columns 0..=j)
-                // in pairs: the two rows share each load of the tile's
-                // differences, and their two accumulator sets are
-                // independent chains, so the adds are not latency-bound.
-                // Each row still sums over l in order, as one row at a
-                // time would.
-                let prec = &comp.prec;
-                let mut j = 0;
-                while j < d {
-                    let r0 = &prec[j * d..j * d + j + 1];
-                    let mut y0 = [0.0f64; TILE];
-                    if j + 1 < d {
-                        let r1 = &prec[(j + 1) * d..(j + 1) * d + j + 2];
-                        let mut y1 = [0.0f64; TILE];
-                        for (l, (p0, p1)) in r0.iter().zip(r1).enumerate() {
-                            let dl = tile(diff, l * BLOCK + o);
-                            for q in 0..TILE {
-                                y0[q] += p0 * dl[q];
-                                y1[q] += p1 * dl[q];
-                            }
-                        }
-                        let (p1, dl) = (r1[j + 1], tile(diff, (j + 1) * BLOCK + o));
+                for j in 0..d {
+                    // Row j of L⁻¹ (lower triangular: columns 0..=j) times
+                    // the tile's differences, accumulated in registers.
+                    let mut y = [0.0f64; TILE];
+                    for (l, p) in comp.prec[j * d..j * d + j + 1].iter().enumerate() {
+                        let dl = tile(diff, l * BLOCK + o);
                         for q in 0..TILE {
-                            y1[q] += p1 * dl[q];
-                        }
-                        for q in 0..TILE {
-                            maha[q] += y0[q] * y0[q];
-                            maha[q] += y1[q] * y1[q];
-                        }
-                    } else {
-                        for (l, p0) in r0.iter().enumerate() {
-                            let dl = tile(diff, l * BLOCK + o);
-                            for q in 0..TILE {
-                                y0[q] += p0 * dl[q];
-                            }
-                        }
-                        for q in 0..TILE {
-                            maha[q] += y0[q] * y0[q];
+                            y[q] += p * dl[q];
                         }
                     }
-                    j += 2;
+                    for q in 0..TILE {
+                        maha[q] += y[q] * y[q];
+                    }
                 }
             }
             for q in 0..TILE {
@@ -268,10 +240,6 @@ pub(crate) fn log_prob_block(
 /// (truncation error < 2⁻⁵⁶ on that interval), times 2ⁿ built from bits.
 /// Below −708 the result is flushed to 0: such a term is below 1e−307 of
 /// the largest one and cannot change a sum that contains 1.
-///
-/// This scalar form is the reference that [`exp_nonpositive_lanes`]
-/// (the one the kernel calls) is tested against bit for bit.
-#[cfg(test)]
 #[inline(always)]
 fn exp_nonpositive(x: f64) -> f64 {
     const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
@@ -309,112 +277,46 @@ fn exp_nonpositive(x: f64) -> f64 {
     if x < -708.0 { 0.0 } else { y }
 }
 
-/// [`exp_nonpositive`] on [`LANES`] values at once, step by step: the
-/// lanes are independent chains, so the polynomial's long dependency
-/// chain of one value overlaps with the others' (one value at a time is
-/// latency-bound). Each lane computes exactly `exp_nonpositive(x[i])`.
-#[inline(always)]
-fn exp_nonpositive_lanes(x: &[f64; LANES]) -> [f64; LANES] {
-    const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
-    const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
-    const SHIFT: f64 = 6_755_399_441_055_744.0;
-    const COEF: [f64; 13] = [
-        1.0 / 479_001_600.0,
-        1.0 / 39_916_800.0,
-        1.0 / 3_628_800.0,
-        1.0 / 362_880.0,
-        1.0 / 40_320.0,
-        1.0 / 5_040.0,
-        1.0 / 720.0,
-        1.0 / 120.0,
-        1.0 / 24.0,
-        1.0 / 6.0,
-        0.5,
-        1.0,
-        1.0,
-    ];
-    let mut big = [0.0f64; LANES];
-    let mut r = [0.0f64; LANES];
-    for i in 0..LANES {
-        let xc = x[i].max(-708.0);
-        big[i] = xc * std::f64::consts::LOG2_E + SHIFT;
-        let n = big[i] - SHIFT;
-        r[i] = (xc - n * LN2_HI) - n * LN2_LO;
-    }
-    let mut p = [1.0 / 6_227_020_800.0; LANES];
-    for c in COEF {
-        for i in 0..LANES {
-            p[i] = p[i] * r[i] + c;
-        }
-    }
-    let mut out = [0.0f64; LANES];
-    for i in 0..LANES {
-        let scale = f64::from_bits(
-            (big[i]
-                .to_bits()
-                .wrapping_sub(SHIFT.to_bits())
-                .wrapping_add(1023))
-                << 52,
-        );
-        let y = p[i] * scale;
-        out[i] = if x[i] < -708.0 { 0.0 } else { y };
-    }
-    out
-}
-
-/// Values per [`exp_nonpositive_lanes`] call (divides [`BLOCK`]).
-const LANES: usize = 8;
-
 /// Per sample b: lnorm[b] = ln Σ_k exp(lp[k][b]), and lp[k][b] is replaced
 /// by the responsibility γ_kb = exp(lp[k][b] − lnorm[b]).
-///
-/// The maxima and exponentials run over the whole block (entries past
-/// `len` hold finite leftovers and are overwritten by the caller), so the
-/// loops have a fixed length.
 ///
 /// A sample whose every log-density is −∞ (so far out that all Mahalanobis
 /// distances overflowed) gets lnorm = −∞ and uniform responsibilities
 /// rather than NaN; callers treat a −∞ log-likelihood as an error or
 /// report it as such.
 fn log_sum_exp_block(k: usize, len: usize, lp: &mut [f64], lnorm: &mut [f64]) {
-    let mut mx = [0.0f64; BLOCK];
-    mx.copy_from_slice(&lp[..BLOCK]);
+    let mx = &mut lnorm[..len];
+    mx.copy_from_slice(&lp[..len]);
     for c in 1..k {
-        for (m, v) in mx.iter_mut().zip(&lp[c * BLOCK..(c + 1) * BLOCK]) {
+        for (m, v) in mx.iter_mut().zip(&lp[c * BLOCK..c * BLOCK + len]) {
             *m = m.max(*v);
         }
     }
     let mut sum = [0.0f64; BLOCK];
+    let sum = &mut sum[..len];
     for c in 0..k {
-        let row = &mut lp[c * BLOCK..(c + 1) * BLOCK];
-        for ((v, m), s) in row
-            .chunks_exact_mut(LANES)
-            .zip(mx.chunks_exact(LANES))
-            .zip(sum.chunks_exact_mut(LANES))
+        for ((v, m), s) in lp[c * BLOCK..c * BLOCK + len]
+            .iter_mut()
+            .zip(mx.iter())
+            .zip(sum.iter_mut())
         {
-            let mut t = [0.0f64; LANES];
-            for i in 0..LANES {
-                t[i] = v[i] - m[i];
-            }
-            let e = exp_nonpositive_lanes(&t);
-            for i in 0..LANES {
-                v[i] = e[i];
-                s[i] += e[i];
-            }
+            let e = exp_nonpositive(*v - m);
+            *v = e;
+            *s += e;
         }
     }
-    for (b, (m, s)) in mx[..len].iter().zip(&sum[..len]).enumerate() {
+    for (b, (m, s)) in mx.iter_mut().zip(sum.iter()).enumerate() {
         if m.is_finite() {
             let inv = 1.0 / s;
             for c in 0..k {
                 lp[c * BLOCK + b] *= inv;
             }
-            lnorm[b] = m + s.ln();
+            *m += s.ln();
         } else {
             for c in 0..k {
                 lp[c * BLOCK + b] = 1.0 / k as f64;
             }
-            lnorm[b] = f64::NEG_INFINITY;
+            *m = f64::NEG_INFINITY;
         }
     }
 }
@@ -439,16 +341,6 @@ mod tests {
             worst <= 4.0 * f64::EPSILON,
             "worst relative error {worst:e}"
         );
-        // The lane-parallel version is the same function, bit for bit.
-        let xs: [f64; super::LANES] = std::array::from_fn(|i| -100.0 * i as f64 - 0.37);
-        let ys = super::exp_nonpositive_lanes(&xs);
-        for (x, y) in xs.iter().zip(ys) {
-            assert_eq!(y.to_bits(), exp_nonpositive(*x).to_bits());
-        }
-        let edge = [0.0, -708.0, -708.5, f64::NEG_INFINITY, -1e-300, -0.5, -745.0, -3.0];
-        for (x, y) in edge.iter().zip(super::exp_nonpositive_lanes(&edge)) {
-            assert_eq!(y.to_bits(), exp_nonpositive(*x).to_bits(), "x = {x}");
-        }
         assert_eq!(exp_nonpositive(0.0), 1.0);
         assert_eq!(exp_nonpositive(f64::NEG_INFINITY), 0.0);
         assert_eq!(exp_nonpositive(-800.0), 0.0);
@@ -466,19 +358,14 @@ fn row(v: &[f64], j: usize) -> &[f64; BLOCK] {
 /// accumulators, each operand loaded once per step.
 #[inline(always)]
 fn dot2x4(w0: &[f64; BLOCK], w1: &[f64; BLOCK], r: [&[f64; BLOCK]; 4]) -> [[f64; 4]; 2] {
-    // Pairs of lanes as [f64; 2] values (one SSE register each), so the
-    // loop is 6 loads, 8 multiplies and 8 adds with no lane shuffles.
-    let (w0, _) = w0.as_chunks::<2>();
-    let (w1, _) = w1.as_chunks::<2>();
-    let r = r.map(|v| v.as_chunks::<2>().0);
     let mut a0 = [[0.0f64; 2]; 4];
     let mut a1 = [[0.0f64; 2]; 4];
-    for b in 0..BLOCK / 2 {
-        let (u0, u1) = (w0[b], w1[b]);
+    for b in (0..BLOCK).step_by(2) {
         for q in 0..4 {
-            let v = r[q][b];
-            a0[q] = [a0[q][0] + u0[0] * v[0], a0[q][1] + u0[1] * v[1]];
-            a1[q] = [a1[q][0] + u1[0] * v[0], a1[q][1] + u1[1] * v[1]];
+            for t in 0..2 {
+                a0[q][t] += w0[b + t] * r[q][b + t];
+                a1[q][t] += w1[b + t] * r[q][b + t];
+            }
         }
     }
     [a0.map(|a| a[0] + a[1]), a1.map(|a| a[0] + a[1])]
@@ -627,16 +514,16 @@ pub(crate) fn e_step_stats(
                         }
                         continue;
                     }
-                    // Rows in pairs, columns in fours from the pair's
-                    // diagonal: a 2 × 4 tile of S keeps its accumulators
-                    // in registers and loads each weighted row once per
-                    // four columns; the last < 4 columns are single dots.
-                    // One lower-triangle entry per tile is computed for
-                    // nothing (m_step reads l ≥ j only).
+                    // Rows in pairs, columns in fours from the 4-aligned
+                    // column at or below the pair: a 2 × 4 tile of S keeps
+                    // its accumulators in registers and loads each
+                    // weighted row once per four columns. A few
+                    // lower-triangle entries are computed for nothing
+                    // (m_step reads l ≥ j only).
                     let mut j = 0;
                     while j < d {
                         let pair = j + 1 < d;
-                        let mut l = j;
+                        let mut l = j - j % 4;
                         while l + 4 <= d {
                             let r = [
                                 row(diff, l),
