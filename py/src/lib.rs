@@ -1,2 +1,35 @@
 //! Python bindings of gmrnav: conversions and errors only; every algorithm
-//! lives in the Rust crates.
+//! lives in the Rust crates. The Python package `gmrnav` (in `python/`)
+//! wraps this extension module, `gmrnav._gmrnav`.
+
+pub mod control;
+pub mod conv;
+pub mod errors;
+pub mod gmm;
+pub mod preprocess;
+pub mod sim;
+
+use pyo3::prelude::*;
+
+/// The extension module.
+#[pymodule]
+fn _gmrnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<gmm::Mixture>()?;
+    m.add_function(wrap_pyfunction!(gmm::fit, m)?)?;
+    m.add_function(wrap_pyfunction!(gmm::select_n_components, m)?)?;
+    m.add_function(wrap_pyfunction!(preprocess::dtw, m)?)?;
+    m.add_function(wrap_pyfunction!(preprocess::trim_still_range, m)?)?;
+    m.add_function(wrap_pyfunction!(preprocess::moving_average, m)?)?;
+    m.add_function(wrap_pyfunction!(preprocess::savitzky_golay, m)?)?;
+    m.add_function(wrap_pyfunction!(preprocess::unwrap, m)?)?;
+    m.add_function(wrap_pyfunction!(preprocess::resample, m)?)?;
+    m.add_class::<sim::World>()?;
+    m.add_class::<sim::Observation>()?;
+    m.add_class::<sim::Odometry>()?;
+    m.add_class::<sim::LaserScan>()?;
+    m.add_function(wrap_pyfunction!(sim::read_run, m)?)?;
+    m.add_class::<control::Controller>()?;
+    m.add_class::<control::Demonstrator>()?;
+    m.add_function(wrap_pyfunction!(control::run_episode, m)?)?;
+    Ok(())
+}
