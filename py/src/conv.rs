@@ -1,4 +1,4 @@
-//! numpy ↔ nalgebra. Every input goes through [`array`]: anything
+//! numpy ↔ nalgebra. Every input goes through [`array()`]: anything
 //! `numpy.asarray` understands, of any integer or float dtype, is converted
 //! to f64; other dtypes, the wrong number of dimensions and non-finite
 //! values are refused with a message that names the argument.

@@ -41,7 +41,7 @@ pub fn seed(name: &str, v: &Bound<'_, PyAny>) -> PyResult<u64> {
 }
 
 /// "full" | "diag" → CovarianceType.
-pub fn covariance_type(s: &str) -> PyResult<CovarianceType> {
+pub fn parse_covariance_type(s: &str) -> PyResult<CovarianceType> {
     match s {
         "full" => Ok(CovarianceType::Full),
         "diag" => Ok(CovarianceType::Diag),
@@ -87,6 +87,9 @@ fn covariances_in(
     }
 }
 
+/// Weights, means and covariances of a mixture.
+type MixtureParams = (DVector<f64>, Vec<DVector<f64>>, Vec<DMatrix<f64>>);
+
 /// (weights, means, covariances) from Python arrays, checked for shape.
 fn params_in(
     weights: &Bound<'_, PyAny>,
@@ -94,7 +97,7 @@ fn params_in(
     covariances: &Bound<'_, PyAny>,
     diag: bool,
     prefix: &str,
-) -> PyResult<(DVector<f64>, Vec<DVector<f64>>, Vec<DMatrix<f64>>)> {
+) -> PyResult<MixtureParams> {
     let means = matrix(means, &format!("means{prefix}"))?;
     let (k, d) = (means.nrows(), means.ncols());
     let w = vector_len(weights, &format!("weights{prefix}"), k)?;
@@ -128,7 +131,7 @@ impl Mixture {
         covariances: &Bound<'_, PyAny>,
         covariance_type: &str,
     ) -> PyResult<Self> {
-        let t = covariance_type_of(covariance_type)?;
+        let t = parse_covariance_type(covariance_type)?;
         let (w, m, c) = params_in(weights, means, covariances, t == CovarianceType::Diag, "")?;
         guard(|| {
             Ok(Self {
@@ -352,10 +355,6 @@ impl Mixture {
     }
 }
 
-fn covariance_type_of(s: &str) -> PyResult<CovarianceType> {
-    covariance_type(s)
-}
-
 /// Queries: (n, d_in), or one query as (d_in,).
 fn query_matrix(obj: &Bound<'_, PyAny>, d_in: usize) -> PyResult<DMatrix<f64>> {
     let a = array(obj, "X_in", None)?;
@@ -397,7 +396,7 @@ fn gmm_params(
         }
     };
     Ok(GmmParams::new(count("n_components", n_components, 1)?)
-        .covariance_type(covariance_type_of(covariance_type)?)
+        .covariance_type(parse_covariance_type(covariance_type)?)
         .tol(tol)
         .reg_covar(reg_covar)
         .max_iter(count("max_iter", max_iter, 1)?)

@@ -388,7 +388,7 @@ impl Odometry {
     }
 }
 
-/// A ROS-style laser scan: ranges[i] at angle_min + i * angle_increment
+/// A ROS-style laser scan: `ranges[i]` at `angle_min + i * angle_increment`
 /// (robot frame, counter-clockwise), +inf where there is no return.
 #[pyclass(module = "gmrnav._gmrnav", frozen)]
 pub struct LaserScan {
