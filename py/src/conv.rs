@@ -4,8 +4,10 @@
 //! values are refused with a message that names the argument.
 
 use nalgebra::{DMatrix, DVector};
-use numpy::ndarray::{Array1, Array2, Array3, ArrayViewD};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayDyn, PyArrayMethods};
+use numpy::ndarray::{Array1, Array2, Array3};
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods,
+};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -64,13 +66,15 @@ pub fn array(obj: &Bound<'_, PyAny>, name: &str, ndim: Option<usize>) -> PyResul
             dtype.str()?
         )));
     }
+    // One C-ordered float64 copy made by numpy (none when the input already
+    // is one), then a memcpy: element-wise iteration over a strided view is
+    // several times slower.
     let kwargs = PyDict::new(py);
-    kwargs.set_item("copy", false)?;
-    let f = arr.call_method("astype", ("float64",), Some(&kwargs))?;
+    kwargs.set_item("dtype", "float64")?;
+    let f = np.call_method("ascontiguousarray", (arr,), Some(&kwargs))?;
     let f = f.cast::<PyArrayDyn<f64>>()?;
     let ro = f.readonly();
-    let view: ArrayViewD<'_, f64> = ro.as_array();
-    let shape = view.shape().to_vec();
+    let shape = ro.shape().to_vec();
     if let Some(n) = ndim
         && shape.len() != n
     {
@@ -86,10 +90,18 @@ pub fn array(obj: &Bound<'_, PyAny>, name: &str, ndim: Option<usize>) -> PyResul
             shape_text(&shape)
         )));
     }
-    // `iter` walks in logical (C) order whatever the memory layout.
-    let data: Vec<f64> = view.iter().copied().collect();
+    let data = match ro.as_slice() {
+        Ok(s) => s.to_vec(),
+        // Not reachable after ascontiguousarray, but a layout numpy did not
+        // fix is still read correctly in logical order.
+        Err(_) => ro.as_array().iter().copied().collect(),
+    };
     let out = F64Array { shape, data };
-    if let Some(i) = out.data.iter().position(|v| !v.is_finite()) {
+    // A sum is finite iff every term is (barring overflow, rechecked below):
+    // one pass without branches in the common case.
+    let finite =
+        out.data.iter().sum::<f64>().is_finite() || !out.data.iter().any(|v| !v.is_finite());
+    if !finite && let Some(i) = out.data.iter().position(|v| !v.is_finite()) {
         return Err(NonFiniteError::new_err(format!(
             "{name} contains {} at {}: remove or impute non-finite values",
             out.data[i],
@@ -109,7 +121,19 @@ pub fn matrix(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<DMatrix<f64>> {
             shape_text(&a.shape)
         )));
     }
-    Ok(DMatrix::from_row_slice(r, c, &a.data))
+    Ok(from_rows(r, c, &a.data))
+}
+
+/// A matrix from row-major values: a plain transposing loop, which stays
+/// fast in the dev profile where generic nalgebra constructors do not.
+pub fn from_rows(r: usize, c: usize, data: &[f64]) -> DMatrix<f64> {
+    let mut v = vec![0.0; r * c];
+    for (i, row) in data.chunks_exact(c).enumerate() {
+        for (dst, x) in v[i..].iter_mut().step_by(r).zip(row) {
+            *dst = *x;
+        }
+    }
+    DMatrix::from_vec(r, c, v)
 }
 
 /// A 2-D input with exactly `cols` columns.
@@ -145,9 +169,17 @@ pub fn vector_len(obj: &Bound<'_, PyAny>, name: &str, len: usize) -> PyResult<Ve
     Ok(v.data)
 }
 
-/// Matrix → (rows, cols) numpy array.
+/// Matrix → (rows, cols) C-ordered numpy array.
 pub fn mat_out<'py>(py: Python<'py>, m: &DMatrix<f64>) -> Bound<'py, PyArray2<f64>> {
-    Array2::from_shape_fn((m.nrows(), m.ncols()), |(i, j)| m[(i, j)]).into_pyarray(py)
+    let (r, c) = (m.nrows(), m.ncols());
+    let src = m.as_slice(); // column-major
+    let mut v = Vec::with_capacity(r * c);
+    for i in 0..r {
+        v.extend(src[i..].iter().step_by(r).take(c));
+    }
+    Array2::from_shape_vec((r, c), v)
+        .expect("r * c values")
+        .into_pyarray(py)
 }
 
 /// Vector → (n,) numpy array.
@@ -167,7 +199,16 @@ pub fn mats_out<'py>(
     rows: usize,
     cols: usize,
 ) -> Bound<'py, PyArray3<f64>> {
-    Array3::from_shape_fn((ms.len(), rows, cols), |(k, i, j)| ms[k][(i, j)]).into_pyarray(py)
+    let mut v = Vec::with_capacity(ms.len() * rows * cols);
+    for m in ms {
+        let src = m.as_slice();
+        for i in 0..rows {
+            v.extend(src[i..].iter().step_by(rows).take(cols));
+        }
+    }
+    Array3::from_shape_vec((ms.len(), rows, cols), v)
+        .expect("n * rows * cols values")
+        .into_pyarray(py)
 }
 
 /// Rows of `n × width` values → (n, width) numpy array.

@@ -360,7 +360,7 @@ fn query_matrix(obj: &Bound<'_, PyAny>, d_in: usize) -> PyResult<DMatrix<f64>> {
     let a = array(obj, "X_in", None)?;
     let m = match a.shape.as_slice() {
         [n] if *n == d_in => DMatrix::from_row_slice(1, d_in, &a.data),
-        [n, c] if *c == d_in && *n > 0 => DMatrix::from_row_slice(*n, d_in, &a.data),
+        [n, c] if *c == d_in && *n > 0 => crate::conv::from_rows(*n, d_in, &a.data),
         s => {
             return Err(ShapeError::new_err(format!(
                 "X_in must have shape (n, {d_in}) (one column per input dimension), got {s:?}"

@@ -19,7 +19,7 @@ fn series(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(DMatrix<f64>, bool)> 
     let a = array(obj, name, None)?;
     match a.shape.as_slice() {
         [n] if *n > 0 => Ok((DMatrix::from_column_slice(*n, 1, &a.data), true)),
-        [n, d] if *n > 0 && *d > 0 => Ok((DMatrix::from_row_slice(*n, *d, &a.data), false)),
+        [n, d] if *n > 0 && *d > 0 => Ok((crate::conv::from_rows(*n, *d, &a.data), false)),
         s => Err(ShapeError::new_err(format!(
             "{name} must be a non-empty (n,) or (n, d) array, got shape {s:?}"
         ))),
