@@ -61,21 +61,34 @@ fn check_all_reached(map: &Map, eps: &[Episode]) {
     }
 }
 
-/// The target: 100 random starts in each paper map's start region,
-/// every one within 0.10 m of the goal and without a single contact.
+/// The target: 100 random starts in the map's start region, every one
+/// within 0.10 m of the goal and without a single contact.
+fn hundred_random_starts(name: &str) {
+    let map = Map::builtin(name).unwrap();
+    let eps = random_starts(&map, 100);
+    check_all_reached(&map, &eps);
+    let worst = eps
+        .iter()
+        .map(|e| e.min_clearance_m)
+        .fold(f64::INFINITY, f64::min);
+    let longest = eps.iter().map(|e| e.time_s).fold(0.0, f64::max);
+    let farthest = eps
+        .iter()
+        .map(|e| e.final_goal_distance_m)
+        .fold(0.0, f64::max);
+    eprintln!(
+        "{name}: 100/100 reached, 0 contacts, worst clearance {worst:.3} m, farthest stop {farthest:.3} m from the goal, longest {longest:.1} s"
+    );
+}
+
 #[test]
-fn hundred_random_starts_per_paper_map_reach_the_goal_without_contact() {
-    for name in ["task1", "task2"] {
-        let map = Map::builtin(name).unwrap();
-        let eps = random_starts(&map, 100);
-        check_all_reached(&map, &eps);
-        let worst = eps
-            .iter()
-            .map(|e| e.min_clearance_m)
-            .fold(f64::INFINITY, f64::min);
-        let longest = eps.iter().map(|e| e.time_s).fold(0.0, f64::max);
-        eprintln!("{name}: 100/100 reached, worst clearance {worst:.3} m, longest {longest:.1} s");
-    }
+fn task1_hundred_random_starts_reach_the_goal_without_contact() {
+    hundred_random_starts("task1");
+}
+
+#[test]
+fn task2_hundred_random_starts_reach_the_goal_without_contact() {
+    hundred_random_starts("task2");
 }
 
 #[test]
@@ -130,13 +143,14 @@ fn same_seed_same_episode() {
 }
 
 #[test]
-fn stops_for_a_moving_obstacle_crossing_its_way_and_then_goes_on() {
+fn waits_for_a_moving_obstacle_crossing_its_way_and_then_goes_on() {
     let mut map = Map::builtin("task1").unwrap();
-    // A 0.3 m box patrolling up and down across the approach to the goal.
+    // A 0.3 m box shuttling at 0.1 m/s across the stretch from the gap to the
+    // goal, perpendicular to it, timed so that it blocks the robot.
     map.moving.push(MovingObstacle {
         shape: Shape::Box([-0.15, -0.15, 0.15, 0.15]),
-        path: vec![[5.0, 0.6], [5.0, 4.4]],
-        speed: 0.4,
+        path: vec![[4.37, 2.16], [6.03, 1.04]],
+        speed: 0.1,
     });
     let start = Pose2 {
         x: 1.5,
@@ -150,13 +164,27 @@ fn stops_for_a_moving_obstacle_crossing_its_way_and_then_goes_on() {
         max_time_s: 90.0,
         ..Default::default()
     };
-    let ep = run_episode(&mut world, &mut d, start, 1, limits, None).unwrap();
-    assert!(
-        ep.reached,
-        "{:?} {:.3} m from the goal",
-        ep.outcome, ep.final_goal_distance_m
+    let ep = run_episode(&mut world, &mut d, start, 0, limits, None).unwrap();
+    assert_eq!(
+        ep.outcome,
+        Outcome::Reached,
+        "{:.3} m from the goal",
+        ep.final_goal_distance_m
     );
-    assert_eq!(ep.collisions, 0, "min clearance {}", ep.min_clearance_m);
+    assert_eq!(ep.collisions, 0);
+    // It waited: a stretch of standstill after the start's turn and before the goal.
+    let n = ep.cmds.len();
+    let waiting = ep.cmds[40..n - 10]
+        .iter()
+        .filter(|c| c.v.abs() < 0.01)
+        .count();
+    assert!(waiting >= 10, "waited {waiting} steps");
+    // And the clearance counts the moving box: less than the static-only runs' 0.27 m.
+    assert!(
+        ep.min_clearance_m > 0.0 && ep.min_clearance_m < 0.25,
+        "{}",
+        ep.min_clearance_m
+    );
 }
 
 #[test]
@@ -202,4 +230,36 @@ fn a_start_inside_an_obstacle_or_its_margin_is_a_clear_error() {
         fresh.command(&obs),
         Err(ControlError::NotReset(_))
     ));
+}
+
+#[test]
+fn with_escape_band_it_starts_inside_the_margin_and_still_reaches_cleanly() {
+    let map = Map::builtin("task2").unwrap();
+    let cfg = WorldConfig::default();
+    let mut dc = DemonstratorConfig::for_world(&cfg);
+    dc.planner.escape_band = true;
+    let mut world = World::new(&map, cfg).unwrap();
+    let mut d = Demonstrator::new(dc).unwrap();
+    // 0.23 m from the first box's left face; 0.22 m from the left wall.
+    for start in [
+        Pose2 {
+            x: 2.47,
+            y: 3.0,
+            theta: 0.0,
+        },
+        Pose2 {
+            x: 0.22,
+            y: 2.0,
+            theta: 0.0,
+        },
+    ] {
+        let ep = run_episode(&mut world, &mut d, start, 0, EpisodeLimits::default(), None).unwrap();
+        assert_eq!(
+            ep.outcome,
+            Outcome::Reached,
+            "{start:?}: {:.3} m",
+            ep.final_goal_distance_m
+        );
+        assert_eq!(ep.collisions, 0);
+    }
 }

@@ -91,6 +91,20 @@ fn bad_input_exits_with_code_2_and_a_message() {
         out.to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    // A goal the planner cannot use (0.2 m from the obstacle: inside the inflation band).
+    let mut map: serde_json::Value =
+        serde_json::from_str(&sim2d::Map::builtin("task1").unwrap().to_json()).unwrap();
+    map["goal"] = serde_json::json!([4.3, 3.0]);
+    let tight = dir.path().join("goal.json");
+    std::fs::write(&tight, map.to_string()).unwrap();
+    let o = demo(&[
+        "--map",
+        tight.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("goal"), "{}", stderr(&o));
     for n in ["0", "-3", "ten"] {
         let o = demo(&[&format!("--n={n}"), "--out", out.to_str().unwrap()]);
         assert_eq!(o.status.code(), Some(2), "--n {n}: {}", stderr(&o));
@@ -102,6 +116,9 @@ fn bad_input_exits_with_code_2_and_a_message() {
     let o = demo(&["--n", "1", "--out", file.join("sub").to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("--out"), "{}", stderr(&o));
+    let o = demo(&["--odom-slip=-1", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--odom-slip"), "{}", stderr(&o));
     let o = demo(&["--help"]);
     assert!(o.status.success());
     assert!(String::from_utf8_lossy(&o.stdout).contains("--map"));
@@ -140,4 +157,33 @@ fn a_run_that_fails_leaves_the_previous_demonstrations_intact() {
         mcap
     );
     assert!(!Path::new(&out.join("demos/demo_001.mcap")).exists());
+}
+
+#[test]
+fn a_killed_run_leaves_the_previous_demonstrations_intact_and_the_next_run_cleans_up() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("t1");
+    let o = demo(&["--n", "1", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let index = std::fs::read(out.join("demos/index.json")).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_demo"))
+        .args(["--n", "500", "--seed", "9", "--out", out.to_str().unwrap()])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Wait until it has written its first demonstration, then kill it hard.
+    let tmp = out.join(format!(".demos.tmp-{}", child.id()));
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while !tmp.join("demo_001.mcap").exists() {
+        assert!(std::time::Instant::now() < deadline, "no progress in 60 s");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert_eq!(std::fs::read(out.join("demos/index.json")).unwrap(), index);
+    assert!(!out.join("demos/demo_001.mcap").exists());
+    assert!(tmp.exists(), "the killed run's folder is left aside");
+    let o = demo(&["--n", "1", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!tmp.exists(), "the next run removes it");
 }
