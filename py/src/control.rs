@@ -1,15 +1,21 @@
 //! The control crate for Python: the controllers the binaries use and the
 //! closed-loop episode.
 
+use std::path::PathBuf;
 use std::sync::Mutex;
+
+use control::dataset::{PreprocessConfig, load_dataset};
+use control::policy::{PolicyConfig, TrackingPolicy as RsTrackingPolicy};
+use control::policy_model::PolicyModel;
+use control::training::{TrainConfig, train};
 
 use control::demonstrator::{Demonstrator as RsDemonstrator, DemonstratorConfig};
 use control::episode::{Controller as RsController, EpisodeLimits, Outcome, run_episode as run};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::conv::{rows_out, vec_out};
-use crate::errors::{IntoPyResult, guard, lock};
+use crate::conv::{rows_out, vec_out, vector_len};
+use crate::errors::{IntoPyResult, ParameterError, guard, lock};
 use crate::sim::{World, pose_in};
 
 /// Anything that can drive the robot, behind one mutex.
@@ -134,5 +140,139 @@ pub fn run_episode<'py>(
     d.set_item("time", ep.time_s)?;
     d.set_item("collisions", ep.collisions)?;
     d.set_item("final_goal_distance", ep.final_goal_distance_m)?;
+    Ok(d)
+}
+
+/// The GMR tracking policy of a trained policy model file (written by the
+/// `train` binary or `train_policy`), with defaults matched to `world`.
+#[pyclass(module = "gmrnav._gmrnav", extends = Controller)]
+pub struct TrackingPolicy {
+    map_name: String,
+    goal: [f64; 2],
+    mean_duration: f64,
+}
+
+#[pymethods]
+impl TrackingPolicy {
+    /// `goal`, when given, must be the goal the model was trained for (the
+    /// policy steers to the goal of the map it is reset on); `world`, when
+    /// given, must have the map the model was trained on.
+    #[new]
+    #[pyo3(signature = (model, goal = None, world = None))]
+    fn new(
+        model: PathBuf,
+        goal: Option<&Bound<'_, PyAny>>,
+        world: Option<&World>,
+    ) -> PyResult<PyClassInitializer<Self>> {
+        let goal = goal.map(|g| vector_len(g, "goal", 2)).transpose()?;
+        let (cfg, map) = match world {
+            Some(w) => {
+                let s = lock(&w.state, "World")?;
+                (
+                    PolicyConfig::for_world(s.world.config()),
+                    Some(s.world.map().clone()),
+                )
+            }
+            None => (
+                PolicyConfig::for_world(&sim2d::world::WorldConfig::default()),
+                None,
+            ),
+        };
+        guard(|| {
+            let pm = PolicyModel::load(&model).py()?;
+            if let Some(map) = &map {
+                pm.check_map(map).py()?;
+            }
+            if let Some(g) = &goal
+                && (g[0] - pm.goal[0]).hypot(g[1] - pm.goal[1]) > 1e-9
+            {
+                return Err(ParameterError::new_err(format!(
+                    "goal ({}, {}) is not the goal ({}, {}) the model {} was trained for: train a model for this goal",
+                    g[0],
+                    g[1],
+                    pm.goal[0],
+                    pm.goal[1],
+                    model.display()
+                )));
+            }
+            let info = TrackingPolicy {
+                map_name: pm.map_name.clone(),
+                goal: pm.goal,
+                mean_duration: pm.mean_duration,
+            };
+            let p = RsTrackingPolicy::new(pm, cfg).py()?;
+            Ok(PyClassInitializer::from(Controller {
+                inner: Mutex::new(Box::new(p)),
+            })
+            .add_subclass(info))
+        })
+    }
+
+    /// The map the model was trained on.
+    #[getter]
+    fn map_name(&self) -> String {
+        self.map_name.clone()
+    }
+
+    /// The goal the model was trained for (x, y).
+    #[getter]
+    fn goal<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
+        vec_out(py, &self.goal)
+    }
+
+    /// Mean duration of the demonstrations (s): the model's time axis.
+    #[getter]
+    fn mean_duration(&self) -> f64 {
+        self.mean_duration
+    }
+}
+
+/// Trains a policy model from the demonstrations (`*.mcap`) in
+/// `runs_dir/demos/` (as the `train` binary) and saves it to `path`.
+/// Returns a dict per variable: chosen k and the selection table.
+#[pyfunction]
+#[pyo3(signature = (runs_dir, path, *, k = None, ks = None, n_folds = 5, seed = 0))]
+pub fn train_policy<'py>(
+    py: Python<'py>,
+    runs_dir: PathBuf,
+    path: PathBuf,
+    k: Option<i64>,
+    ks: Option<Vec<i64>>,
+    n_folds: i64,
+    seed: u64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mut cfg = TrainConfig {
+        forced_k: k.map(|k| crate::gmm::count("k", k, 1)).transpose()?,
+        n_folds: crate::gmm::count("n_folds", n_folds, 2)?,
+        seed,
+        ..TrainConfig::default()
+    };
+    if let Some(ks) = ks {
+        cfg.ks = ks
+            .into_iter()
+            .map(|k| crate::gmm::count("ks", k, 1))
+            .collect::<PyResult<_>>()?;
+    }
+    let model = py.detach(|| {
+        guard(|| {
+            let ds = load_dataset(&runs_dir, &PreprocessConfig::default()).py()?;
+            let fits = train(&ds, &cfg, &mut |_| {}).py()?;
+            let model = PolicyModel::from_training(&ds, &cfg, fits);
+            model.save(&path).py()?;
+            Ok(model)
+        })
+    })?;
+    let d = PyDict::new(py);
+    for v in &model.variables {
+        let e = PyDict::new(py);
+        e.set_item("k", v.chosen_k)?;
+        let ks: Vec<usize> = v.selection.iter().map(|s| s.k).collect();
+        let cv: Vec<f64> = v.selection.iter().map(|s| s.cv_loglik).collect();
+        let bic: Vec<f64> = v.selection.iter().map(|s| s.bic).collect();
+        e.set_item("ks", ks)?;
+        e.set_item("cv_loglik", cv)?;
+        e.set_item("bic", bic)?;
+        d.set_item(v.variable.name(), e)?;
+    }
     Ok(d)
 }

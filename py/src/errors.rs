@@ -14,6 +14,7 @@ use sim2d::SimError;
 
 #[allow(missing_docs)] // the doc is the Python class's
 mod classes {
+    pyo3::import_exception!(gmrnav.errors, InvalidInputError);
     pyo3::import_exception!(gmrnav.errors, ShapeError);
     pyo3::import_exception!(gmrnav.errors, DTypeError);
     pyo3::import_exception!(gmrnav.errors, NonFiniteError);
@@ -71,6 +72,9 @@ pub fn control(e: ControlError) -> PyErr {
         ControlError::Blocked { .. } | ControlError::NoPath { .. } => PlanningError::new_err(msg),
         ControlError::NotReset(_) => ControllerError::new_err(msg),
         ControlError::Sim(s) => sim(s),
+        ControlError::Gmm(g) => gmm(g),
+        ControlError::Dataset { .. } => InvalidInputError::new_err(msg),
+        ControlError::Model { .. } => ModelFileError::new_err(msg),
     }
 }
 

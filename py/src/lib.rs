@@ -30,6 +30,8 @@ fn _gmrnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::read_run, m)?)?;
     m.add_class::<control::Controller>()?;
     m.add_class::<control::Demonstrator>()?;
+    m.add_class::<control::TrackingPolicy>()?;
     m.add_function(wrap_pyfunction!(control::run_episode, m)?)?;
+    m.add_function(wrap_pyfunction!(control::train_policy, m)?)?;
     Ok(())
 }

@@ -215,3 +215,24 @@ def run_episode(
     goal_tolerance: float = 0.10,
     stop_speed: float = 0.02,
 ) -> Dict[str, Any]: ...
+
+class TrackingPolicy(Controller):
+    def __init__(
+        self, model: _Path, goal: Optional[_Array] = None, world: Optional[World] = None
+    ) -> None: ...
+    @property
+    def map_name(self) -> str: ...
+    @property
+    def goal(self) -> _F64: ...
+    @property
+    def mean_duration(self) -> float: ...
+
+def train_policy(
+    runs_dir: _Path,
+    path: _Path,
+    *,
+    k: Optional[int] = None,
+    ks: Optional[Sequence[int]] = None,
+    n_folds: int = 5,
+    seed: int = 0,
+) -> Dict[str, Dict[str, Any]]: ...
