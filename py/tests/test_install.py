@@ -13,7 +13,12 @@ from gmrnav import _gmrnav
 
 
 def test_import_from_outside_the_source_tree(tmp_path):
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    # Nothing may point at the source tree: the installed package must work alone.
+    src = pathlib.Path(__file__).resolve().parents[1] / "python"
+    env = dict(os.environ)
+    keep = [p for p in env.get("PYTHONPATH", "").split(os.pathsep)
+            if p and not pathlib.Path(p).resolve().is_relative_to(src)]
+    env["PYTHONPATH"] = os.pathsep.join(keep)
     out = subprocess.run(
         [sys.executable, "-c",
          "import gmrnav, numpy as np; "
