@@ -37,6 +37,8 @@ def test_exception_tree():
         (np.ones((4, 2), dtype=complex), errors.DTypeError, ["X has dtype complex128"]),
         ([[1.0, 2.0], [3.0]], errors.ShapeError, ["X is not an array of numbers"]),
         ("text", errors.DTypeError, ["X has dtype"]),
+        (np.ones((4, 2), dtype=bool), errors.DTypeError, ["X has dtype bool"]),
+        (np.array([[1, None]], dtype=object), errors.DTypeError, ["X has dtype object"]),
     ],
 )
 def test_fit_refuses_bad_arrays(bad, exc, words):
