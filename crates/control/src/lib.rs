@@ -23,6 +23,7 @@ pub mod path;
 pub mod planner;
 pub mod policy;
 pub mod policy_model;
+pub mod reference;
 pub mod report;
 pub mod track_job;
 pub mod tracking_experiment;

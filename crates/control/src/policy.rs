@@ -48,6 +48,7 @@ use crate::dataset::Variable;
 use crate::episode::Controller;
 use crate::error::{ControlError, Result, positive};
 use crate::policy_model::PolicyModel;
+use crate::reference::Reference;
 
 /// How the policy's time τ advances (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -217,6 +218,8 @@ pub struct TrackingPolicy {
     rate: f64,
     stopped: bool,
     last: Option<StepInfo>,
+    /// A desired trajectory replacing the GMR means (None: the GMR's own).
+    desired: Option<std::sync::Arc<dyn Reference>>,
 }
 
 /// The command for a desired world-frame velocity `x_dot` of a robot at
@@ -313,7 +316,33 @@ impl TrackingPolicy {
             reference: [0.0; 2],
             stopped: false,
             last: None,
+            desired: None,
         })
+    }
+
+    /// The same policy tracking `reference` instead of the GMR means: x̂, θ̂
+    /// (and its rate), d̂_rg and d̂_ro come from `reference` at the policy's
+    /// time, the weights W = Σ̂⁻¹ from the model's GMR at
+    /// [`Reference::model_time`]; everything else (time indexing, solve,
+    /// differential-drive conversion, stop) is unchanged.
+    pub fn with_reference(mut self, reference: std::sync::Arc<dyn Reference>) -> Self {
+        let d = reference.duration();
+        let n = (d / (0.25 * self.config.dt)).ceil() as usize + 1;
+        self.curve = (0..=n)
+            .map(|i| {
+                let t = d * i as f64 / n as f64;
+                (t, reference.at(t).x)
+            })
+            .collect();
+        self.desired = Some(reference);
+        self
+    }
+
+    /// The end of the tracked trajectory (s): D̄, or the reference's duration.
+    pub fn end_time(&self) -> f64 {
+        self.desired
+            .as_ref()
+            .map_or(self.model.mean_duration, |r| r.duration())
     }
 
     /// The model.
@@ -336,8 +365,12 @@ impl TrackingPolicy {
         self.last.as_ref()
     }
 
-    /// The GMR mean x̂ at `t` (s), for plots of the expected path.
+    /// The desired x̂ at `t` (s; the GMR mean, or the reference's), for
+    /// plots of the expected path.
     pub fn expected_position(&mut self, t: f64) -> Result<[f64; 2]> {
+        if let Some(r) = &self.desired {
+            return Ok(r.at(t).x);
+        }
         let t = t.clamp(0.0, self.model.mean_duration);
         self.gmr[0].predict_into(&[t], &mut self.pred[0])?;
         Ok([self.pred[0].mean[0], self.pred[0].mean[1]])
@@ -361,7 +394,7 @@ impl TrackingPolicy {
 
     fn advance_tau(&mut self, obs: &Observation, x_k: [f64; 2]) -> Result<()> {
         let dt = self.config.dt;
-        let end = self.model.mean_duration;
+        let end = self.end_time();
         self.tau = match self.config.time_indexing {
             TimeIndexing::Clock => obs.t,
             TimeIndexing::Phase {
@@ -418,11 +451,24 @@ impl Controller for TrackingPolicy {
         self.advance_tau(obs, x_k)?;
         self.reference = self.expected_position(self.tau)?;
         let h = self.config.dt * self.config.horizon_steps as f64;
-        let tq = (self.tau + h).min(self.model.mean_duration);
+        let end = self.end_time();
+        let tq = (self.tau + h).min(end);
+        let desired = self.desired.as_ref().map(|r| r.at(tq));
+        let t_model = self.desired.as_ref().map_or(tq, |r| r.model_time(tq));
         for (g, p) in self.gmr.iter().zip(self.pred.iter_mut()) {
-            g.predict_into(&[tq], p)?;
+            g.predict_into(&[t_model], p)?;
         }
         let [px, pth, pro, prg] = &self.pred;
+        // The means: the reference's when one is set, else the GMR's.
+        let (x_hat, theta_hat, d_rg_hat, d_ro_hat) = match &desired {
+            Some(d) => (d.x, d.theta, d.d_rg, d.d_ro),
+            None => (
+                [px.mean[0], px.mean[1]],
+                pth.mean[0],
+                [prg.mean[0], prg.mean[1]],
+                [pro.mean[0], pro.mean[1]],
+            ),
+        };
         let w_ro = weight_from_covariance(&m2(&pro.cov))?;
         // Gate: the seen point must be one the demonstrations could have
         // seen here (measured d_ro within the chi-square gate of d̂_ro);
@@ -430,8 +476,8 @@ impl Controller for TrackingPolicy {
         let obstacle_point = if self.config.use_obstacle {
             closest_scan_point(&obs.scan, &pose, self.config.sensor_offset).filter(|p| {
                 let e = nalgebra::Vector2::new(
-                    p[0] - x_k[0] - pro.mean[0],
-                    p[1] - x_k[1] - pro.mean[1],
+                    p[0] - x_k[0] - d_ro_hat[0],
+                    p[1] - x_k[1] - d_ro_hat[1],
                 );
                 (e.transpose() * w_ro * e)[(0, 0)] <= self.config.obstacle_gate
             })
@@ -445,12 +491,12 @@ impl Controller for TrackingPolicy {
             obstacle_point,
         };
         let targets = TrackingTargets {
-            x_hat: [px.mean[0], px.mean[1]],
+            x_hat,
             w_x: weight_from_covariance(&m2(&px.cov))?,
-            theta_hat: pth.mean[0],
-            d_rg_hat: [prg.mean[0], prg.mean[1]],
+            theta_hat,
+            d_rg_hat,
             w_rg: weight_from_covariance(&m2(&prg.cov))?,
-            d_ro_hat: [pro.mean[0], pro.mean[1]],
+            d_ro_hat,
             w_ro,
         };
         let sol = self.solve.solve(&state, &targets)?;
@@ -476,12 +522,12 @@ impl Controller for TrackingPolicy {
         let x_ref = self.reference;
         let off = (x_ref[0] - x_k[0]).hypot(x_ref[1] - x_k[1]);
         let var_theta = pth.cov[(0, 0)] + (off / self.config.rejoin_m).powi(2);
-        let heading_target = fuse_heading(phi, var_phi, pth.mean[0], var_theta);
+        let heading_target = fuse_heading(phi, var_phi, theta_hat, var_theta);
         // Feed-forward only while the reference moves (dθ̂/dt·dτ/dt is 0 at the end).
-        let omega_ff = if tq < self.model.mean_duration {
-            pth.dmean.as_ref().map_or(0.0, |d| d[(0, 0)])
-        } else {
-            0.0
+        let omega_ff = match &desired {
+            _ if tq >= end => 0.0,
+            Some(d) => d.theta_rate,
+            None => pth.dmean.as_ref().map_or(0.0, |d| d[(0, 0)]),
         };
         let mut cmd = diff_drive_command(
             sol.x_dot,

@@ -32,6 +32,7 @@ use crate::eval::{Case, RecordTo, RunResult, SuiteConfig, run_case};
 use crate::figures;
 use crate::policy::{PolicyConfig, TrackingPolicy};
 use crate::policy_model::PolicyModel;
+use crate::reference::RecordedReference;
 use crate::report::{CaseReport, FORMAT, Report, VERSION};
 use crate::tracking_experiment::{DemoReference, TrackingRun, run_tracking};
 
@@ -198,9 +199,19 @@ fn runs_dir(model: &Path) -> PathBuf {
         .map_or_else(|| PathBuf::from("."), Path::to_path_buf)
 }
 
-/// The demonstration the tracking experiment follows: the second (the paper's), or the first.
+/// The index of the demonstration the tracking experiment follows: the
+/// second (the paper's), or the first.
+fn reference_index(runs: &[(String, RecordedRun)]) -> Option<usize> {
+    match runs.len() {
+        0 => None,
+        1 => Some(0),
+        _ => Some(1),
+    }
+}
+
+/// The demonstration the tracking experiment follows ([`reference_index`]).
 fn reference_demo(runs: &[(String, RecordedRun)], seed: u64) -> Option<DemoReference> {
-    let (name, run) = runs.get(1).or_else(|| runs.first())?;
+    let (name, run) = runs.get(reference_index(runs)?)?;
     let start = *run.pose.first()?;
     Some(DemoReference {
         name: Path::new(name)
@@ -223,15 +234,22 @@ pub fn expected_path(policy: &mut TrackingPolicy) -> Result<Vec<[f64; 2]>, Contr
         .collect()
 }
 
-/// The tracking experiment for the policy and the demonstrator.
+/// The tracking experiment (METHOD §9) for the policy and the demonstrator:
+/// the desired trajectory is the followed demonstration's own preprocessed
+/// one (`desired`, x̂, θ̂, d̂_rg, d̂_ro of its rows), weighted by the model's
+/// GMR covariances, from the demonstration's start. The policy tracking its
+/// GMR mean instead is reported as the `gmr_mean_*` fields.
 fn tracking(
     map: &Map,
     model: &PolicyModel,
     world_config: &WorldConfig,
     reference: &DemoReference,
+    desired: &crate::dataset::Demo,
     limits: crate::episode::EpisodeLimits,
 ) -> Result<Vec<TrackingRun>, ControlError> {
     let pconf = PolicyConfig::for_world(world_config);
+    let recorded = std::sync::Arc::new(RecordedReference::from_demo(desired, model.mean_duration)?);
+    let desired_path = recorded.path();
     let mut policy = TrackingPolicy::new(model.clone(), pconf)?;
     let expected = expected_path(&mut policy)?;
     let mut world = World::new(map, *world_config)?;
@@ -241,7 +259,16 @@ fn tracking(
         let u_y = p.last_step().map_or(0.0, |s| s.u[1]);
         [cmd.v, u_y, cmd.omega]
     };
-    let mut gmr = run_tracking(
+    let mut follow = TrackingPolicy::new(model.clone(), pconf)?.with_reference(recorded);
+    let mut out = run_tracking(
+        &mut world,
+        &mut follow,
+        reference,
+        desired_path.clone(),
+        limits,
+        probe,
+    )?;
+    let gmr = run_tracking(
         &mut world,
         &mut policy,
         reference,
@@ -249,6 +276,9 @@ fn tracking(
         limits,
         probe,
     )?;
+    out.metrics.gmr_mean_path_rmse_m = Some(gmr.metrics.path_rmse_m);
+    out.metrics.gmr_mean_corr_v = gmr.metrics.corr_v;
+    out.metrics.gmr_mean_corr_omega = gmr.metrics.corr_omega;
     // The same from the expected path's own start: the tracking error alone.
     let theta0 = Gmr::new(&model.variable(Variable::Theta).gmm, &[0], &[1])?
         .predict(&[0.0])?
@@ -269,17 +299,17 @@ fn tracking(
         limits,
         probe,
     )?;
-    gmr.metrics.path_rmse_from_gmr_start_m = Some(from_start.metrics.path_rmse_m);
+    out.metrics.path_rmse_from_gmr_start_m = Some(from_start.metrics.path_rmse_m);
     let mut demo = Demonstrator::new(DemonstratorConfig::for_world(world_config))?;
     let dem = run_tracking(
         &mut world,
         &mut demo,
         reference,
-        expected,
+        desired_path,
         limits,
         |_, cmd| [cmd.v, 0.0, cmd.omega],
     )?;
-    Ok(vec![gmr, dem])
+    Ok(vec![out, dem])
 }
 
 /// Names of a variable's components for the figures.
@@ -463,11 +493,18 @@ pub fn run_track(
                 None
             }
         };
-        let tracking_runs = match demos
-            .as_ref()
-            .and_then(|(runs, _)| reference_demo(runs, opts.seed))
-        {
-            Some(reference) => tracking(&map, &model, &world_config, &reference, suite.limits)?,
+        let tracking_runs = match demos.as_ref().and_then(|(runs, ds)| {
+            let i = reference_index(runs)?;
+            Some((reference_demo(runs, opts.seed)?, ds.demos.get(i)?))
+        }) {
+            Some((reference, desired)) => tracking(
+                &map,
+                &model,
+                &world_config,
+                &reference,
+                desired,
+                suite.limits,
+            )?,
             None => Vec::new(),
         };
         let report = Report {

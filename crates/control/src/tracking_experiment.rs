@@ -136,6 +136,13 @@ pub struct TrackingMetrics {
     /// expected path's own start (x̂(0), θ̂(0)) instead of the demonstration's:
     /// the tracking error without the start offset (m; set by the caller).
     pub path_rmse_from_gmr_start_m: Option<f64>,
+    /// The GMR-mean variant (the policy tracking its own x̂(t) from the
+    /// demonstration's start): symmetric path RMSE vs x̂(t) (m; set by the caller).
+    pub gmr_mean_path_rmse_m: Option<f64>,
+    /// The GMR-mean variant: correlation of u_x and v_rec after DTW.
+    pub gmr_mean_corr_v: Option<f64>,
+    /// The GMR-mean variant: correlation of ω and ω_rec after DTW.
+    pub gmr_mean_corr_omega: Option<f64>,
     /// Mean |u_x − v_rec| after DTW (m/s).
     pub dtw_v: f64,
     /// Mean |ω − ω_rec| after DTW (rad/s).
@@ -263,6 +270,9 @@ pub fn run_tracking<C: Controller>(
         path_rmse_m: rmse,
         demo_path_rmse_m: demo_rmse,
         path_rmse_from_gmr_start_m: None,
+        gmr_mean_path_rmse_m: None,
+        gmr_mean_corr_v: None,
+        gmr_mean_corr_omega: None,
         dtw_v: cv.dtw,
         dtw_omega: cw.dtw,
         corr_v: cv.corr,
