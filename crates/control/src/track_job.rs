@@ -259,7 +259,33 @@ fn tracking(
         let u_y = p.last_step().map_or(0.0, |s| s.u[1]);
         [cmd.v, u_y, cmd.omega]
     };
-    let mut follow = TrackingPolicy::new(model.clone(), pconf)?.with_reference(recorded);
+    // Following a fully given trajectory: the paper's one-step horizon
+    // (t_{k+1}), and no obstacle term. Its p_k − d̂_ro restates x̂ through the
+    // scan's closest point, which jumps between beams and surfaces; over one
+    // step (ẋ* = (x* − x_k)/Δt) that noise dominates v (README "Tracking
+    // experiment"). The run with the term is reported as `with_obstacle_*`.
+    let fconf = PolicyConfig {
+        horizon_steps: 1,
+        use_obstacle: false,
+        ..pconf
+    };
+    let mut with_obstacle = TrackingPolicy::new(
+        model.clone(),
+        PolicyConfig {
+            use_obstacle: true,
+            ..fconf
+        },
+    )?
+    .with_reference(recorded.clone());
+    let obs_run = run_tracking(
+        &mut world,
+        &mut with_obstacle,
+        reference,
+        desired_path.clone(),
+        limits,
+        probe,
+    )?;
+    let mut follow = TrackingPolicy::new(model.clone(), fconf)?.with_reference(recorded);
     let mut out = run_tracking(
         &mut world,
         &mut follow,
@@ -276,6 +302,9 @@ fn tracking(
         limits,
         probe,
     )?;
+    out.metrics.with_obstacle_path_rmse_m = Some(obs_run.metrics.path_rmse_m);
+    out.metrics.with_obstacle_corr_v = obs_run.metrics.corr_v;
+    out.metrics.with_obstacle_corr_omega = obs_run.metrics.corr_omega;
     out.metrics.gmr_mean_path_rmse_m = Some(gmr.metrics.path_rmse_m);
     out.metrics.gmr_mean_corr_v = gmr.metrics.corr_v;
     out.metrics.gmr_mean_corr_omega = gmr.metrics.corr_omega;

@@ -143,6 +143,13 @@ pub struct TrackingMetrics {
     pub gmr_mean_corr_v: Option<f64>,
     /// The GMR-mean variant: correlation of ω and ω_rec after DTW.
     pub gmr_mean_corr_omega: Option<f64>,
+    /// The same tracking with the obstacle term p_k − d̂_ro kept in the
+    /// solve: symmetric path RMSE vs the desired path (m; set by the caller).
+    pub with_obstacle_path_rmse_m: Option<f64>,
+    /// With the obstacle term: correlation of u_x and v_rec after DTW.
+    pub with_obstacle_corr_v: Option<f64>,
+    /// With the obstacle term: correlation of ω and ω_rec after DTW.
+    pub with_obstacle_corr_omega: Option<f64>,
     /// Mean |u_x − v_rec| after DTW (m/s).
     pub dtw_v: f64,
     /// Mean |ω − ω_rec| after DTW (rad/s).
@@ -273,6 +280,9 @@ pub fn run_tracking<C: Controller>(
         gmr_mean_path_rmse_m: None,
         gmr_mean_corr_v: None,
         gmr_mean_corr_omega: None,
+        with_obstacle_path_rmse_m: None,
+        with_obstacle_corr_v: None,
+        with_obstacle_corr_omega: None,
         dtw_v: cv.dtw,
         dtw_omega: cw.dtw,
         corr_v: cv.corr,
