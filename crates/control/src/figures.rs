@@ -405,7 +405,7 @@ pub fn variable_figure(
     save(&root, path)
 }
 
-/// Fig. 11: expected (GMR) and actual path of the tracking experiment.
+/// Fig. 11: expected (the desired trajectory) and actual path of the tracking experiment.
 pub fn tracking_paths(path: &Path, map: &Map, run: &TrackingRun) -> Result<()> {
     create_parent(path)?;
     let root = BitMapBackend::new(path, px(map, 120.0)).into_drawing_area();
@@ -423,7 +423,7 @@ pub fn tracking_paths(path: &Path, map: &Map, run: &TrackingRun) -> Result<()> {
             exp.stroke_width(3),
         ))
         .map_err(draw_err(path))?
-        .label("expected (GMR mean)")
+        .label("expected (desired trajectory)")
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], exp.stroke_width(3)));
     chart
         .draw_series(LineSeries::new(

@@ -396,3 +396,103 @@ fn bad_configurations_are_rejected_by_name() {
         assert!(e.contains(name), "{e}");
     }
 }
+
+/// A straight demonstration from (1, 3) to (6, 3) over `duration` s, heading
+/// rising linearly 0 → 0.2 rad, as a preprocessed `Demo` with `n` rows.
+fn straight_demo(n: usize, duration: f64) -> control::dataset::Demo {
+    let goal = [6.0, 3.0];
+    let s = |i: usize| i as f64 / (n - 1) as f64;
+    let x = DMatrix::from_fn(n, 2, |i, j| if j == 0 { 1.0 + 5.0 * s(i) } else { 3.0 });
+    let d_rg = DMatrix::from_fn(n, 2, |i, j| goal[j] - x[(i, j)]);
+    control::dataset::Demo {
+        source: "straight".into(),
+        duration,
+        theta: (0..n).map(|i| 0.2 * s(i)).collect(),
+        d_ro: DMatrix::from_element(n, 2, 1.0),
+        seen: vec![true; n],
+        x,
+        d_rg,
+    }
+}
+
+#[test]
+fn recorded_reference_interpolates_and_maps_time() {
+    use control::reference::{RecordedReference, Reference};
+    let r = RecordedReference::from_demo(&straight_demo(11, 5.0), 10.0).unwrap();
+    assert_eq!(r.duration(), 5.0);
+    // Half-way between rows 2 and 3 (t = 1.25 s): x = 1 + 5·0.25.
+    let p = r.at(1.25);
+    assert!((p.x[0] - 2.25).abs() < 1e-12 && (p.x[1] - 3.0).abs() < 1e-12);
+    assert!((p.d_rg[0] - 3.75).abs() < 1e-12);
+    assert!((p.theta - 0.05).abs() < 1e-12);
+    assert!((p.theta_rate - 0.04).abs() < 1e-12);
+    // Clamped past the end, where the heading no longer moves.
+    let e = r.at(99.0);
+    assert!((e.x[0] - 6.0).abs() < 1e-12 && e.theta_rate == 0.0);
+    // Own time → model time by the ratio of the durations.
+    assert!((r.model_time(2.5) - 5.0).abs() < 1e-12);
+    assert_eq!(r.start().x, 1.0);
+}
+
+#[test]
+fn recorded_reference_rejects_bad_input() {
+    use control::reference::RecordedReference;
+    let e = RecordedReference::from_demo(&straight_demo(1, 5.0), 10.0)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("reference demonstration") && e.contains(">= 2 rows"),
+        "{e}"
+    );
+    let e = RecordedReference::from_demo(&straight_demo(5, 0.0), 10.0)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("duration"), "{e}");
+    let e = RecordedReference::from_demo(&straight_demo(5, 5.0), f64::NAN)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("model_duration"), "{e}");
+    let mut d = straight_demo(5, 5.0);
+    d.x[(2, 1)] = f64::NAN;
+    let e = RecordedReference::from_demo(&d, 10.0)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("row 2"), "{e}");
+}
+
+#[test]
+fn policy_with_reference_tracks_the_reference_means() {
+    use control::reference::RecordedReference;
+    use std::sync::Arc;
+    // A reference 0.5 m above the GMR mean: the policy must aim at it.
+    let mut demo = straight_demo(21, 10.0);
+    for i in 0..21 {
+        demo.x[(i, 1)] = 3.5;
+        demo.d_rg[(i, 1)] = -0.5;
+    }
+    let r = Arc::new(RecordedReference::from_demo(&demo, 10.0).unwrap());
+    let cfg = PolicyConfig {
+        use_obstacle: false,
+        horizon_steps: 1,
+        ..config()
+    };
+    let mut plain = TrackingPolicy::new(model(), cfg).unwrap();
+    let mut p = TrackingPolicy::new(model(), cfg).unwrap().with_reference(r);
+    assert_eq!(p.end_time(), 10.0);
+    assert!((p.expected_position(5.0).unwrap()[1] - 3.5).abs() < 1e-12);
+    assert!((plain.expected_position(5.0).unwrap()[1] - 3.5).abs() > 0.3);
+    let map = Map::builtin("task1").unwrap();
+    let pose = Pose2 {
+        x: 1.0,
+        y: 3.5,
+        theta: 0.0,
+    };
+    let obs = observation(0.0, pose, scan_with_return(f64::INFINITY));
+    p.reset(&map, &obs).unwrap();
+    p.command(&obs).unwrap();
+    let s = *p.last_step().unwrap();
+    // On the reference: x* is the reference's next point (x̂ and o − d̂_rg agree).
+    assert!((s.x_hat[1] - 3.5).abs() < 1e-12, "{s:?}");
+    assert!((s.x_star[1] - 3.5).abs() < 1e-9, "{s:?}");
+    assert!(s.x_star[0] > 1.0 && s.cmd.v > 0.0, "{s:?}");
+}
