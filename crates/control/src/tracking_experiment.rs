@@ -1,7 +1,9 @@
 //! The paper's tracking experiment (§5, figs. 11–12): follow a desired
 //! trajectory in closed loop from the start of a recorded demonstration
-//! (the paper uses its second one), then compare
-//! - the expected path (the desired trajectory, e.g. the GMR mean x̂(t)) with
+//! (the paper uses its second one, and the `track` job follows that
+//! demonstration's own trajectory, [`crate::reference::RecordedReference`]),
+//! then compare
+//! - the expected path (the desired trajectory) with
 //!   the actual one: [`path_rmse`];
 //! - the computed body velocities (u_x, u_y, ω) with the demonstrator's
 //!   recorded commands (v, ω) after dynamic time warping
