@@ -1,7 +1,9 @@
 //! The paper's tracking experiment (§5, figs. 11–12): follow a desired
 //! trajectory in closed loop from the start of a recorded demonstration
-//! (the paper uses its second one), then compare
-//! - the expected path (the desired trajectory, e.g. the GMR mean x̂(t)) with
+//! (the paper uses its second one, and the `track` job follows that
+//! demonstration's own trajectory, [`crate::reference::RecordedReference`]),
+//! then compare
+//! - the expected path (the desired trajectory) with
 //!   the actual one: [`path_rmse`];
 //! - the computed body velocities (u_x, u_y, ω) with the demonstrator's
 //!   recorded commands (v, ω) after dynamic time warping
@@ -136,6 +138,20 @@ pub struct TrackingMetrics {
     /// expected path's own start (x̂(0), θ̂(0)) instead of the demonstration's:
     /// the tracking error without the start offset (m; set by the caller).
     pub path_rmse_from_gmr_start_m: Option<f64>,
+    /// The GMR-mean variant (the policy tracking its own x̂(t) from the
+    /// demonstration's start): symmetric path RMSE vs x̂(t) (m; set by the caller).
+    pub gmr_mean_path_rmse_m: Option<f64>,
+    /// The GMR-mean variant: correlation of u_x and v_rec after DTW.
+    pub gmr_mean_corr_v: Option<f64>,
+    /// The GMR-mean variant: correlation of ω and ω_rec after DTW.
+    pub gmr_mean_corr_omega: Option<f64>,
+    /// The same tracking with the obstacle term p_k − d̂_ro kept in the
+    /// solve: symmetric path RMSE vs the desired path (m; set by the caller).
+    pub with_obstacle_path_rmse_m: Option<f64>,
+    /// With the obstacle term: correlation of u_x and v_rec after DTW.
+    pub with_obstacle_corr_v: Option<f64>,
+    /// With the obstacle term: correlation of ω and ω_rec after DTW.
+    pub with_obstacle_corr_omega: Option<f64>,
     /// Mean |u_x − v_rec| after DTW (m/s).
     pub dtw_v: f64,
     /// Mean |ω − ω_rec| after DTW (rad/s).
@@ -263,6 +279,12 @@ pub fn run_tracking<C: Controller>(
         path_rmse_m: rmse,
         demo_path_rmse_m: demo_rmse,
         path_rmse_from_gmr_start_m: None,
+        gmr_mean_path_rmse_m: None,
+        gmr_mean_corr_v: None,
+        gmr_mean_corr_omega: None,
+        with_obstacle_path_rmse_m: None,
+        with_obstacle_corr_v: None,
+        with_obstacle_corr_omega: None,
         dtw_v: cv.dtw,
         dtw_omega: cw.dtw,
         corr_v: cv.corr,
