@@ -16,7 +16,7 @@ checks that the means agree, and prints per-query times and speed-ups.
 Requirements: ``pip install gmr numpy`` (the project venv has them).
 Run from the repository root:
 
-    /work/venv/bin/python benches/compare/gmr_vs_gmr.py [--json saved_output.json]
+    python benches/compare/gmr_vs_gmr.py   (pip install -r py/requirements-dev.txt) [--json saved_output.json]
 """
 
 import argparse
