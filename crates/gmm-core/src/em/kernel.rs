@@ -16,6 +16,10 @@
 use nalgebra::DMatrix;
 use rayon::prelude::*;
 
+use wide::f64x2;
+
+use super::fast_exp::exp_nonpositive_x2;
+use super::lanes::{dot, dot2x4, dot4, pair, row, sum};
 use super::linalg::{cholesky_checked, invert_lower};
 
 /// Samples per inner block: the per-block scratch (K × BLOCK log-densities,
@@ -222,203 +226,83 @@ pub(crate) fn log_prob_block(
             }
         }
     }
-    log_sum_exp_block(comps.k(), len, &mut s.lp, &mut s.lnorm);
+    normalise_block(comps.k(), len, &mut s.lp, &mut s.lnorm);
+}
+
+/// Turns the K × BLOCK log-densities `lp` of a block of `len` samples into
+/// responsibilities (zero for the padding b ≥ len) and fills `lnorm[b]`
+/// with each sample's log-likelihood.
+pub(crate) fn normalise_block(k: usize, len: usize, lp: &mut [f64], lnorm: &mut [f64]) {
+    log_sum_exp_block(k, len, lp, lnorm);
     if len < BLOCK {
-        for c in 0..comps.k() {
-            s.lp[c * BLOCK + len..(c + 1) * BLOCK].fill(0.0);
+        for c in 0..k {
+            lp[c * BLOCK + len..(c + 1) * BLOCK].fill(0.0);
         }
     }
 }
 
-/// e^x for x ≤ 0 (−∞ → 0), within 4 ε relative of `f64::exp`. A NaN
-/// input gives a meaningless finite value: the only caller overwrites the
-/// results of a sample whose maximum is not finite, the one way to get NaN.
-///
-/// Branch-free so the log-sum-exp loop vectorises (the libm call was a
-/// sixth of an EM iteration): x = n ln 2 + r with |r| ≤ ln 2 / 2 (ln 2 split
-/// in two parts, Cody–Waite), e^r by its degree-13 Taylor polynomial
-/// (truncation error < 2⁻⁵⁶ on that interval), times 2ⁿ built from bits.
-/// Below −708 the result is flushed to 0: such a term is below 1e−307 of
-/// the largest one and cannot change a sum that contains 1.
-#[inline(always)]
-fn exp_nonpositive(x: f64) -> f64 {
-    const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
-    const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
-    // Round to nearest by adding 1.5·2⁵²: `f64::round` and float→int
-    // casts are calls or scalar-only on baseline x86-64; this stays in
-    // vector registers, and the integer n sits in the low mantissa bits.
-    const SHIFT: f64 = 6_755_399_441_055_744.0;
-    let xc = x.max(-708.0);
-    let big = xc * std::f64::consts::LOG2_E + SHIFT;
-    let n = big - SHIFT;
-    let r = (xc - n * LN2_HI) - n * LN2_LO;
-    // Horner on 1/k! for k = 13..0.
-    let mut p = 1.0 / 6_227_020_800.0;
-    p = p * r + 1.0 / 479_001_600.0;
-    p = p * r + 1.0 / 39_916_800.0;
-    p = p * r + 1.0 / 3_628_800.0;
-    p = p * r + 1.0 / 362_880.0;
-    p = p * r + 1.0 / 40_320.0;
-    p = p * r + 1.0 / 5_040.0;
-    p = p * r + 1.0 / 720.0;
-    p = p * r + 1.0 / 120.0;
-    p = p * r + 1.0 / 24.0;
-    p = p * r + 1.0 / 6.0;
-    p = p * r + 0.5;
-    p = p * r + 1.0;
-    p = p * r + 1.0;
-    let scale = f64::from_bits(
-        (big.to_bits()
-            .wrapping_sub(SHIFT.to_bits())
-            .wrapping_add(1023))
-            << 52,
-    );
-    let y = p * scale;
-    if x < -708.0 { 0.0 } else { y }
-}
+/// Vectors per row of a block.
+const HALF: usize = BLOCK / 2;
 
 /// Per sample b: lnorm[b] = ln Σ_k exp(lp[k][b]), and lp[k][b] is replaced
 /// by the responsibility γ_kb = exp(lp[k][b] − lnorm[b]).
+///
+/// The whole block is processed in vectors, padding included (its values
+/// are finite or give lanes the caller discards). Four vectors of
+/// exponentials are in flight at a time: each is a long dependent chain,
+/// and interleaving them is what keeps the floating-point units busy.
 ///
 /// A sample whose every log-density is −∞ (so far out that all Mahalanobis
 /// distances overflowed) gets lnorm = −∞ and uniform responsibilities
 /// rather than NaN; callers treat a −∞ log-likelihood as an error or
 /// report it as such.
 fn log_sum_exp_block(k: usize, len: usize, lp: &mut [f64], lnorm: &mut [f64]) {
-    let mx = &mut lnorm[..len];
-    mx.copy_from_slice(&lp[..len]);
+    let mut mx = [f64x2::ZERO; HALF];
+    for (i, m) in mx.iter_mut().enumerate() {
+        *m = pair(lp, 2 * i);
+    }
     for c in 1..k {
-        for (m, v) in mx.iter_mut().zip(&lp[c * BLOCK..c * BLOCK + len]) {
-            *m = m.max(*v);
+        let r = row(lp, c);
+        for (i, m) in mx.iter_mut().enumerate() {
+            *m = m.max(pair(r, 2 * i));
         }
     }
-    let mut sum = [0.0f64; BLOCK];
-    let sum = &mut sum[..len];
+    let mut sum = [f64x2::ZERO; HALF];
     for c in 0..k {
-        for ((v, m), s) in lp[c * BLOCK..c * BLOCK + len]
-            .iter_mut()
-            .zip(mx.iter())
-            .zip(sum.iter_mut())
-        {
-            let e = exp_nonpositive(*v - m);
-            *v = e;
-            *s += e;
+        let r = &mut lp[c * BLOCK..(c + 1) * BLOCK];
+        for i in (0..HALF).step_by(4) {
+            // Written out: `array::map` with this closure was not inlined.
+            let e = [
+                exp_nonpositive_x2(pair(r, 2 * i) - mx[i]),
+                exp_nonpositive_x2(pair(r, 2 * i + 2) - mx[i + 1]),
+                exp_nonpositive_x2(pair(r, 2 * i + 4) - mx[i + 2]),
+                exp_nonpositive_x2(pair(r, 2 * i + 6) - mx[i + 3]),
+            ];
+            for q in 0..4 {
+                r[2 * (i + q)..2 * (i + q) + 2].copy_from_slice(&e[q].to_array());
+                sum[i + q] += e[q];
+            }
         }
     }
-    for (b, (m, s)) in mx.iter_mut().zip(sum.iter()).enumerate() {
+    let inv = sum.map(|s| f64x2::ONE / s);
+    for c in 0..k {
+        let r = &mut lp[c * BLOCK..(c + 1) * BLOCK];
+        for (i, v) in inv.iter().enumerate() {
+            let g = pair(r, 2 * i) * *v;
+            r[2 * i..2 * i + 2].copy_from_slice(&g.to_array());
+        }
+    }
+    for b in 0..len {
+        let (m, s) = (mx[b / 2].to_array()[b % 2], sum[b / 2].to_array()[b % 2]);
         if m.is_finite() {
-            let inv = 1.0 / s;
-            for c in 0..k {
-                lp[c * BLOCK + b] *= inv;
-            }
-            *m += s.ln();
+            lnorm[b] = m + s.ln();
         } else {
             for c in 0..k {
                 lp[c * BLOCK + b] = 1.0 / k as f64;
             }
-            *m = f64::NEG_INFINITY;
+            lnorm[b] = f64::NEG_INFINITY;
         }
     }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::exp_nonpositive;
-
-    #[test]
-    fn fast_exp_matches_libm() {
-        let mut worst = 0.0f64;
-        for i in 0..200_000 {
-            let x = -750.0 * (i as f64 / 200_000.0).powi(3);
-            let (a, b) = (exp_nonpositive(x), x.exp());
-            if b > 1e-300 {
-                worst = worst.max(((a - b) / b).abs());
-            } else {
-                assert!(a <= 1e-300 || (a - b).abs() <= 4.0 * f64::EPSILON * b);
-            }
-        }
-        assert!(
-            worst <= 4.0 * f64::EPSILON,
-            "worst relative error {worst:e}"
-        );
-        assert_eq!(exp_nonpositive(0.0), 1.0);
-        assert_eq!(exp_nonpositive(f64::NEG_INFINITY), 0.0);
-        assert_eq!(exp_nonpositive(-800.0), 0.0);
-    }
-}
-
-#[inline]
-fn row(v: &[f64], j: usize) -> &[f64; BLOCK] {
-    v[j * BLOCK..(j + 1) * BLOCK]
-        .try_into()
-        .expect("BLOCK-long slice")
-}
-
-/// The 2 × 4 dot products of `w0`, `w1` with `r[0..4]`: 8 two-lane
-/// accumulators, each operand loaded once per step.
-#[inline(always)]
-fn dot2x4(w0: &[f64; BLOCK], w1: &[f64; BLOCK], r: [&[f64; BLOCK]; 4]) -> [[f64; 4]; 2] {
-    let mut a0 = [[0.0f64; 2]; 4];
-    let mut a1 = [[0.0f64; 2]; 4];
-    for b in (0..BLOCK).step_by(2) {
-        for q in 0..4 {
-            for t in 0..2 {
-                a0[q][t] += w0[b + t] * r[q][b + t];
-                a1[q][t] += w1[b + t] * r[q][b + t];
-            }
-        }
-    }
-    [a0.map(|a| a[0] + a[1]), a1.map(|a| a[0] + a[1])]
-}
-
-/// Four dot products of `w` with `r[0..4]` at once: `w` is loaded once
-/// per lane group and the 4 × 4 lane accumulators stay in registers.
-#[inline]
-fn dot4(w: &[f64; BLOCK], r: [&[f64; BLOCK]; 4]) -> [f64; 4] {
-    let mut acc = [[0.0f64; 4]; 4];
-    for b in (0..BLOCK).step_by(4) {
-        for (a, rq) in acc.iter_mut().zip(&r) {
-            for t in 0..4 {
-                a[t] += w[b + t] * rq[b + t];
-            }
-        }
-    }
-    acc.map(|a| (a[0] + a[2]) + (a[1] + a[3]))
-}
-
-/// Dot product with eight independent accumulators: a fixed summation
-/// order (so results are reproducible) that the compiler can still
-/// vectorise, which a plain sequential float sum forbids.
-#[inline(always)]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0f64; 8];
-    let ca = a.chunks_exact(8);
-    let cb = b.chunks_exact(8);
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    for (x, y) in ca.zip(cb) {
-        for i in 0..8 {
-            acc[i] += x[i] * y[i];
-        }
-    }
-    let mut tail = 0.0;
-    for (x, y) in ra.iter().zip(rb) {
-        tail += x * y;
-    }
-    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
-}
-
-#[inline]
-fn sum(a: &[f64]) -> f64 {
-    let mut acc = [0.0f64; 8];
-    let ca = a.chunks_exact(8);
-    let r = ca.remainder();
-    for x in ca {
-        for i in 0..8 {
-            acc[i] += x[i];
-        }
-    }
-    let tail: f64 = r.iter().sum();
-    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
 }
 
 /// Sufficient statistics of one E-step, about per-component centers c_k:
@@ -434,7 +318,7 @@ pub(crate) struct Stats {
 }
 
 impl Stats {
-    fn zeros(d: usize, k: usize) -> Self {
+    pub(crate) fn zeros(d: usize, k: usize) -> Self {
         Self {
             nk: vec![0.0; k],
             s1: vec![0.0; k * d],

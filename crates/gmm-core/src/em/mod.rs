@@ -36,9 +36,12 @@
 //! skipped and counted ([`FittedGmm::failed_restarts`]); the fit fails only
 //! when every restart does.
 
+mod fast_exp;
 mod init;
 pub(crate) mod kernel;
+mod lanes;
 mod linalg;
+mod quadratic;
 
 use nalgebra::{DMatrix, DVector};
 
@@ -296,11 +299,24 @@ impl GmmParams {
         let diag = self.covariance_type == CovarianceType::Diag;
         let mut params = self.initial_params(data, restart)?;
         let mut comps = params.comps(d, diag, floor, " at initialisation")?;
+        let basis = quadratic::Basis::new(data);
         let mut trace = Vec::new();
         let mut prev = f64::NEG_INFINITY;
         let mut converged = false;
         for it in 1..=self.max_iter {
-            let stats = e_step_stats(&comps, data, None);
+            // The shared-feature pass when it is as precise as needed,
+            // else the exact per-component one (statistics about the
+            // current means).
+            let (stats, centers) = match quadratic::QuadForm::new(&comps, &basis) {
+                Some(q) => (
+                    quadratic::e_step_stats(&q, comps.k(), data),
+                    q.centers(comps.k()),
+                ),
+                None => (
+                    e_step_stats(&comps, data, None),
+                    comps.comps.iter().map(|c| c.mean.clone()).collect(),
+                ),
+            };
             let ll = stats.loglik / n as f64;
             if !ll.is_finite() {
                 return Err(GmmError::Numerical {
@@ -310,7 +326,6 @@ impl GmmParams {
                 });
             }
             trace.push(ll);
-            let centers: Vec<Vec<f64>> = comps.comps.iter().map(|c| c.mean.clone()).collect();
             let (mut next, redo) = m_step(&stats, &centers, d, self.reg_covar, diag, it)?;
             if redo {
                 let stats2 = e_step_stats(&comps, data, Some(&next.means));
@@ -441,7 +456,7 @@ impl Params {
 /// The M-step from the E-step's statistics about `centers`. Returns the
 /// new parameters and whether the shifted covariance formula cancelled
 /// too much (then the caller recomputes the statistics about the new means).
-fn m_step(
+pub(crate) fn m_step(
     st: &kernel::Stats,
     centers: &[Vec<f64>],
     d: usize,

@@ -1,0 +1,431 @@
+//! The fast EM pass for well-conditioned mixtures.
+//!
+//! About one centre c (the data mean), every component's log-density is a
+//! linear function of the same quadratic features of a sample,
+//!
+//! ```text
+//! z(x) = [1, x'_1 … x'_D, x'_p x'_q for the stored pairs p ≤ q],  x' = x − c,
+//! ln π_k N(x; μ_k, Σ_k) = a_k · z(x),
+//! ```
+//!
+//! with a_k from the precision P_k = Σ_k⁻¹ (see [`QuadForm::new`]). So the
+//! E-step for all K components is one small matrix product A·Z and the
+//! M-step statistics (n_k, Σγx', Σγx'x'ᵀ) are another, Γ·Zᵀ. The features
+//! are built once per sample instead of once per sample *and component*,
+//! and both products are register-tiled dot products over contiguous rows.
+//! This is the kernel of the EM benchmark; [`super::kernel`] keeps the
+//! exact per-component pass for everything else.
+//!
+//! Precision: expanding (x − μ)ᵀP(x − μ) about c instead of μ costs a
+//! rounding error of about ε·tr(P)(|x − c| + |μ − c|)² in a log-density,
+//! and the M-step's shifted covariance formula loses digits in proportion
+//! to (μ_j − c_j)²/Σ_jj. [`QuadForm::new`] bounds both for every component
+//! and declines (returns `None`, so the caller uses the exact pass) when
+//! either bound is exceeded: the fast pass is never less accurate than
+//! about 1e−10 absolute in a log-density, and the M-step's own
+//! cancellation check still applies after it.
+//!
+//! Determinism is as in [`super::kernel`]: fixed chunks reduced in order.
+
+use nalgebra::DMatrix;
+use rayon::prelude::*;
+
+use super::kernel::{BLOCK, Comps, Stats, chunks, normalise_block};
+use super::lanes::{dot, dot2x4, dot4, pair, row};
+use wide::f64x2;
+
+/// Largest accepted ε-free error bound tr(P)(R + |μ − c|)² of the
+/// expanded quadratic form: times ε ≈ 2.2e−16 and a few for the sum, an
+/// absolute error below about 1e−9 in a log-density in the worst case
+/// and far below it typically.
+const MAX_EXPANSION: f64 = 1e6;
+
+/// Largest accepted (μ_j − c_j)² P_jj: the M-step's covariance about c then
+/// loses at most about three digits to cancellation.
+const MAX_SHIFT: f64 = 1e3;
+
+/// The centre of the features and the radius of the data about it,
+/// computed once per fit (the data do not change between iterations).
+#[derive(Debug, Clone)]
+pub(crate) struct Basis {
+    /// c: the column means.
+    pub center: Vec<f64>,
+    /// R = max_i |x_i − c|.
+    radius: f64,
+}
+
+impl Basis {
+    pub(crate) fn new(data: &DMatrix<f64>) -> Self {
+        let n = data.nrows() as f64;
+        let center: Vec<f64> = data.column_iter().map(|c| c.sum() / n).collect();
+        let radius = data
+            .row_iter()
+            .map(|r| {
+                r.iter()
+                    .zip(&center)
+                    .map(|(x, c)| (x - c) * (x - c))
+                    .sum::<f64>()
+            })
+            .fold(0.0f64, f64::max)
+            .sqrt();
+        Self { center, radius }
+    }
+}
+
+/// The coefficients a_k of every component on the shared features.
+#[derive(Debug, Clone)]
+pub(crate) struct QuadForm {
+    d: usize,
+    /// Number of features F = 1 + D + pairs.
+    f: usize,
+    center: Vec<f64>,
+    /// Feature 1 + D + i is x'_p x'_q for `pairs[i] = (p, q)`: the upper
+    /// triangle for full covariances, only the diagonal for diagonal ones.
+    pairs: Vec<(usize, usize)>,
+    /// a_k, K × F row-major.
+    coef: Vec<f64>,
+}
+
+impl QuadForm {
+    /// The coefficients for `comps` about `basis.center`, or `None` when
+    /// the expansion would cost precision (see the module docs).
+    ///
+    /// With y = x' − μ' (μ' = μ − c),
+    /// −½ yᵀPy = −½ x'ᵀPx' + (Pμ')ᵀx' − ½ μ'ᵀPμ', so a_k holds
+    /// ln const_k − ½ μ'ᵀPμ', then Pμ', then −½P_pp and −P_pq (p < q).
+    pub(crate) fn new(comps: &Comps, basis: &Basis) -> Option<Self> {
+        let d = comps.d;
+        let pairs: Vec<(usize, usize)> = if comps.diag {
+            (0..d).map(|j| (j, j)).collect()
+        } else {
+            (0..d).flat_map(|p| (p..d).map(move |q| (p, q))).collect()
+        };
+        let f = 1 + d + pairs.len();
+        let mut coef = Vec::with_capacity(comps.k() * f);
+        for comp in &comps.comps {
+            let p = precision(&comp.prec, d, comps.diag);
+            let mu: Vec<f64> = comp
+                .mean
+                .iter()
+                .zip(&basis.center)
+                .map(|(m, c)| m - c)
+                .collect();
+            let trace: f64 = (0..d).map(|j| p[j * d + j]).sum();
+            let mu_norm = mu.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let expansion = trace * (basis.radius + mu_norm).powi(2);
+            let shift = (0..d)
+                .map(|j| mu[j] * mu[j] * p[j * d + j])
+                .fold(0.0f64, f64::max);
+            if !(expansion <= MAX_EXPANSION && shift <= MAX_SHIFT) {
+                return None;
+            }
+            let p_mu: Vec<f64> = (0..d)
+                .map(|j| (0..d).map(|l| p[j * d + l] * mu[l]).sum())
+                .collect();
+            let mu_p_mu: f64 = mu.iter().zip(&p_mu).map(|(a, b)| a * b).sum();
+            coef.push(comp.log_const - 0.5 * mu_p_mu);
+            coef.extend_from_slice(&p_mu);
+            coef.extend(pairs.iter().map(|&(a, b)| {
+                if a == b {
+                    -0.5 * p[a * d + a]
+                } else {
+                    -p[a * d + b]
+                }
+            }));
+        }
+        Some(Self {
+            d,
+            f,
+            center: basis.center.clone(),
+            pairs,
+            coef,
+        })
+    }
+
+    /// The centre every statistic is taken about (one per component, for
+    /// the M-step).
+    pub(crate) fn centers(&self, k: usize) -> Vec<Vec<f64>> {
+        vec![self.center.clone(); k]
+    }
+}
+
+/// P = L⁻ᵀL⁻¹ (row-major D × D) from the row-major lower L⁻¹, or from the
+/// per-column 1/σ of a diagonal model.
+fn precision(prec: &[f64], d: usize, diag: bool) -> Vec<f64> {
+    let mut p = vec![0.0; d * d];
+    if diag {
+        for j in 0..d {
+            p[j * d + j] = prec[j] * prec[j];
+        }
+        return p;
+    }
+    for a in 0..d {
+        for b in a..d {
+            let v: f64 = (b..d).map(|m| prec[m * d + a] * prec[m * d + b]).sum();
+            p[a * d + b] = v;
+            p[b * d + a] = v;
+        }
+    }
+    p
+}
+
+/// Fills the F × BLOCK features of samples `start..start + len` (zero for
+/// the padding columns, so they add nothing to any statistic).
+fn fill_features(q: &QuadForm, x: &[f64], n: usize, start: usize, len: usize, z: &mut [f64]) {
+    let (lin, quad) = z.split_at_mut((1 + q.d) * BLOCK);
+    lin[..len].fill(1.0);
+    lin[len..BLOCK].fill(0.0);
+    for (j, c) in q.center.iter().enumerate() {
+        let src = &x[j * n + start..j * n + start + len];
+        let dst = &mut lin[(1 + j) * BLOCK..(2 + j) * BLOCK];
+        for (o, v) in dst.iter_mut().zip(src) {
+            *o = v - c;
+        }
+        dst[len..].fill(0.0);
+    }
+    for (i, &(a, b)) in q.pairs.iter().enumerate() {
+        let (ra, rb) = (row(lin, 1 + a), row(lin, 1 + b));
+        for ((o, u), v) in quad[i * BLOCK..(i + 1) * BLOCK].iter_mut().zip(ra).zip(rb) {
+            *o = u * v;
+        }
+    }
+}
+
+/// Samples per register tile of the E-step product (four vectors).
+const TILE: usize = 8;
+
+/// lp[k][b] = a_k · z_b for the whole block: two components by [`TILE`]
+/// samples at a time, so each feature row is loaded once per pair and the
+/// 2 × TILE partial sums stay in registers.
+fn log_densities(q: &QuadForm, k: usize, z: &[f64], lp: &mut [f64]) {
+    let f = q.f;
+    let mut c = 0;
+    while c < k {
+        let two = c + 1 < k;
+        let a0 = &q.coef[c * f..(c + 1) * f];
+        let a1 = if two {
+            &q.coef[(c + 1) * f..(c + 2) * f]
+        } else {
+            a0
+        };
+        for o in (0..BLOCK).step_by(TILE) {
+            let mut s0 = [f64x2::ZERO; TILE / 2];
+            let mut s1 = [f64x2::ZERO; TILE / 2];
+            for ((zr, &p0), &p1) in z.chunks_exact(BLOCK).zip(a0).zip(a1) {
+                let (p0, p1) = (f64x2::splat(p0), f64x2::splat(p1));
+                for t in 0..TILE / 2 {
+                    let zt = pair(zr, o + 2 * t);
+                    s0[t] += p0 * zt;
+                    s1[t] += p1 * zt;
+                }
+            }
+            for t in 0..TILE / 2 {
+                let at = o + 2 * t;
+                lp[c * BLOCK + at..c * BLOCK + at + 2].copy_from_slice(&s0[t].to_array());
+                if two {
+                    lp[(c + 1) * BLOCK + at..(c + 1) * BLOCK + at + 2]
+                        .copy_from_slice(&s1[t].to_array());
+                }
+            }
+        }
+        c += 2;
+    }
+}
+
+/// acc[k][f] += Σ_b γ_kb z_fb: 2 components × 4 features per register tile.
+fn accumulate(q: &QuadForm, k: usize, gamma: &[f64], z: &[f64], acc: &mut [f64]) {
+    let f = q.f;
+    let mut c = 0;
+    while c < k {
+        let g0 = row(gamma, c);
+        let two = c + 1 < k;
+        let mut fi = 0;
+        while fi + 4 <= f {
+            let r = [row(z, fi), row(z, fi + 1), row(z, fi + 2), row(z, fi + 3)];
+            if two {
+                let t = dot2x4(g0, row(gamma, c + 1), r);
+                for e in 0..4 {
+                    acc[c * f + fi + e] += t[0][e];
+                    acc[(c + 1) * f + fi + e] += t[1][e];
+                }
+            } else {
+                let t = dot4(g0, r);
+                for e in 0..4 {
+                    acc[c * f + fi + e] += t[e];
+                }
+            }
+            fi += 4;
+        }
+        for fr in fi..f {
+            acc[c * f + fr] += dot(g0, row(z, fr));
+            if two {
+                acc[(c + 1) * f + fr] += dot(row(gamma, c + 1), row(z, fr));
+            }
+        }
+        c += 2;
+    }
+}
+
+/// One E-step over `data` with the M-step statistics about the centre of
+/// `q`, through the shared features (same contract as
+/// [`super::kernel::e_step_stats`] with every centre equal to c).
+pub(crate) fn e_step_stats(q: &QuadForm, k: usize, data: &DMatrix<f64>) -> Stats {
+    let (n, d, f) = (data.nrows(), q.d, q.f);
+    let x = data.as_slice();
+    let parts: Vec<(Vec<f64>, f64)> = chunks(n)
+        .into_par_iter()
+        .map(|(lo, hi)| {
+            let mut acc = vec![0.0; k * f];
+            let mut loglik = 0.0;
+            let mut z = vec![0.0; f * BLOCK];
+            let mut lp = vec![0.0; k * BLOCK];
+            let mut lnorm = vec![0.0; BLOCK];
+            let mut start = lo;
+            while start < hi {
+                let len = BLOCK.min(hi - start);
+                fill_features(q, x, n, start, len, &mut z);
+                log_densities(q, k, &z, &mut lp);
+                normalise_block(k, len, &mut lp, &mut lnorm);
+                for v in &lnorm[..len] {
+                    loglik += v;
+                }
+                accumulate(q, k, &lp, &z, &mut acc);
+                start += len;
+            }
+            (acc, loglik)
+        })
+        .collect();
+    let mut acc = vec![0.0; k * f];
+    let mut loglik = 0.0;
+    for (a, l) in &parts {
+        for (t, v) in acc.iter_mut().zip(a) {
+            *t += v;
+        }
+        loglik += l;
+    }
+    let mut st = Stats::zeros(d, k);
+    st.loglik = loglik;
+    for c in 0..k {
+        let a = &acc[c * f..(c + 1) * f];
+        st.nk[c] = a[0];
+        st.s1[c * d..(c + 1) * d].copy_from_slice(&a[1..1 + d]);
+        for (i, &(p, r)) in q.pairs.iter().enumerate() {
+            st.s2[c * d * d + p * d + r] = a[1 + d + i];
+        }
+    }
+    st
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Basis, QuadForm, e_step_stats};
+    use crate::em::kernel::{self, Comps};
+    use crate::em::m_step;
+    use nalgebra::DMatrix;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// n samples around k centres spread `spread` apart, with random
+    /// full covariances, and the mixture they were drawn from.
+    fn problem(
+        n: usize,
+        d: usize,
+        k: usize,
+        spread: f64,
+        scale: f64,
+        diag: bool,
+    ) -> (DMatrix<f64>, Comps) {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let means: Vec<Vec<f64>> = (0..k)
+            .map(|_| {
+                (0..d)
+                    .map(|_| spread * (rng.random::<f64>() - 0.5))
+                    .collect()
+            })
+            .collect();
+        let data = DMatrix::from_fn(n, d, |i, j| {
+            means[i % k][j] + scale * (rng.random::<f64>() - 0.5) * (1.0 + j as f64)
+        });
+        let covs: Vec<Vec<f64>> = (0..k)
+            .map(|_| {
+                let a: Vec<f64> = (0..d * d).map(|_| rng.random::<f64>() - 0.5).collect();
+                let mut s = vec![0.0; d * d];
+                for p in 0..d {
+                    for q in 0..d {
+                        let v: f64 = (0..d).map(|m| a[p * d + m] * a[q * d + m]).sum();
+                        s[p * d + q] = scale * scale * (v + if p == q { 0.5 } else { 0.0 });
+                        if diag && p != q {
+                            s[p * d + q] = 0.0;
+                        }
+                    }
+                }
+                s
+            })
+            .collect();
+        let weights: Vec<f64> = (0..k)
+            .map(|c| (1.0 + c as f64) / (k * (k + 1) / 2) as f64)
+            .collect();
+        let comps = Comps::from_covariances(&weights, &means, &covs, d, diag, &vec![0.0; d])
+            .unwrap_or_else(|_| panic!("test covariances are positive definite"));
+        (data, comps)
+    }
+
+    fn rel(a: f64, b: f64) -> f64 {
+        (a - b).abs() / b.abs().max(1.0)
+    }
+
+    #[test]
+    fn fast_pass_gives_the_exact_pass_m_step() {
+        // 9 000 rows: two full chunks, a partial chunk and a partial block.
+        for diag in [false, true] {
+            for k in [1, 4, 5] {
+                let (data, comps) = problem(9_000, 5, k, 6.0, 1.0, diag);
+                let q = QuadForm::new(&comps, &Basis::new(&data)).expect("well conditioned");
+                let fast = e_step_stats(&q, k, &data);
+                let exact = kernel::e_step_stats(&comps, &data, None);
+                assert!(rel(fast.loglik, exact.loglik) < 1e-12);
+                let centers: Vec<Vec<f64>> = comps.comps.iter().map(|c| c.mean.clone()).collect();
+                let (a, redo_a) = m_step(&fast, &q.centers(k), 5, 0.0, diag, 1).unwrap();
+                let (b, redo_b) = m_step(&exact, &centers, 5, 0.0, diag, 1).unwrap();
+                assert!(!redo_a && !redo_b);
+                for c in 0..k {
+                    assert!(rel(a.weights[c], b.weights[c]) < 1e-12);
+                    for (x, y) in a.means[c].iter().zip(&b.means[c]) {
+                        assert!(rel(*x, *y) < 1e-12, "mean {x} vs {y}");
+                    }
+                    for (x, y) in a.covs[c].iter().zip(&b.covs[c]) {
+                        assert!((x - y).abs() < 1e-12 * b.covs[c][0].abs(), "cov {x} vs {y}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn fast_pass_is_bit_identical_for_any_thread_count() {
+        let (data, comps) = problem(9_000, 4, 3, 6.0, 1.0, false);
+        let q = QuadForm::new(&comps, &Basis::new(&data)).expect("well conditioned");
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| e_step_stats(&q, 3, &data))
+        };
+        let (one, two) = (run(1), run(2));
+        assert_eq!(one.loglik.to_bits(), two.loglik.to_bits());
+        for (a, b) in one.s2.iter().zip(&two.s2) {
+            assert_eq!(a.to_bits(), b.to_bits());
+        }
+    }
+
+    #[test]
+    fn declines_when_the_expansion_would_cost_precision() {
+        // Tight clusters far from the data mean: the expanded quadratic
+        // form would lose digits, so the exact pass must be used.
+        let (data, comps) = problem(2_000, 3, 3, 1e4, 1e-3, false);
+        assert!(QuadForm::new(&comps, &Basis::new(&data)).is_none());
+        let (data, comps) = problem(2_000, 3, 3, 1e4, 1e-3, true);
+        assert!(QuadForm::new(&comps, &Basis::new(&data)).is_none());
+    }
+}
