@@ -32,6 +32,8 @@ use rayon::prelude::*;
 
 use super::kernel::{BLOCK, Comps, Stats, chunks, normalise_block};
 use super::lanes::{dot, dot2x4, dot4, pair, row};
+use multiversion::multiversion;
+use multiversion::target::match_target;
 use wide::f64x2;
 
 /// Largest accepted ε-free error bound tr(P)(R + |μ − c|)² of the
@@ -194,17 +196,61 @@ fn fill_features(q: &QuadForm, x: &[f64], n: usize, start: usize, len: usize, z:
 /// Samples per register tile of the E-step product (four vectors).
 const TILE: usize = 8;
 
-/// lp[k][b] = a_k · z_b for the whole block: two components by [`TILE`]
-/// samples at a time, so each feature row is loaded once per pair and the
-/// 2 × TILE partial sums stay in registers.
-fn log_densities(q: &QuadForm, k: usize, z: &[f64], lp: &mut [f64]) {
-    let f = q.f;
+/// lp[k][b] = a_k · z_b for the whole block, on the best kernel the CPU
+/// has (see [`log_densities_fused`]).
+#[multiversion(targets("x86_64+avx2+fma"))]
+fn log_densities(coef: &[f64], f: usize, k: usize, z: &[f64], lp: &mut [f64]) {
+    match_target! {
+        "x86_64+avx2+fma" => log_densities_fused(coef, f, k, z, lp),
+        _ => log_densities_sse2(coef, f, k, z, lp),
+    }
+}
+
+/// [`log_densities`] with fused multiply–adds on four-lane vectors: the
+/// compiler vectorises these plain arrays well once FMA and AVX2 are
+/// enabled, and the fused form halves the instructions, which is what
+/// bounds this loop (on Zen 1 the FMA and the mul + add peaks are equal).
+#[inline(always)]
+fn log_densities_fused(coef: &[f64], f: usize, k: usize, z: &[f64], lp: &mut [f64]) {
     let mut c = 0;
     while c < k {
         let two = c + 1 < k;
-        let a0 = &q.coef[c * f..(c + 1) * f];
+        let a0 = &coef[c * f..(c + 1) * f];
         let a1 = if two {
-            &q.coef[(c + 1) * f..(c + 2) * f]
+            &coef[(c + 1) * f..(c + 2) * f]
+        } else {
+            a0
+        };
+        for o in (0..BLOCK).step_by(TILE) {
+            let mut s0 = [0.0f64; TILE];
+            let mut s1 = [0.0f64; TILE];
+            for ((zr, &p0), &p1) in z.chunks_exact(BLOCK).zip(a0).zip(a1) {
+                let zt: &[f64; TILE] = zr[o..o + TILE].try_into().expect("TILE-long slice");
+                for t in 0..TILE {
+                    s0[t] = p0.mul_add(zt[t], s0[t]);
+                    s1[t] = p1.mul_add(zt[t], s1[t]);
+                }
+            }
+            lp[c * BLOCK + o..c * BLOCK + o + TILE].copy_from_slice(&s0);
+            if two {
+                lp[(c + 1) * BLOCK + o..(c + 1) * BLOCK + o + TILE].copy_from_slice(&s1);
+            }
+        }
+        c += 2;
+    }
+}
+
+/// [`log_densities`] on baseline x86-64 (SSE2): two components by [`TILE`]
+/// samples at a time, so each feature row is loaded once per pair and the
+/// 2 × TILE partial sums stay in registers.
+#[inline(always)]
+fn log_densities_sse2(coef: &[f64], f: usize, k: usize, z: &[f64], lp: &mut [f64]) {
+    let mut c = 0;
+    while c < k {
+        let two = c + 1 < k;
+        let a0 = &coef[c * f..(c + 1) * f];
+        let a1 = if two {
+            &coef[(c + 1) * f..(c + 2) * f]
         } else {
             a0
         };
@@ -232,9 +278,10 @@ fn log_densities(q: &QuadForm, k: usize, z: &[f64], lp: &mut [f64]) {
     }
 }
 
-/// acc[k][f] += Σ_b γ_kb z_fb: 2 components × 4 features per register tile.
-fn accumulate(q: &QuadForm, k: usize, gamma: &[f64], z: &[f64], acc: &mut [f64]) {
-    let f = q.f;
+/// acc[k][f] += Σ_b γ_kb z_fb: 2 components × 4 features per register
+/// tile. (FMA builds of this loop, 128- and 256-bit, measured no faster
+/// on this machine, so it has one version.)
+fn accumulate(f: usize, k: usize, gamma: &[f64], z: &[f64], acc: &mut [f64]) {
     let mut c = 0;
     while c < k {
         let g0 = row(gamma, c);
@@ -284,12 +331,12 @@ pub(crate) fn e_step_stats(q: &QuadForm, k: usize, data: &DMatrix<f64>) -> Stats
             while start < hi {
                 let len = BLOCK.min(hi - start);
                 fill_features(q, x, n, start, len, &mut z);
-                log_densities(q, k, &z, &mut lp);
+                log_densities(&q.coef, f, k, &z, &mut lp);
                 normalise_block(k, len, &mut lp, &mut lnorm);
                 for v in &lnorm[..len] {
                     loglik += v;
                 }
-                accumulate(q, k, &lp, &z, &mut acc);
+                accumulate(f, k, &lp, &z, &mut acc);
                 start += len;
             }
             (acc, loglik)
@@ -318,7 +365,8 @@ pub(crate) fn e_step_stats(q: &QuadForm, k: usize, data: &DMatrix<f64>) -> Stats
 
 #[cfg(test)]
 mod tests {
-    use super::{Basis, QuadForm, e_step_stats};
+    use super::{Basis, QuadForm, e_step_stats, log_densities_fused, log_densities_sse2};
+    use crate::em::kernel::BLOCK;
     use crate::em::kernel::{self, Comps};
     use crate::em::m_step;
     use nalgebra::DMatrix;
@@ -397,6 +445,32 @@ mod tests {
                         assert!((x - y).abs() < 1e-12 * b.covs[c][0].abs(), "cov {x} vs {y}");
                     }
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn both_log_density_kernels_compute_the_products() {
+        // The dispatcher picks one body per CPU; check both directly
+        // against a plain sum (the fused one is slow but exact without FMA).
+        let (k, f) = (5, 11);
+        let coef: Vec<f64> = (0..k * f)
+            .map(|i| ((i * 37) % 23) as f64 * 0.1 - 1.0)
+            .collect();
+        let z: Vec<f64> = (0..f * BLOCK)
+            .map(|i| ((i * 13) % 17) as f64 * 0.25 - 2.0)
+            .collect();
+        let mut want = vec![0.0; k * BLOCK];
+        for c in 0..k {
+            for b in 0..BLOCK {
+                want[c * BLOCK + b] = (0..f).map(|i| coef[c * f + i] * z[i * BLOCK + b]).sum();
+            }
+        }
+        for kernel in [log_densities_sse2, log_densities_fused] {
+            let mut lp = vec![f64::NAN; k * BLOCK];
+            kernel(&coef, f, k, &z, &mut lp);
+            for (a, b) in lp.iter().zip(&want) {
+                assert!((a - b).abs() <= 1e-12 * b.abs().max(1.0), "{a} vs {b}");
             }
         }
     }
