@@ -20,10 +20,10 @@
 //! the same folder, renamed over the target), so an interrupted `train`
 //! leaves the previous model intact.
 
-use std::io::Write;
 use std::path::Path;
 
 use gmm_core::GaussianMixture;
+use gmm_core::model_file::{Header, write_atomic};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use sim2d::Map;
@@ -36,6 +36,15 @@ use crate::training::{TrainConfig, VariableFit};
 pub const FORMAT: &str = "gmrnav-policy";
 /// The version this code writes and reads.
 pub const VERSION: u64 = 1;
+
+/// How a policy bundle's header is checked, and what a mismatch says.
+const HEADER: Header<'static> = Header {
+    format: FORMAT,
+    version: VERSION,
+    kind: "a policy model",
+    wrong_format_hint: " (a bare GMM file? use the `train` output)",
+    version_hint: "; retrain with this build",
+};
 
 /// One row of a selection table.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -271,35 +280,9 @@ impl PolicyModel {
                 format!("not valid JSON (truncated or corrupt?): {e}"),
             )
         })?;
-        match v.get("format").and_then(|f| f.as_str()) {
-            Some(FORMAT) => {}
-            Some(other) => {
-                return Err(model_err(
-                    source,
-                    format!(
-                        "format is \"{other}\", expected \"{FORMAT}\": not a policy model (a bare GMM file? use the `train` output)"
-                    ),
-                ));
-            }
-            None => {
-                return Err(model_err(
-                    source,
-                    format!("no \"format\" string: not a policy model (expected \"{FORMAT}\")"),
-                ));
-            }
-        }
-        match v.get("version").and_then(|f| f.as_u64()) {
-            Some(VERSION) => {}
-            Some(other) => {
-                return Err(model_err(
-                    source,
-                    format!(
-                        "version {other} is not supported (this build reads version {VERSION}); retrain with this build"
-                    ),
-                ));
-            }
-            None => return Err(model_err(source, "no integer \"version\" field")),
-        }
+        HEADER
+            .check(&v)
+            .map_err(|reason| model_err(source, reason))?;
         let doc: Doc = serde_json::from_value(v).map_err(|e| model_err(source, e.to_string()))?;
         let pos = |name: &str, x: f64| -> Result<()> {
             if x.is_finite() && x > 0.0 {
@@ -400,25 +383,8 @@ impl PolicyModel {
 
     /// Writes the bundle atomically.
     pub fn save(&self, path: &Path) -> Result<()> {
-        let name = path.display().to_string();
-        let file = path
-            .file_name()
-            .ok_or_else(|| model_err(&name, "the path has no file name"))?;
-        let mut tmp_name = std::ffi::OsString::from(".");
-        tmp_name.push(file);
-        tmp_name.push(format!(".tmp{}", std::process::id()));
-        let tmp = path.with_file_name(tmp_name);
-        let write = || -> std::io::Result<()> {
-            let mut f = std::fs::File::create(&tmp)?;
-            f.write_all(self.to_json().as_bytes())?;
-            f.write_all(b"\n")?;
-            f.sync_all()?;
-            std::fs::rename(&tmp, path)
-        };
-        write().map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            model_err(&name, format!("cannot write: {e}"))
-        })
+        write_atomic(path, format!("{}\n", self.to_json()).as_bytes())
+            .map_err(|reason| model_err(&path.display().to_string(), reason))
     }
 
     /// Reads and validates a bundle.
