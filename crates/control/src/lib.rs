@@ -9,7 +9,10 @@
 //! - [`eval`], [`tracking_experiment`], [`report`], [`figures`], [`track_job`]:
 //!   the generalisation suite, the paper's tracking experiment, `report.json`,
 //!   the figures and the `track` job.
+//! - [`cli`], [`staging`]: what the binaries share (exit codes, `--map`) and
+//!   output folders replaced whole.
 
+pub mod cli;
 pub mod dataset;
 pub mod demonstrator;
 pub mod episode;
@@ -25,6 +28,7 @@ pub mod policy;
 pub mod policy_model;
 pub mod reference;
 pub mod report;
+pub mod staging;
 pub mod track_job;
 pub mod tracking_experiment;
 pub mod training;

@@ -24,6 +24,7 @@ use sim2d::world::{World, WorldConfig};
 
 use gmm_core::gmr::Gmr;
 
+use crate::cli::{BadInput, load_map};
 use crate::dataset::{Dataset, Variable, build_dataset, read_runs};
 use crate::demonstrator::{Demonstrator, DemonstratorConfig};
 use crate::episode::Controller;
@@ -34,6 +35,7 @@ use crate::policy::{PolicyConfig, TrackingPolicy};
 use crate::policy_model::PolicyModel;
 use crate::reference::RecordedReference;
 use crate::report::{CaseReport, FORMAT, Report, VERSION};
+use crate::staging::{StagingError, fresh_tmp, swap_in};
 use crate::tracking_experiment::{DemoReference, TrackingRun, run_tracking};
 
 /// The runs of one case, per controller (name, runs).
@@ -114,20 +116,16 @@ fn bad(msg: impl Into<String>) -> TrackError {
     TrackError::BadInput(msg.into())
 }
 
-/// Loads `arg` as a builtin map name or a map file.
-pub fn load_map(arg: &str) -> Result<Map, TrackError> {
-    let path = Path::new(arg);
-    let looks_like_path = arg.ends_with(".json") || arg.contains('/') || path.exists();
-    let map = if looks_like_path {
-        Map::load(path)
-    } else {
-        Map::builtin(arg)
-    };
-    map.map_err(|e| {
-        bad(format!(
-            "--map {arg}: {e} (use a builtin name, task1 or task2, or the path of a JSON map)"
-        ))
-    })
+impl From<BadInput> for TrackError {
+    fn from(BadInput(msg): BadInput) -> Self {
+        TrackError::BadInput(msg)
+    }
+}
+
+/// An output folder that cannot be staged or swapped in is the user's to
+/// fix (an unwritable or odd `--out` / `--figures`).
+fn staging_err(e: StagingError) -> TrackError {
+    bad(e.to_string())
 }
 
 /// Loads the model and checks it against `map`.
@@ -144,51 +142,6 @@ pub fn load_model(path: &Path, map: &Map) -> Result<PolicyModel, TrackError> {
         .check_map(map)
         .map_err(|e| bad(format!("--model {}: {e}", path.display())))?;
     Ok(model)
-}
-
-fn io_err(what: &Path, e: std::io::Error) -> TrackError {
-    bad(format!("{}: {e}", what.display()))
-}
-
-/// Removes leftovers `<dir>/.<stem>.*` of interrupted runs and creates a fresh temp folder.
-fn fresh_tmp(dest: &Path) -> Result<PathBuf, TrackError> {
-    let parent = dest
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let stem = dest
-        .file_name()
-        .map(|s| s.to_string_lossy().to_string())
-        .ok_or_else(|| bad(format!("{}: not a folder name", dest.display())))?;
-    std::fs::create_dir_all(parent).map_err(|e| io_err(parent, e))?;
-    if let Ok(entries) = std::fs::read_dir(parent) {
-        let prefix = format!(".{stem}.");
-        for e in entries.flatten() {
-            if e.file_name().to_string_lossy().starts_with(&prefix) {
-                let _ = std::fs::remove_dir_all(e.path());
-            }
-        }
-    }
-    let tmp = parent.join(format!(".{stem}.tmp-{}", std::process::id()));
-    std::fs::create_dir(&tmp).map_err(|e| io_err(&tmp, e))?;
-    Ok(tmp)
-}
-
-/// Replaces `dest` by `tmp`, keeping the old folder until the new one is in place.
-fn swap_in(tmp: &Path, dest: &Path) -> Result<(), TrackError> {
-    let stem = dest
-        .file_name()
-        .map(|s| s.to_string_lossy().to_string())
-        .unwrap_or_default();
-    let old = dest.with_file_name(format!(".{stem}.old-{}", std::process::id()));
-    if dest.exists() {
-        std::fs::rename(dest, &old).map_err(|e| io_err(dest, e))?;
-    }
-    std::fs::rename(tmp, dest).map_err(|e| io_err(dest, e))?;
-    if old.exists() {
-        let _ = std::fs::remove_dir_all(&old);
-    }
-    Ok(())
 }
 
 /// The model's runs folder (where `demos/` is).
@@ -458,7 +411,7 @@ pub fn run_track(
     } else {
         vec![Case::InRegion]
     };
-    let tmp = fresh_tmp(&out_dir)?;
+    let tmp = fresh_tmp(&out_dir).map_err(staging_err)?;
     let result = (|| -> Result<TrackOutput, TrackError> {
         let pconf = PolicyConfig::for_world(&world_config);
         let make_gmr = |m: &PolicyModel| -> crate::error::Result<Box<dyn Controller>> {
@@ -552,7 +505,7 @@ pub fn run_track(
         report.write(&tmp.join("report.json"))?;
         let mut figs = Vec::new();
         if opts.figures {
-            let ftmp = fresh_tmp(&fig_dir)?;
+            let ftmp = fresh_tmp(&fig_dir).map_err(staging_err)?;
             let drawn = draw_figures(
                 &ftmp,
                 &map,
@@ -563,7 +516,7 @@ pub fn run_track(
             );
             match drawn {
                 Ok(list) => {
-                    swap_in(&ftmp, &fig_dir)?;
+                    swap_in(&ftmp, &fig_dir).map_err(staging_err)?;
                     figs = list
                         .iter()
                         .filter_map(|p| p.file_name().map(|f| fig_dir.join(f)))
@@ -575,7 +528,7 @@ pub fn run_track(
                 }
             }
         }
-        swap_in(&tmp, &out_dir)?;
+        swap_in(&tmp, &out_dir).map_err(staging_err)?;
         Ok(TrackOutput {
             report,
             report_path: out_dir.join("report.json"),

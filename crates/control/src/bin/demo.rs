@@ -19,10 +19,12 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, bail};
 use clap::Parser;
 use control::ControlError;
+use control::cli::{BadInput, exit_code, load_map};
 use control::demonstrator::{Demonstrator, DemonstratorConfig};
 use control::episode::{EpisodeLimits, Outcome, run_episode};
 use control::grid::OccupancyGrid;
 use control::planner::check_endpoint;
+use control::staging::{fresh_tmp, swap_in};
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -61,18 +63,6 @@ struct Args {
     #[arg(long, default_value_t = 0.0)]
     odom_slip: f64,
 }
-
-/// An error that is the user's to fix: exit code 2.
-#[derive(Debug)]
-struct BadInput(String);
-
-impl std::fmt::Display for BadInput {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for BadInput {}
 
 #[derive(Debug, Serialize)]
 struct DemoEntry {
@@ -122,60 +112,6 @@ fn run_seed(seed: u64, k: u32) -> u64 {
     mix(seed ^ mix(u64::from(k)))
 }
 
-fn load_map(arg: &str) -> Result<Map> {
-    let path = Path::new(arg);
-    let looks_like_path = arg.ends_with(".json") || arg.contains('/') || path.exists();
-    let map = if looks_like_path {
-        Map::load(path)
-    } else {
-        Map::builtin(arg)
-    };
-    map.map_err(|e| {
-        BadInput(format!(
-            "--map {arg}: {e} (use a builtin name, task1 or task2, or the path of a JSON map)"
-        ))
-        .into()
-    })
-}
-
-/// Creates `out` and a fresh temporary folder in it.
-fn prepare_output(out: &Path) -> Result<PathBuf> {
-    std::fs::create_dir_all(out).map_err(|e| {
-        BadInput(format!(
-            "--out {}: cannot create the folder: {e}",
-            out.display()
-        ))
-    })?;
-    // Leftovers of interrupted runs (one writer per folder is assumed).
-    if let Ok(entries) = std::fs::read_dir(out) {
-        for e in entries.flatten() {
-            if e.file_name().to_string_lossy().starts_with(".demos.") {
-                std::fs::remove_dir_all(e.path())
-                    .with_context(|| format!("removing stale {}", e.path().display()))?;
-            }
-        }
-    }
-    let tmp = out.join(format!(".demos.tmp-{}", std::process::id()));
-    std::fs::create_dir(&tmp)
-        .map_err(|e| BadInput(format!("--out {}: not writable: {e}", out.display())))?;
-    Ok(tmp)
-}
-
-/// Replaces `out/demos` by `tmp`, keeping the old folder until the new one is in place.
-fn swap_in(tmp: &Path, out: &Path) -> Result<PathBuf> {
-    let dest = out.join("demos");
-    let old = out.join(format!(".demos.old-{}", std::process::id()));
-    if dest.exists() {
-        std::fs::rename(&dest, &old).with_context(|| format!("moving aside {}", dest.display()))?;
-    }
-    std::fs::rename(tmp, &dest)
-        .with_context(|| format!("renaming {} to {}", tmp.display(), dest.display()))?;
-    if old.exists() {
-        std::fs::remove_dir_all(&old).with_context(|| format!("removing {}", old.display()))?;
-    }
-    Ok(dest)
-}
-
 /// Prints a message above the progress bar, or to stderr when the bar is hidden
 /// (stderr not a terminal), where indicatif would drop it.
 fn note(bar: &ProgressBar, msg: &str) {
@@ -212,7 +148,8 @@ fn run(args: &Args) -> Result<()> {
         max_time_s: args.max_time,
         ..EpisodeLimits::default()
     };
-    let tmp = prepare_output(&args.out)?;
+    // Everything is written to a fresh folder that replaces OUT/demos at the end.
+    let tmp = fresh_tmp(&args.out.join("demos")).map_err(|e| BadInput(format!("--out: {e}")))?;
     let result = record_all(
         args,
         &map,
@@ -362,7 +299,8 @@ fn record_all(
         serde_json::to_string_pretty(&index)? + "\n",
     )
     .with_context(|| format!("writing {}", tmp.join("index.json").display()))?;
-    let dest = swap_in(tmp, &args.out)?;
+    let dest = args.out.join("demos");
+    swap_in(tmp, &dest)?;
     let mean_t = index.demos.iter().map(|d| d.time_s).sum::<f64>() / index.demos.len() as f64;
     println!(
         "{} demonstrations of {} in {} (mean duration {:.1} s); {} runs not saved",
@@ -376,16 +314,5 @@ fn record_all(
 }
 
 fn main() -> ExitCode {
-    let args = Args::parse();
-    match run(&args) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("demo: error: {e:#}");
-            if e.downcast_ref::<BadInput>().is_some() {
-                ExitCode::from(2)
-            } else {
-                ExitCode::from(1)
-            }
-        }
-    }
+    exit_code("demo", run(&Args::parse()))
 }

@@ -15,6 +15,7 @@ use std::process::ExitCode;
 use anyhow::Result;
 use clap::Parser;
 use control::ControlError;
+use control::cli::{BadInput, exit_code};
 use control::dataset::{Filter, PreprocessConfig, load_dataset};
 use control::policy_model::PolicyModel;
 use control::training::{Progress, TrainConfig, format_table, train};
@@ -49,18 +50,6 @@ struct Args {
     #[arg(long)]
     out: Option<PathBuf>,
 }
-
-/// An error that is the user's to fix: exit code 2.
-#[derive(Debug)]
-struct BadInput(String);
-
-impl std::fmt::Display for BadInput {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for BadInput {}
 
 fn parse_ks(s: &str) -> std::result::Result<Vec<usize>, BadInput> {
     let bad = || {
@@ -173,16 +162,5 @@ fn run(args: &Args) -> Result<()> {
 }
 
 fn main() -> ExitCode {
-    let args = Args::parse();
-    match run(&args) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("train: error: {e:#}");
-            if e.downcast_ref::<BadInput>().is_some() {
-                ExitCode::from(2)
-            } else {
-                ExitCode::from(1)
-            }
-        }
-    }
+    exit_code("train", run(&Args::parse()))
 }
