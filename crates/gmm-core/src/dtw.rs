@@ -19,6 +19,7 @@
 
 use nalgebra::DMatrix;
 
+use crate::checks::{check_matrix, check_series};
 use crate::error::{GmmError, Result};
 
 /// Result of [`dtw`].
@@ -83,13 +84,7 @@ pub fn dtw_multi(
                 ),
             });
         }
-        if let Some((idx, v)) = m.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(GmmError::NonFinite {
-                row: idx % m.nrows(),
-                col: idx / m.nrows(),
-                value: *v,
-            });
-        }
+        check_matrix(m)?;
     }
     if a.ncols() != b.ncols() {
         return Err(GmmError::ShapeMismatch {
@@ -211,20 +206,4 @@ fn pearson(pairs: impl Iterator<Item = (f64, f64)> + Clone) -> Option<f64> {
     }
     let denom = (cxx * cyy).sqrt();
     (denom > 0.0 && denom.is_finite()).then(|| (cxy / denom).clamp(-1.0, 1.0))
-}
-
-fn check_series(name: &'static str, x: &[f64]) -> Result<()> {
-    if x.is_empty() {
-        return Err(GmmError::InvalidParameter {
-            name,
-            reason: "the series is empty".into(),
-        });
-    }
-    if let Some((i, v)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-        return Err(GmmError::InvalidParameter {
-            name,
-            reason: format!("sample {i} is {v}; DTW needs finite samples"),
-        });
-    }
-    Ok(())
 }

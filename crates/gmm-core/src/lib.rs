@@ -9,6 +9,7 @@
 //! Conventions: a data set is a `DMatrix<f64>` of shape (n_samples,
 //! n_features), one sample per row, as in scikit-learn.
 
+mod checks;
 pub mod dtw;
 pub mod em;
 pub mod error;
