@@ -20,9 +20,12 @@
 //! Run: `cargo bench -p gmrnav-benches --bench sim`.
 
 use std::hint::black_box;
+use std::iter::Sum;
 use std::time::Duration;
 
-use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use criterion::measurement::WallTime;
+use criterion::{BenchmarkGroup, Criterion, Throughput, criterion_group, criterion_main};
+use rayon::ThreadPool;
 use rayon::prelude::*;
 use sim2d::world::{World, WorldConfig};
 use sim2d::{Map, Pose2, Twist};
@@ -64,9 +67,7 @@ fn one_world(c: &mut Criterion) {
     let start = map.start_centre();
     let sim_seconds = 10.0;
     let steps = (sim_seconds * CONTROL_HZ) as usize;
-    let mut g = c.benchmark_group("sim_task1_kinect");
-    g.throughput(Throughput::Elements(sim_seconds as u64));
-    g.sample_size(20);
+    let mut g = sim_group(c, "sim_task1_kinect", sim_seconds);
     g.bench_function("one_world", |b| {
         b.iter(|| black_box(run(&mut world, start, 1, steps)))
     });
@@ -84,6 +85,37 @@ fn one_world(c: &mut Criterion) {
     g.finish();
 }
 
+/// A benchmark group whose throughput unit is one simulated second, so the
+/// "elem/s" criterion prints is the real-time factor.
+fn sim_group<'a>(
+    c: &'a mut Criterion,
+    name: &str,
+    sim_seconds: f64,
+) -> BenchmarkGroup<'a, WallTime> {
+    let mut g = c.benchmark_group(name);
+    g.throughput(Throughput::Elements(sim_seconds as u64));
+    g.sample_size(20);
+    g
+}
+
+/// Runs `f(world, start, seed)` for every world of the batch on `pool`
+/// (world i gets seed i) and sums the results.
+fn on_each_world<T: Send + Sum>(
+    pool: &ThreadPool,
+    worlds: &mut [World],
+    starts: &[Pose2],
+    f: impl Fn(&mut World, Pose2, u64) -> T + Sync,
+) -> T {
+    pool.install(|| {
+        worlds
+            .par_iter_mut()
+            .zip(starts.par_iter())
+            .enumerate()
+            .map(|(i, (w, s))| f(w, *s, i as u64))
+            .sum()
+    })
+}
+
 fn batch(c: &mut Criterion) {
     let map = Map::builtin("task1").expect("task1");
     let n_worlds = 8;
@@ -99,23 +131,23 @@ fn batch(c: &mut Criterion) {
             theta: 0.0,
         })
         .collect();
-    let mut g = c.benchmark_group("sim_batch");
-    g.throughput(Throughput::Elements((n_worlds as f64 * sim_seconds) as u64));
-    g.sample_size(20);
-    for threads in [1usize, 2] {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .expect("thread pool");
+    let pools: Vec<(usize, ThreadPool)> = [1usize, 2]
+        .into_iter()
+        .map(|threads| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("thread pool");
+            (threads, pool)
+        })
+        .collect();
+    let batch_seconds = n_worlds as f64 * sim_seconds;
+    let mut g = sim_group(c, "sim_batch", batch_seconds);
+    for (threads, pool) in &pools {
         g.bench_function(format!("threads_{threads}"), |b| {
             b.iter(|| {
-                pool.install(|| {
-                    worlds
-                        .par_iter_mut()
-                        .zip(starts.par_iter())
-                        .enumerate()
-                        .map(|(i, (w, s))| run(w, *s, i as u64, steps))
-                        .sum::<f64>()
+                on_each_world(pool, &mut worlds, &starts, |w, s, seed| {
+                    run(w, s, seed, steps)
                 })
             })
         });
@@ -129,29 +161,16 @@ fn batch(c: &mut Criterion) {
     if thread_cpu_time().is_none() {
         return;
     }
-    let mut g = c.benchmark_group("sim_batch_cpu");
-    g.throughput(Throughput::Elements((n_worlds as f64 * sim_seconds) as u64));
-    g.sample_size(20);
-    for threads in [1usize, 2] {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .expect("thread pool");
+    let mut g = sim_group(c, "sim_batch_cpu", batch_seconds);
+    for (threads, pool) in &pools {
         g.bench_function(format!("threads_{threads}"), |b| {
             b.iter_custom(|iters| {
                 let mut total = Duration::ZERO;
                 for _ in 0..iters {
-                    total += pool.install(|| {
-                        worlds
-                            .par_iter_mut()
-                            .zip(starts.par_iter())
-                            .enumerate()
-                            .map(|(i, (w, s))| {
-                                let t0 = thread_cpu_time().unwrap_or_default();
-                                black_box(run(w, *s, i as u64, steps));
-                                thread_cpu_time().unwrap_or_default().saturating_sub(t0)
-                            })
-                            .sum::<Duration>()
+                    total += on_each_world(pool, &mut worlds, &starts, |w, s, seed| {
+                        let t0 = thread_cpu_time().unwrap_or_default();
+                        black_box(run(w, s, seed, steps));
+                        thread_cpu_time().unwrap_or_default().saturating_sub(t0)
                     });
                 }
                 total
@@ -169,11 +188,11 @@ fn physics_only(c: &mut Criterion) {
     cfg.sensor.rate_hz = 1e-3;
     let mut world = World::new(&map, cfg).expect("world");
     let start = map.start_centre();
-    let mut g = c.benchmark_group("sim_task1_no_sensor");
-    g.throughput(Throughput::Elements(10));
-    g.sample_size(20);
+    let sim_seconds = 10.0;
+    let steps = (sim_seconds * CONTROL_HZ) as usize;
+    let mut g = sim_group(c, "sim_task1_no_sensor", sim_seconds);
     g.bench_function("one_world", |b| {
-        b.iter(|| black_box(run(&mut world, start, 1, 200)))
+        b.iter(|| black_box(run(&mut world, start, 1, steps)))
     });
     g.finish();
 }
