@@ -189,6 +189,65 @@ pub struct TrackingRun {
     pub align_omega: Vec<(usize, usize)>,
 }
 
+impl TrackingRun {
+    /// The metrics of one run of `controller` following `reference`:
+    /// `expected` is the desired path, `actual` the driven one, `computed`
+    /// the (u_x, u_y, ω) after each command; the `*_from_gmr_start`,
+    /// `gmr_mean_*` and `with_obstacle_*` fields are left for the caller.
+    ///
+    /// # Errors
+    /// A path is empty or not finite, or a velocity series cannot be
+    /// aligned (empty or not finite).
+    pub fn evaluate(
+        reference: &DemoReference,
+        controller: &str,
+        expected: Vec<[f64; 2]>,
+        actual: Vec<[f64; 2]>,
+        computed: Vec<[f64; 3]>,
+        reached: bool,
+        collisions: u64,
+    ) -> Result<TrackingRun> {
+        let rmse = path_rmse(&expected, &actual)?;
+        let demo_rmse = path_rmse(&reference.path, &actual)?;
+        let ux: Vec<f64> = computed.iter().map(|c| c[0]).collect();
+        let w: Vec<f64> = computed.iter().map(|c| c[2]).collect();
+        let rv: Vec<f64> = reference.recorded.iter().map(|c| c[0]).collect();
+        let rw: Vec<f64> = reference.recorded.iter().map(|c| c[1]).collect();
+        let cv = compare_series(&ux, &rv)?;
+        let cw = compare_series(&w, &rw)?;
+        let metrics = TrackingMetrics {
+            controller: controller.to_string(),
+            demo: reference.name.clone(),
+            path_rmse_m: rmse,
+            demo_path_rmse_m: demo_rmse,
+            path_rmse_from_gmr_start_m: None,
+            gmr_mean_path_rmse_m: None,
+            gmr_mean_corr_v: None,
+            gmr_mean_corr_omega: None,
+            with_obstacle_path_rmse_m: None,
+            with_obstacle_corr_v: None,
+            with_obstacle_corr_omega: None,
+            dtw_v: cv.dtw,
+            dtw_omega: cw.dtw,
+            corr_v: cv.corr,
+            corr_omega: cw.corr,
+            max_abs_u_y: computed.iter().map(|c| c[1].abs()).fold(0.0, f64::max),
+            reached,
+            collisions,
+            steps: computed.len(),
+        };
+        Ok(TrackingRun {
+            metrics,
+            expected,
+            actual,
+            computed,
+            recorded: reference.recorded.clone(),
+            align_v: cv.path,
+            align_omega: cw.path,
+        })
+    }
+}
+
 /// A controller wrapper that records the body velocities a probe reads after
 /// each command.
 struct Probed<'a, C, F> {
@@ -263,44 +322,14 @@ pub fn run_tracking<C: Controller>(
         limits,
         None,
     )?;
-    let computed = probed.out;
     let actual: Vec<[f64; 2]> = ep.poses.iter().map(|p| [p.x, p.y]).collect();
-    let rmse = path_rmse(&expected, &actual)?;
-    let demo_rmse = path_rmse(&reference.path, &actual)?;
-    let ux: Vec<f64> = computed.iter().map(|c| c[0]).collect();
-    let w: Vec<f64> = computed.iter().map(|c| c[2]).collect();
-    let rv: Vec<f64> = reference.recorded.iter().map(|c| c[0]).collect();
-    let rw: Vec<f64> = reference.recorded.iter().map(|c| c[1]).collect();
-    let cv = compare_series(&ux, &rv)?;
-    let cw = compare_series(&w, &rw)?;
-    let metrics = TrackingMetrics {
-        controller: ep.controller.clone(),
-        demo: reference.name.clone(),
-        path_rmse_m: rmse,
-        demo_path_rmse_m: demo_rmse,
-        path_rmse_from_gmr_start_m: None,
-        gmr_mean_path_rmse_m: None,
-        gmr_mean_corr_v: None,
-        gmr_mean_corr_omega: None,
-        with_obstacle_path_rmse_m: None,
-        with_obstacle_corr_v: None,
-        with_obstacle_corr_omega: None,
-        dtw_v: cv.dtw,
-        dtw_omega: cw.dtw,
-        corr_v: cv.corr,
-        corr_omega: cw.corr,
-        max_abs_u_y: computed.iter().map(|c| c[1].abs()).fold(0.0, f64::max),
-        reached: ep.reached,
-        collisions: ep.collisions,
-        steps: computed.len(),
-    };
-    Ok(TrackingRun {
-        metrics,
+    TrackingRun::evaluate(
+        reference,
+        &ep.controller,
         expected,
         actual,
-        computed,
-        recorded: reference.recorded.clone(),
-        align_v: cv.path,
-        align_omega: cw.path,
-    })
+        probed.out,
+        ep.reached,
+        ep.collisions,
+    )
 }

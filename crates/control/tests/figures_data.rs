@@ -6,10 +6,10 @@ use control::figures::{
     component_ellipses, demonstrations, ellipse_points, eval_overview, gmr_band, linspace,
     tracking_paths, variable_figure, velocities, velocity_series,
 };
-use control::tracking_experiment::{TrackingMetrics, TrackingRun, compare_series};
+use control::tracking_experiment::{DemoReference, TrackingRun, compare_series};
 use gmm_core::{CovarianceType, GaussianMixture};
 use nalgebra::{DMatrix, DVector};
-use sim2d::Map;
+use sim2d::{Map, Pose2};
 
 fn one_component() -> GaussianMixture {
     GaussianMixture::from_params(
@@ -61,35 +61,41 @@ fn velocity_series_pairs_along_the_dtw_path() {
         .collect();
     let cv = compare_series(&computed.iter().map(|c| c[0]).collect::<Vec<_>>(), &rec_v).unwrap();
     let cw = compare_series(&computed.iter().map(|c| c[2]).collect::<Vec<_>>(), &rec_w).unwrap();
-    let run = TrackingRun {
-        metrics: TrackingMetrics {
-            controller: "test".into(),
-            demo: "demo_001.mcap".into(),
-            path_rmse_m: 0.0,
-            demo_path_rmse_m: 0.0,
-            path_rmse_from_gmr_start_m: None,
-            gmr_mean_path_rmse_m: None,
-            gmr_mean_corr_v: None,
-            gmr_mean_corr_omega: None,
-            with_obstacle_path_rmse_m: None,
-            with_obstacle_corr_v: None,
-            with_obstacle_corr_omega: None,
-            dtw_v: cv.dtw,
-            dtw_omega: cw.dtw,
-            corr_v: cv.corr,
-            corr_omega: cw.corr,
-            max_abs_u_y: 0.01,
-            reached: true,
-            collisions: 0,
-            steps: 60,
-        },
-        expected: vec![[1.0, 3.0], [6.0, 3.0]],
-        actual: vec![[1.0, 3.1], [6.0, 3.0]],
-        computed,
+    let reference = DemoReference {
+        name: "demo_001.mcap".into(),
+        start: Pose2::default(),
+        seed: 0,
         recorded: rec_v.iter().zip(&rec_w).map(|(v, w)| [*v, *w]).collect(),
-        align_v: cv.path.clone(),
-        align_omega: cw.path.clone(),
+        path: vec![[1.0, 3.0], [6.0, 3.0]],
     };
+    let run = TrackingRun::evaluate(
+        &reference,
+        "test",
+        vec![[1.0, 3.0], [6.0, 3.0]],
+        vec![[1.0, 3.1], [6.0, 3.0]],
+        computed,
+        true,
+        0,
+    )
+    .unwrap();
+    // The run's metrics and alignments are those of u_x against v and ω
+    // against ω.
+    assert_eq!((run.metrics.dtw_v, run.metrics.corr_v), (cv.dtw, cv.corr));
+    assert_eq!(
+        (run.metrics.dtw_omega, run.metrics.corr_omega),
+        (cw.dtw, cw.corr)
+    );
+    assert_eq!((&run.align_v, &run.align_omega), (&cv.path, &cw.path));
+    assert_eq!(run.metrics.max_abs_u_y, 0.01);
+    assert_eq!(run.metrics.steps, 60);
+    // Symmetric RMSE: 0.1 m from the first actual point to the expected
+    // line, 0.5 / √25.01 m from the first expected point to the actual one.
+    let rmse = ((0.01 + 0.25 / 25.01) / 4.0_f64).sqrt();
+    assert!(
+        (run.metrics.path_rmse_m - rmse).abs() < 1e-12,
+        "{}",
+        run.metrics.path_rmse_m
+    );
     let [v, uy, w] = velocity_series(&run);
     assert_eq!(v.len(), cv.path.len());
     assert_eq!(w.len(), cw.path.len());
