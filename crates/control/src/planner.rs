@@ -138,6 +138,46 @@ pub fn check_endpoint(
     Ok((ix, iy))
 }
 
+/// The 8-connected moves: the axis-aligned ones, then the diagonals (the
+/// order decides which of equally cheap paths a search returns).
+const MOVES: [(isize, isize); 8] = [
+    (1, 0),
+    (-1, 0),
+    (0, 1),
+    (0, -1),
+    (1, 1),
+    (1, -1),
+    (-1, 1),
+    (-1, -1),
+];
+
+/// The neighbours inside an `nx` × `ny` grid of the cell with index
+/// `y·nx + x`, in [`MOVES`] order: `(x, y, diagonal)`.
+fn neighbours(cell: usize, nx: usize, ny: usize) -> impl Iterator<Item = (usize, usize, bool)> {
+    let (cx, cy) = ((cell % nx) as isize, (cell / nx) as isize);
+    MOVES.into_iter().filter_map(move |(dx, dy)| {
+        let (x, y) = (cx + dx, cy + dy);
+        (x >= 0 && y >= 0 && x < nx as isize && y < ny as isize).then_some((
+            x as usize,
+            y as usize,
+            dx != 0 && dy != 0,
+        ))
+    })
+}
+
+/// The cells from index `s` to index `t` of a search tree, by following
+/// `parent` back from `t`.
+fn trace_back(parent: &[usize], s: usize, t: usize, nx: usize) -> Vec<Cell> {
+    let mut cells = vec![(t % nx, t / nx)];
+    let mut c = t;
+    while c != s {
+        c = parent[c];
+        cells.push((c % nx, c / nx));
+    }
+    cells.reverse();
+    cells
+}
+
 /// The shortest 8-connected walk from `from` to the nearest traversable cell
 /// over cells at least as clear as `from` (and not occupied): the cells from
 /// `from` to that cell, both included.
@@ -159,37 +199,15 @@ fn escape_walk(grid: &OccupancyGrid, from: (usize, usize)) -> Option<Vec<(usize,
         if f > dist[cell] {
             continue;
         }
-        let (cx, cy) = (cell % nx, cell / nx);
-        if grid.is_traversable(cx, cy) {
-            let mut cells = vec![(cx, cy)];
-            let mut c = cell;
-            while c != s {
-                c = parent[c];
-                cells.push((c % nx, c / nx));
-            }
-            cells.reverse();
-            return Some(cells);
+        if grid.is_traversable(cell % nx, cell / nx) {
+            return Some(trace_back(&parent, s, cell, nx));
         }
-        for (dx, dy) in [
-            (1, 0),
-            (-1, 0),
-            (0, 1),
-            (0, -1),
-            (1, 1),
-            (1, -1),
-            (-1, 1),
-            (-1, -1),
-        ] {
-            let (x, y) = (cx as isize + dx, cy as isize + dy);
-            if x < 0 || y < 0 || x >= nx as isize || y >= ny as isize {
-                continue;
-            }
-            let (x, y) = (x as usize, y as usize);
+        for (x, y, diagonal) in neighbours(cell, nx, ny) {
             if grid.is_occupied(x, y) || grid.clearance(x, y) < floor {
                 continue;
             }
             let n = y * nx + x;
-            let step = if dx != 0 && dy != 0 {
+            let step = if diagonal {
                 std::f64::consts::SQRT_2
             } else {
                 1.0
@@ -276,39 +294,15 @@ pub fn astar(
             continue;
         }
         if cell == t {
-            let mut cells = vec![goal];
-            let mut c = t;
-            while c != s {
-                c = parent[c];
-                cells.push((c % nx, c / nx));
-            }
-            cells.reverse();
-            return Some(cells);
+            return Some(trace_back(&parent, s, t, nx));
         }
         closed[cell] = true;
-        let (cx, cy) = ((cell % nx) as isize, (cell / nx) as isize);
-        for (dx, dy) in [
-            (1, 0),
-            (-1, 0),
-            (0, 1),
-            (0, -1),
-            (1, 1),
-            (1, -1),
-            (-1, 1),
-            (-1, -1),
-        ] {
-            let (x, y) = (cx + dx, cy + dy);
-            if x < 0 || y < 0 || x >= nx as isize || y >= ny as isize {
-                continue;
-            }
-            let (x, y) = (x as usize, y as usize);
+        let (cx, cy) = (cell % nx, cell / nx);
+        for (x, y, diagonal) in neighbours(cell, nx, ny) {
             if !grid.is_traversable(x, y) {
                 continue;
             }
-            let diagonal = dx != 0 && dy != 0;
-            if diagonal
-                && !(grid.is_traversable(x, cy as usize) && grid.is_traversable(cx as usize, y))
-            {
+            if diagonal && !(grid.is_traversable(x, cy) && grid.is_traversable(cx, y)) {
                 continue;
             }
             let n = y * nx + x;
