@@ -5,10 +5,9 @@
 //! `GMRNAV_POLICY_RUNS` sets the number of closed-loop runs per map (default
 //! 12, to keep the dev-profile test short; the README's numbers use 50).
 
-use std::path::Path;
+mod support;
 
 use control::dataset::{PreprocessConfig, load_dataset};
-use control::demonstrator::{Demonstrator, DemonstratorConfig};
 use control::episode::{Episode, EpisodeLimits, Outcome, run_episode};
 use control::policy::{PolicyConfig, TimeIndexing, TrackingPolicy};
 use control::policy_model::PolicyModel;
@@ -17,39 +16,11 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use sim2d::Map;
-use sim2d::record::Recorder;
 use sim2d::world::{World, WorldConfig};
-
-/// Records `n` demonstrations of `map` into `dir/demos/` (no index.json:
-/// the dataset then takes every .mcap).
-fn record_demos(map: &Map, n: u64, dir: &Path) {
-    let demos = dir.join("demos");
-    std::fs::create_dir_all(&demos).unwrap();
-    let cfg = WorldConfig::default();
-    let mut world = World::new(map, cfg).unwrap();
-    let mut d = Demonstrator::new(DemonstratorConfig::for_world(&cfg)).unwrap();
-    for k in 0..n {
-        let mut rng = ChaCha8Rng::seed_from_u64(k);
-        let start = map.sample_start(&mut rng);
-        let path = demos.join(format!("demo_{k:03}.mcap"));
-        let mut rec = Recorder::create(&path, map).unwrap();
-        let ep = run_episode(
-            &mut world,
-            &mut d,
-            start,
-            k,
-            EpisodeLimits::default(),
-            Some(&mut rec),
-        )
-        .unwrap();
-        assert_eq!(ep.outcome, Outcome::Reached, "demonstration {k} failed");
-        rec.finish().unwrap();
-    }
-}
 
 fn trained_model(map: &Map, n_demos: u64, k: usize) -> PolicyModel {
     let dir = tempfile::tempdir().unwrap();
-    record_demos(map, n_demos, dir.path());
+    support::record_demos(map, n_demos, dir.path());
     let ds = load_dataset(dir.path(), &PreprocessConfig::default()).unwrap();
     let cfg = TrainConfig {
         forced_k: Some(k),

@@ -1,47 +1,24 @@
 //! Recorded runs → the training set, the training, and the model bundle:
 //! the numbers behind the arrays, selection, determinism, and bad input.
 
+mod support;
+
 use std::path::Path;
 use std::sync::OnceLock;
 
 use control::dataset::{
     Filter, PreprocessConfig, Variable, build_dataset, load_dataset, read_runs,
 };
-use control::demonstrator::{Demonstrator, DemonstratorConfig};
-use control::episode::{EpisodeLimits, run_episode};
 use control::policy_model::{PolicyModel, map_digest};
 use control::training::{TrainConfig, format_table, train};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use sim2d::Map;
-use sim2d::record::Recorder;
-use sim2d::world::{World, WorldConfig};
 
 /// Four task1 demonstrations recorded once for the whole file.
 fn demos_dir() -> &'static Path {
     static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
     DIR.get_or_init(|| {
         let dir = tempfile::tempdir().unwrap();
-        let map = Map::builtin("task1").unwrap();
-        let demos = dir.path().join("demos");
-        std::fs::create_dir_all(&demos).unwrap();
-        let cfg = WorldConfig::default();
-        let mut world = World::new(&map, cfg).unwrap();
-        let mut d = Demonstrator::new(DemonstratorConfig::for_world(&cfg)).unwrap();
-        for k in 0..4u64 {
-            let start = map.sample_start(&mut ChaCha8Rng::seed_from_u64(k));
-            let mut rec = Recorder::create(&demos.join(format!("demo_{k:03}.mcap")), &map).unwrap();
-            run_episode(
-                &mut world,
-                &mut d,
-                start,
-                k,
-                EpisodeLimits::default(),
-                Some(&mut rec),
-            )
-            .unwrap();
-            rec.finish().unwrap();
-        }
+        support::record_demos(&Map::builtin("task1").unwrap(), 4, dir.path());
         dir
     })
     .path()
