@@ -1,15 +1,17 @@
 //! `Gmr::predict_into` and `TrackingSolve::solve` allocate nothing: a
 //! counting global allocator sees zero allocations across many queries.
 //!
-//! This test binary contains only this test, so no other thread allocates
-//! while it counts.
+//! The count is per thread: the test harness's main thread may allocate
+//! while the test runs (the first time it blocks waiting for the result,
+//! the channel sets up its waiting context), which made a global count
+//! fail now and then under load.
 
 // Implementing `GlobalAlloc` requires `unsafe impl`; it only forwards to the
 // system allocator and counts.
 #![allow(unsafe_code)]
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 use gmm_core::gmr::Gmr;
 use gmm_core::tracking::{TrackingSolve, TrackingState, TrackingTargets};
@@ -18,11 +20,24 @@ use nalgebra::{DMatrix, DVector, Matrix2};
 
 struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    // `const` and without a destructor: reading it never allocates.
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+/// Counts one allocation on the calling thread (nothing during thread
+/// teardown, when the slot may be gone).
+fn count() {
+    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         // SAFETY: forwarded unchanged to the system allocator.
         unsafe { System.alloc(layout) }
     }
@@ -31,7 +46,7 @@ unsafe impl GlobalAlloc for Counting {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         // SAFETY: forwarded unchanged to the system allocator.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -76,7 +91,7 @@ fn queries_do_not_allocate() {
         w_ro: Matrix2::identity(),
     };
 
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = allocations();
     let mut checksum = 0.0;
     for q in 0..1000 {
         let x = [q as f64 * 0.01 - 3.0];
@@ -85,7 +100,7 @@ fn queries_do_not_allocate() {
         checksum += out.cov[(0, 0)] + out_d.dmean.as_ref().unwrap()[(0, 0)];
         checksum += solve.solve(&state, &targets).unwrap().x_dot[0];
     }
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let after = allocations();
     assert!(checksum.is_finite());
     assert_eq!(
         after - before,
