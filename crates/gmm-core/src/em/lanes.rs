@@ -87,3 +87,20 @@ pub(crate) fn sum(a: &[f64]) -> f64 {
     let tail: f64 = a[i..].iter().sum();
     ((acc[0] + acc[2]) + (acc[1] + acc[3])).reduce_add() + tail
 }
+
+/// Σ (a_i − m)² with four vector accumulators.
+#[inline]
+pub(crate) fn squared_deviation_sum(a: &[f64], m: f64) -> f64 {
+    let mv = f64x2::splat(m);
+    let mut acc = [f64x2::ZERO; 4];
+    let mut i = 0;
+    while i + 8 <= a.len() {
+        for (q, v) in acc.iter_mut().enumerate() {
+            let d = pair(a, i + 2 * q) - mv;
+            *v += d * d;
+        }
+        i += 8;
+    }
+    let tail: f64 = a[i..].iter().map(|x| (x - m) * (x - m)).sum();
+    ((acc[0] + acc[2]) + (acc[1] + acc[3])).reduce_add() + tail
+}

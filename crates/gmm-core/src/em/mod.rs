@@ -355,11 +355,12 @@ impl GmmParams {
 /// Per-column variance floor: (64 ε)² (mean² + variance) of the column,
 /// the size of the rounding noise in a variance computed from it.
 fn noise_floor(data: &DMatrix<f64>) -> Vec<f64> {
-    let n = data.nrows() as f64;
-    data.column_iter()
-        .map(|c| {
-            let m = c.sum() / n;
-            let v = c.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / n;
+    let n = data.nrows();
+    data.as_slice()
+        .chunks_exact(n)
+        .map(|col| {
+            let m = lanes::sum(col) / n as f64;
+            let v = lanes::squared_deviation_sum(col, m) / n as f64;
             (64.0 * f64::EPSILON).powi(2) * (m * m + v)
         })
         .collect()
@@ -388,7 +389,13 @@ pub(crate) fn check_data(data: &DMatrix<f64>, width: Option<usize>) -> Result<()
             reason: "has no rows; give at least one sample".into(),
         });
     }
-    if data.iter().all(|v| v.is_finite()) {
+    // Fast check first (a branch-free fold per chunk vectorises); the
+    // slow scan below only runs to name the first bad value.
+    if data
+        .as_slice()
+        .chunks(4096)
+        .all(|c| c.iter().fold(true, |ok, v| ok & v.is_finite()))
+    {
         return Ok(());
     }
     for i in 0..data.nrows() {

@@ -31,7 +31,7 @@ use nalgebra::DMatrix;
 use rayon::prelude::*;
 
 use super::kernel::{BLOCK, Comps, Stats, chunks, normalise_block};
-use super::lanes::{dot, dot2x4, dot4, pair, row};
+use super::lanes::{dot, dot2x4, dot4, pair, row, sum};
 use multiversion::multiversion;
 use multiversion::target::match_target;
 use wide::f64x2;
@@ -58,19 +58,27 @@ pub(crate) struct Basis {
 
 impl Basis {
     pub(crate) fn new(data: &DMatrix<f64>) -> Self {
-        let n = data.nrows() as f64;
-        let center: Vec<f64> = data.column_iter().map(|c| c.sum() / n).collect();
-        let radius = data
-            .row_iter()
-            .map(|r| {
-                r.iter()
-                    .zip(&center)
-                    .map(|(x, c)| (x - c) * (x - c))
-                    .sum::<f64>()
-            })
-            .fold(0.0f64, f64::max)
-            .sqrt();
-        Self { center, radius }
+        let n = data.nrows();
+        let columns: Vec<&[f64]> = data.as_slice().chunks_exact(n).collect();
+        let center: Vec<f64> = columns.iter().map(|c| sum(c) / n as f64).collect();
+        // |x_i − c|² for a block of rows at a time, column by column, so
+        // every pass is over contiguous memory.
+        let mut radius2 = 0.0f64;
+        let mut sq = [0.0f64; BLOCK];
+        for lo in (0..n).step_by(BLOCK) {
+            let len = BLOCK.min(n - lo);
+            sq[..len].fill(0.0);
+            for (col, c) in columns.iter().zip(&center) {
+                for (s, x) in sq.iter_mut().zip(&col[lo..lo + len]) {
+                    *s += (x - c) * (x - c);
+                }
+            }
+            radius2 = sq[..len].iter().fold(radius2, |m, &v| m.max(v));
+        }
+        Self {
+            center,
+            radius: radius2.sqrt(),
+        }
     }
 }
 
