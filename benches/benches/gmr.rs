@@ -1,6 +1,7 @@
 //! GMR query cost at (D, K, inputs) = (9, 10, 1): one query with the
 //! covariance (allocation-free `predict_into`), one with the mean's
-//! derivative too, and a batch of 1000 queries.
+//! derivative too, a batch of 1000 queries, and the same batch for the
+//! means only.
 
 use std::hint::black_box;
 
@@ -38,6 +39,9 @@ fn bench(c: &mut Criterion) {
     g.throughput(Throughput::Elements(xs.nrows() as u64));
     g.bench_function("predict_batch_1000", |b| {
         b.iter(|| black_box(gmr.predict_batch(black_box(&xs)).unwrap()))
+    });
+    g.bench_function("predict_mean_batch_1000", |b| {
+        b.iter(|| black_box(gmr.predict_mean_batch(black_box(&xs)).unwrap()))
     });
     g.finish();
 }

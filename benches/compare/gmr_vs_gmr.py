@@ -11,6 +11,10 @@ builds the same model in `gmr` and times
   * ``gmr.GMM.condition([0], x).to_mvn()`` one query at a time (mean and
     covariance, what our single query returns),
 
+against our single query (mean and covariance), our batch (mean and
+covariance) and our mean-only batch (``Gmr::predict_mean_batch``, what
+``GMM.predict`` computes),
+
 checks that the means agree, and prints per-query times and speed-ups.
 
 Requirements: ``pip install gmr numpy`` (the project venv has them).
@@ -68,6 +72,7 @@ def main():
     ref = model.predict(inp, x)
     ours = np.array(r["pred_means"])
     rel = np.max(np.abs(ours - ref)) / np.max(np.abs(ref))
+    rel_only = np.max(np.abs(np.array(r["pred_means_only"]) - ref)) / np.max(np.abs(ref))
     mvn = model.condition(inp, x[0]).to_mvn()
     cov_rel = np.max(np.abs(np.array(r["pred_cov_first"]).reshape(mvn.covariance.shape, order="F")
                             - mvn.covariance)) / np.max(np.abs(mvn.covariance))
@@ -81,6 +86,7 @@ def main():
     ours_single = ns["single_with_cov"]["min"]
     ours_single_d = ns["single_with_cov_and_derivative"]["min"]
     ours_batch = ns["batch_with_cov"]["min"]
+    ours_mean_batch = ns["batch_mean_only"]["min"]
     ours_cpu = r.get("cpu_ns_per_query", {}).get("single_with_cov")
     rows = [
         ("gmr GMM.predict, 1000 queries batched (mean only)", batch_ns),
@@ -89,13 +95,16 @@ def main():
         ("gmrnav Gmr::predict_into, one query (mean+cov)", ours_single),
         ("gmrnav Gmr::predict_into, one query (mean+cov+dmean)", ours_single_d),
         (f"gmrnav Gmr::predict_batch, 1000 queries ({r['threads']} threads, mean+cov)", ours_batch),
+        (f"gmrnav Gmr::predict_mean_batch, 1000 queries ({r['threads']} threads, mean only)",
+         ours_mean_batch),
     ]
     if ours_cpu is not None:
         rows.append(("gmrnav Gmr::predict_into, one query, thread CPU time (mean+cov)", ours_cpu))
     print(f"GMR D={r['d']} K={r['k']} 1 input, {n} queries; machine: {os.cpu_count()} cpus, "
           f"load average {os.getloadavg()[0]:.1f}")
     print("times are the minimum over repeated rounds of wall time unless marked CPU time")
-    print(f"agreement with gmr: mean max rel err {rel:.2e}, covariance (query 0) {cov_rel:.2e}")
+    print(f"agreement with gmr: mean max rel err {rel:.2e} (mean-only batch {rel_only:.2e}), "
+          f"covariance (query 0) {cov_rel:.2e}")
     print(f"{'':66s} {'ns/query':>12s}")
     for name, v in rows:
         print(f"{name:66s} {v:12.1f}")
@@ -104,8 +113,9 @@ def main():
     print(f"speed-up, our single query (with cov) vs gmr single predict (mean only):  {single_ns / ours_single:8.1f}x")
     print(f"speed-up, our batch (with cov) vs gmr batched predict (mean only):        {batch_ns / ours_batch:8.1f}x")
     print(f"speed-up, our single query vs gmr condition().to_mvn() (both mean+cov):   {cond_ns / ours_single:8.1f}x")
-    if rel > 1e-9:
-        sys.exit(f"means disagree with gmr (relative error {rel:.2e})")
+    print(f"speed-up, our mean-only batch vs gmr batched predict (both mean only):    {batch_ns / ours_mean_batch:8.1f}x")
+    if max(rel, rel_only) > 1e-9:
+        sys.exit(f"means disagree with gmr (relative error {max(rel, rel_only):.2e})")
 
 
 if __name__ == "__main__":

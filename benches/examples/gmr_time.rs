@@ -95,7 +95,11 @@ fn main() {
     let batch = time_rounds(BATCH_ROUNDS, || {
         black_box(gmr.predict_batch(black_box(&xs)).expect("batch"));
     });
+    let mean_batch = time_rounds(BATCH_ROUNDS, || {
+        black_box(gmr.predict_mean_batch(black_box(&xs)).expect("mean batch"));
+    });
     let (means, covs) = gmr.predict_batch(&xs).expect("batch");
+    let means_only = gmr.predict_mean_batch(&xs).expect("mean batch");
 
     let mut s = String::new();
     write!(
@@ -130,6 +134,10 @@ fn main() {
         .map(|r| json_vec(means.row(r).iter().copied()))
         .collect();
     write!(s, "\"pred_means\":[{}],", pm.join(",")).unwrap();
+    let pmo: Vec<String> = (0..N_QUERIES)
+        .map(|r| json_vec(means_only.row(r).iter().copied()))
+        .collect();
+    write!(s, "\"pred_means_only\":[{}],", pmo.join(",")).unwrap();
     write!(
         s,
         "\"pred_cov_first\":{},",
@@ -140,7 +148,8 @@ fn main() {
         s,
         "\"threads\":{},\"ns_per_query\":{{\"single_with_cov\":{{\"min\":{:.1},\"median\":{:.1}}},\
          \"single_with_cov_and_derivative\":{{\"min\":{:.1},\"median\":{:.1}}},\
-         \"batch_with_cov\":{{\"min\":{:.1},\"median\":{:.1}}}}},\
+         \"batch_with_cov\":{{\"min\":{:.1},\"median\":{:.1}}},\
+         \"batch_mean_only\":{{\"min\":{:.1},\"median\":{:.1}}}}},\
          \"cpu_ns_per_query\":{{\"single_with_cov\":{}}}}}",
         rayon::current_num_threads(),
         single.0,
@@ -149,6 +158,8 @@ fn main() {
         single_d.1,
         batch.0,
         batch.1,
+        mean_batch.0,
+        mean_batch.1,
         json_opt(single_cpu)
     )
     .unwrap();

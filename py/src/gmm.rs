@@ -284,18 +284,22 @@ impl Mixture {
             )));
         }
         let x = query_matrix(x_in, input.len())?;
+        // Without covariances the vectorised mean-only batch is used.
         let (mean, covs) = py.detach(|| {
             guard(|| {
                 let gmr = Gmr::new(&self.inner, &input, &output).py()?;
-                gmr.predict_batch(&x).py()
+                if return_cov {
+                    gmr.predict_batch(&x).py().map(|(m, c)| (m, Some(c)))
+                } else {
+                    gmr.predict_mean_batch(&x).py().map(|m| (m, None))
+                }
             })
         })?;
         let d_out = output.len();
         let mean = mat_out(py, &mean).into_any();
-        let cov = if return_cov {
-            mats_out(py, &covs, d_out, d_out).into_any()
-        } else {
-            py.None().into_bound(py)
+        let cov = match covs {
+            Some(covs) => mats_out(py, &covs, d_out, d_out).into_any(),
+            None => py.None().into_bound(py),
         };
         PyTuple::new(py, [mean, cov])
     }

@@ -32,9 +32,11 @@ def test_regress_equals_gmr(seed):
         mvn = cond.to_mvn()
         np.testing.assert_allclose(cov[i], mvn.covariance, rtol=RTOL, atol=1e-11)
         np.testing.assert_allclose(mean[i], mvn.mean, rtol=RTOL, atol=1e-11)
-    # The mean alone, with explicit output dims.
+    # The mean alone, with explicit output dims (the vectorised mean-only
+    # path: equal to gmr and to the means above to rounding).
     only = ours.regress(Xq, in_dims, out_dims, return_cov=False)
-    np.testing.assert_array_equal(only, mean)
+    np.testing.assert_allclose(only, ref.predict(np.array(in_dims), Xq), rtol=RTOL, atol=1e-11)
+    np.testing.assert_allclose(only, mean, rtol=1e-12, atol=1e-13)
 
 
 @pytest.mark.parametrize("seed", range(3))

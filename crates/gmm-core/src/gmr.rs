@@ -9,6 +9,10 @@
 //! [`Gmr::predict_into`] allocates nothing: its scratch lives in the
 //! [`GmrPrediction`] the caller reuses.
 //!
+//! Over many queries, [`Gmr::predict_batch`] runs [`Gmr::predict_into`] in
+//! parallel, and [`Gmr::predict_mean_batch`] computes the means alone
+//! vectorised across queries (what `gmr`'s `GMM.predict` returns).
+//!
 //! The covariance is the exact law of total covariance (eq. 15), evaluated
 //! in the centred form Σ̂ = Σ_k h_k Σ̂_k + Σ_k h_k (μ̂_k − μ̂)(μ̂_k − μ̂)ᵀ, which
 //! equals Σ_k h_k (Σ̂_k + μ̂_k μ̂_kᵀ) − μ̂ μ̂ᵀ but does not cancel large terms
@@ -37,6 +41,8 @@ use rayon::prelude::*;
 
 use crate::error::{GmmError, Result};
 use crate::model::GaussianMixture;
+
+mod mean_batch;
 
 /// Queries per parallel task in [`Gmr::predict_batch`].
 const BATCH_CHUNK: usize = 128;
@@ -218,21 +224,8 @@ impl Gmr {
     /// exactly as by [`Gmr::predict`], so the result does not depend on the
     /// thread count.
     pub fn predict_batch(&self, x_in: &DMatrix<f64>) -> Result<(DMatrix<f64>, Vec<DMatrix<f64>>)> {
+        self.check_batch(x_in)?;
         let di = self.input.len();
-        if x_in.ncols() != di {
-            return Err(GmmError::ShapeMismatch {
-                what: "x_in columns (one per GMR input dimension)".into(),
-                expected: format!("{di}"),
-                got: format!("{}", x_in.ncols()),
-            });
-        }
-        if let Some((idx, v)) = x_in.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(GmmError::NonFinite {
-                row: idx % x_in.nrows(),
-                col: idx / x_in.nrows(),
-                value: *v,
-            });
-        }
         let n = x_in.nrows();
         let d_o = self.output.len();
         // Fixed chunks of queries, each run sequentially with one scratch
@@ -270,6 +263,26 @@ impl Gmr {
             covs.extend(c);
         }
         Ok((means, covs))
+    }
+
+    /// A batch must have one column per input dimension and finite values.
+    fn check_batch(&self, x_in: &DMatrix<f64>) -> Result<()> {
+        let di = self.input.len();
+        if x_in.ncols() != di {
+            return Err(GmmError::ShapeMismatch {
+                what: "x_in columns (one per GMR input dimension)".into(),
+                expected: format!("{di}"),
+                got: format!("{}", x_in.ncols()),
+            });
+        }
+        if let Some((idx, v)) = x_in.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(GmmError::NonFinite {
+                row: idx % x_in.nrows(),
+                col: idx / x_in.nrows(),
+                value: *v,
+            });
+        }
+        Ok(())
     }
 
     fn check_query(&self, x_in: &[f64]) -> Result<()> {

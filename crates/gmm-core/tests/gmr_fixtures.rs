@@ -72,7 +72,7 @@ fn gmr_matches_python_gmr_package() {
     let fx = fixtures();
     let cases = fx["cases"].as_array().unwrap();
     assert!(cases.len() >= 10);
-    let (mut max_d, mut max_k, mut worst) = (0, 0, 0.0f64);
+    let (mut max_d, mut max_k, mut worst, mut worst_mean_batch) = (0, 0, 0.0f64, 0.0f64);
     for (ci, case) in cases.iter().enumerate() {
         let model = model_of(case);
         let input = indices_of(&case["input"]);
@@ -115,11 +115,22 @@ fn gmr_matches_python_gmr_package() {
             assert!(rel_err(&row, &vec_of(&q["mean"])) < REL_TOL);
             assert!(rel_err(covs[r].as_slice(), matrix_of(&q["cov"]).as_slice()) < REL_TOL);
         }
+        // The mean-only batch agrees with gmr's `GMM.predict` too.
+        let means = gmr.predict_mean_batch(&xs).unwrap();
+        for (r, q) in qs.iter().enumerate() {
+            let row: Vec<f64> = means.row(r).iter().copied().collect();
+            let e = rel_err(&row, &vec_of(&q["mean"]));
+            assert!(
+                e < REL_TOL,
+                "case {ci} query {r}: mean-only batch error {e:e}"
+            );
+            worst_mean_batch = worst_mean_batch.max(e);
+        }
     }
     assert_eq!(
         (max_d, max_k),
         (10, 12),
         "fixtures must cover D=10 and K=12"
     );
-    eprintln!("worst relative error vs gmr: {worst:e}");
+    eprintln!("worst relative error vs gmr: {worst:e}, mean-only batch {worst_mean_batch:e}");
 }

@@ -242,7 +242,8 @@ class GaussianMixture:
         (default: all others) given `in_dims` = each row of X_in.
 
         Returns (mean (n, d_out), cov (n, d_out, d_out)), or only the mean
-        when `return_cov` is False.
+        when `return_cov` is False; the means alone are computed by a path
+        vectorised across queries, many times faster (equal to rounding).
         """
         mean, cov = self.model_.regress(X_in, in_dims, out_dims, bool(return_cov))
         return (mean, cov) if return_cov else mean

@@ -122,6 +122,30 @@ impl Comps {
         Self { d, diag, comps }
     }
 
+    /// Full components from their log constants, means and row-major
+    /// lower Cholesky factors (trusted: already checked by the caller).
+    pub(crate) fn from_cholesky(
+        log_consts: &[f64],
+        means: &[f64],
+        chols: &[f64],
+        d: usize,
+    ) -> Self {
+        let comps = log_consts
+            .iter()
+            .enumerate()
+            .map(|(c, &log_const)| Comp {
+                mean: means[c * d..(c + 1) * d].to_vec(),
+                prec: invert_lower(&chols[c * d * d..(c + 1) * d * d], d),
+                log_const,
+            })
+            .collect();
+        Self {
+            d,
+            diag: false,
+            comps,
+        }
+    }
+
     pub(crate) fn k(&self) -> usize {
         self.comps.len()
     }

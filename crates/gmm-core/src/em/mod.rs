@@ -39,9 +39,9 @@
 mod fast_exp;
 mod init;
 pub(crate) mod kernel;
-mod lanes;
+pub(crate) mod lanes;
 mod linalg;
-mod quadratic;
+pub(crate) mod quadratic;
 
 use nalgebra::{DMatrix, DVector};
 

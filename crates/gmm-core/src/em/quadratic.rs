@@ -126,7 +126,9 @@ impl QuadForm {
             let shift = (0..d)
                 .map(|j| mu[j] * mu[j] * p[j * d + j])
                 .fold(0.0f64, f64::max);
-            if !(expansion <= MAX_EXPANSION && shift <= MAX_SHIFT) {
+            // A zero-weight component (ln π = −∞, possible in GMR) would
+            // put −∞ · 0 = NaN in the padding: leave it to the exact pass.
+            if !(expansion <= MAX_EXPANSION && shift <= MAX_SHIFT && comp.log_const.is_finite()) {
                 return None;
             }
             let p_mu: Vec<f64> = (0..d)
@@ -150,6 +152,32 @@ impl QuadForm {
             pairs,
             coef,
         })
+    }
+
+    /// ln π_k N(x_b; μ_k, Σ_k) into `lp` (K × BLOCK) for the samples
+    /// `start..start + len` of the column-major `x` with `n` rows, the
+    /// features of the block left in `z` (F × BLOCK, see [`Self::n_features`]):
+    /// rows 1..=D hold x − c.
+    pub(crate) fn block_log_densities(
+        &self,
+        x: &[f64],
+        n: usize,
+        (start, len): (usize, usize),
+        z: &mut [f64],
+        lp: &mut [f64],
+    ) {
+        fill_features(self, x, n, start, len, z);
+        log_densities(&self.coef, self.f, self.coef.len() / self.f, z, lp);
+    }
+
+    /// Number of features F per sample.
+    pub(crate) fn n_features(&self) -> usize {
+        self.f
+    }
+
+    /// The centre c of the features.
+    pub(crate) fn center(&self) -> &[f64] {
+        &self.center
     }
 
     /// The centre every statistic is taken about (one per component, for
@@ -205,9 +233,11 @@ fn fill_features(q: &QuadForm, x: &[f64], n: usize, start: usize, len: usize, z:
 const TILE: usize = 8;
 
 /// lp[k][b] = a_k · z_b for the whole block, on the best kernel the CPU
-/// has (see [`log_densities_fused`]).
+/// has (see [`log_densities_fused`]): the K × F row-major `coef` times the
+/// F × BLOCK `z`. (GMR's mean-only batch uses it for other products of
+/// that shape.)
 #[multiversion(targets("x86_64+avx2+fma"))]
-fn log_densities(coef: &[f64], f: usize, k: usize, z: &[f64], lp: &mut [f64]) {
+pub(crate) fn log_densities(coef: &[f64], f: usize, k: usize, z: &[f64], lp: &mut [f64]) {
     match_target! {
         "x86_64+avx2+fma" => log_densities_fused(coef, f, k, z, lp),
         _ => log_densities_sse2(coef, f, k, z, lp),
