@@ -39,6 +39,7 @@ use std::f64::consts::PI;
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 
+use crate::em::kernel::ranges;
 use crate::error::{GmmError, Result};
 use crate::model::GaussianMixture;
 
@@ -46,6 +47,22 @@ mod mean_batch;
 
 /// Queries per parallel task in [`Gmr::predict_batch`].
 const BATCH_CHUNK: usize = 128;
+
+/// The error for a query (row `row` of a batch, when known) whose every
+/// GMR weight underflows.
+fn weights_underflow(row: Option<usize>) -> GmmError {
+    let query = match row {
+        Some(r) => format!("row {r}"),
+        None => "the query".to_string(),
+    };
+    GmmError::InvalidParameter {
+        name: "x_in",
+        reason: format!(
+            "{query} is so far from every component that all GMR weights underflow; \
+             check the input units or query inside the data range"
+        ),
+    }
+}
 
 /// A GMR model: a Gaussian mixture prepared for conditioning the `output`
 /// dimensions on the `input` dimensions.
@@ -231,10 +248,10 @@ impl Gmr {
         // Fixed chunks of queries, each run sequentially with one scratch
         // buffer: few tasks (cheap on a busy machine) and results that do
         // not depend on the thread count.
-        let parts: Vec<(Vec<f64>, Vec<DMatrix<f64>>)> = (0..n.div_ceil(BATCH_CHUNK))
+        let parts: Vec<(Vec<f64>, Vec<DMatrix<f64>>)> = ranges(n, BATCH_CHUNK)
             .into_par_iter()
-            .map(|chunk| {
-                let rows = chunk * BATCH_CHUNK..((chunk + 1) * BATCH_CHUNK).min(n);
+            .map(|(lo, hi)| {
+                let rows = lo..hi;
                 let mut pred = self.new_prediction();
                 let mut buf = vec![0.0; di];
                 let mut means = Vec::with_capacity(rows.len() * d_o);
@@ -369,12 +386,7 @@ impl Gmr {
             }
         }
         if !max.is_finite() {
-            return Err(GmmError::InvalidParameter {
-                name: "x_in",
-                reason: "the query is so far from every component that all GMR weights underflow; \
-                         check the input units or query inside the data range"
-                    .into(),
-            });
+            return Err(weights_underflow(None));
         }
         let mut sum = 0.0;
         for (h, lp) in out.weights.iter_mut().zip(&out.log_p) {

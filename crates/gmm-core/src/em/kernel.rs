@@ -185,7 +185,14 @@ const TILE: usize = 8;
 /// Fills `diff[j*BLOCK + b] = x[start+b, j] − center[j]` for b < len and
 /// zero for len ≤ b < BLOCK, so full-block loops add nothing for padding.
 #[inline]
-fn fill_diff(x: &[f64], n: usize, start: usize, len: usize, center: &[f64], diff: &mut [f64]) {
+pub(crate) fn fill_diff(
+    x: &[f64],
+    n: usize,
+    start: usize,
+    len: usize,
+    center: &[f64],
+    diff: &mut [f64],
+) {
     for (j, c) in center.iter().enumerate() {
         let src = &x[j * n + start..j * n + start + len];
         let dst = &mut diff[j * BLOCK..(j + 1) * BLOCK];
@@ -291,7 +298,7 @@ fn log_sum_exp_block(k: usize, len: usize, lp: &mut [f64], lnorm: &mut [f64]) {
             *m = m.max(pair(r, 2 * i));
         }
     }
-    let mut sum = [f64x2::ZERO; HALF];
+    let mut total = [f64x2::ZERO; HALF];
     for c in 0..k {
         let r = &mut lp[c * BLOCK..(c + 1) * BLOCK];
         for i in (0..HALF).step_by(4) {
@@ -304,11 +311,11 @@ fn log_sum_exp_block(k: usize, len: usize, lp: &mut [f64], lnorm: &mut [f64]) {
             ];
             for q in 0..4 {
                 r[2 * (i + q)..2 * (i + q) + 2].copy_from_slice(&e[q].to_array());
-                sum[i + q] += e[q];
+                total[i + q] += e[q];
             }
         }
     }
-    let inv = sum.map(|s| f64x2::ONE / s);
+    let inv = total.map(|s| f64x2::ONE / s);
     for c in 0..k {
         let r = &mut lp[c * BLOCK..(c + 1) * BLOCK];
         for (i, v) in inv.iter().enumerate() {
@@ -317,7 +324,7 @@ fn log_sum_exp_block(k: usize, len: usize, lp: &mut [f64], lnorm: &mut [f64]) {
         }
     }
     for b in 0..len {
-        let (m, s) = (mx[b / 2].to_array()[b % 2], sum[b / 2].to_array()[b % 2]);
+        let (m, s) = (mx[b / 2].to_array()[b % 2], total[b / 2].to_array()[b % 2]);
         if m.is_finite() {
             lnorm[b] = m + s.ln();
         } else {
@@ -367,8 +374,15 @@ impl Stats {
 
 /// Ranges of the fixed parallel chunks over `n` samples.
 pub(crate) fn chunks(n: usize) -> Vec<(usize, usize)> {
-    (0..n.div_ceil(CHUNK))
-        .map(|c| (c * CHUNK, ((c + 1) * CHUNK).min(n)))
+    ranges(n, CHUNK)
+}
+
+/// `0..n` cut into consecutive `(lo, hi)` ranges of `size` (the last one
+/// shorter): fixed parallel tasks whose reduction order never depends on
+/// the thread count.
+pub(crate) fn ranges(n: usize, size: usize) -> Vec<(usize, usize)> {
+    (0..n.div_ceil(size))
+        .map(|c| (c * size, ((c + 1) * size).min(n)))
         .collect()
 }
 

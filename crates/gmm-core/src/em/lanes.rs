@@ -56,51 +56,47 @@ pub(crate) fn dot4(w: &[f64; BLOCK], r: [&[f64; BLOCK]; 4]) -> [f64; 4] {
     acc.map(f64x2::reduce_add)
 }
 
-/// Dot product of two equally long slices with four vector accumulators
-/// (a sequential float sum would forbid vectorising).
+/// Σ over i < n of a term given in pairs (`pair_term(i)` covers i and
+/// i + 1) with four vector accumulators, the last n mod 8 terms by
+/// `term(i)`: a fixed summation order that still vectorises, which a plain
+/// sequential float sum forbids.
 #[inline(always)]
-pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len().min(b.len());
+fn sum_terms(n: usize, pair_term: impl Fn(usize) -> f64x2, term: impl Fn(usize) -> f64) -> f64 {
     let mut acc = [f64x2::ZERO; 4];
     let mut i = 0;
     while i + 8 <= n {
         for (q, v) in acc.iter_mut().enumerate() {
-            *v += pair(a, i + 2 * q) * pair(b, i + 2 * q);
+            *v += pair_term(i + 2 * q);
         }
         i += 8;
     }
-    let tail: f64 = a[i..n].iter().zip(&b[i..n]).map(|(x, y)| x * y).sum();
+    let tail: f64 = (i..n).map(term).sum();
     ((acc[0] + acc[2]) + (acc[1] + acc[3])).reduce_add() + tail
 }
 
-/// Sum of a slice with four vector accumulators.
+/// Dot product of two slices (over the shorter length).
+#[inline(always)]
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    sum_terms(n, |i| pair(a, i) * pair(b, i), |i| a[i] * b[i])
+}
+
+/// Sum of a slice.
 #[inline]
 pub(crate) fn sum(a: &[f64]) -> f64 {
-    let mut acc = [f64x2::ZERO; 4];
-    let mut i = 0;
-    while i + 8 <= a.len() {
-        for (q, v) in acc.iter_mut().enumerate() {
-            *v += pair(a, i + 2 * q);
-        }
-        i += 8;
-    }
-    let tail: f64 = a[i..].iter().sum();
-    ((acc[0] + acc[2]) + (acc[1] + acc[3])).reduce_add() + tail
+    sum_terms(a.len(), |i| pair(a, i), |i| a[i])
 }
 
-/// Σ (a_i − m)² with four vector accumulators.
+/// Σ (a_i − m)².
 #[inline]
 pub(crate) fn squared_deviation_sum(a: &[f64], m: f64) -> f64 {
     let mv = f64x2::splat(m);
-    let mut acc = [f64x2::ZERO; 4];
-    let mut i = 0;
-    while i + 8 <= a.len() {
-        for (q, v) in acc.iter_mut().enumerate() {
-            let d = pair(a, i + 2 * q) - mv;
-            *v += d * d;
-        }
-        i += 8;
-    }
-    let tail: f64 = a[i..].iter().map(|x| (x - m) * (x - m)).sum();
-    ((acc[0] + acc[2]) + (acc[1] + acc[3])).reduce_add() + tail
+    sum_terms(
+        a.len(),
+        |i| {
+            let d = pair(a, i) - mv;
+            d * d
+        },
+        |i| (a[i] - m) * (a[i] - m),
+    )
 }

@@ -207,6 +207,7 @@ impl GmmParams {
             });
         }
         let floor = noise_floor(data);
+        let basis = quadratic::Basis::new(data);
         let constant = (0..d).find(|&j| {
             let c = data.column(j);
             c.iter().all(|v| *v == c[0])
@@ -225,7 +226,7 @@ impl GmmParams {
         let mut first_err = None;
         let mut failed = 0;
         for r in 0..self.n_init {
-            match self.run_once(data, r, &floor) {
+            match self.run_once(data, r, &floor, &basis) {
                 Ok(f) => {
                     if best.as_ref().is_none_or(|b| f.lower_bound > b.lower_bound) {
                         best = Some(f);
@@ -293,13 +294,18 @@ impl GmmParams {
         })
     }
 
-    fn run_once(&self, data: &DMatrix<f64>, restart: usize, floor: &[f64]) -> Result<FittedGmm> {
+    fn run_once(
+        &self,
+        data: &DMatrix<f64>,
+        restart: usize,
+        floor: &[f64],
+        basis: &quadratic::Basis,
+    ) -> Result<FittedGmm> {
         let n = data.nrows();
         let d = data.ncols();
         let diag = self.covariance_type == CovarianceType::Diag;
         let mut params = self.initial_params(data, restart)?;
         let mut comps = params.comps(d, diag, floor, " at initialisation")?;
-        let basis = quadratic::Basis::new(data);
         let mut trace = Vec::new();
         let mut prev = f64::NEG_INFINITY;
         let mut converged = false;
@@ -307,7 +313,7 @@ impl GmmParams {
             // The shared-feature pass when it is as precise as needed,
             // else the exact per-component one (statistics about the
             // current means).
-            let (stats, centers) = match quadratic::QuadForm::new(&comps, &basis) {
+            let (stats, centers) = match quadratic::QuadForm::new(&comps, basis) {
                 Some(q) => (
                     quadratic::e_step_stats(&q, comps.k(), data),
                     q.centers(comps.k()),

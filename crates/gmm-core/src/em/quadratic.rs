@@ -30,7 +30,7 @@
 use nalgebra::DMatrix;
 use rayon::prelude::*;
 
-use super::kernel::{BLOCK, Comps, Stats, chunks, normalise_block};
+use super::kernel::{BLOCK, Comps, Stats, chunks, fill_diff, normalise_block};
 use super::lanes::{dot, dot2x4, dot4, pair, row, sum};
 use multiversion::multiversion;
 use multiversion::target::match_target;
@@ -213,14 +213,7 @@ fn fill_features(q: &QuadForm, x: &[f64], n: usize, start: usize, len: usize, z:
     let (lin, quad) = z.split_at_mut((1 + q.d) * BLOCK);
     lin[..len].fill(1.0);
     lin[len..BLOCK].fill(0.0);
-    for (j, c) in q.center.iter().enumerate() {
-        let src = &x[j * n + start..j * n + start + len];
-        let dst = &mut lin[(1 + j) * BLOCK..(2 + j) * BLOCK];
-        for (o, v) in dst.iter_mut().zip(src) {
-            *o = v - c;
-        }
-        dst[len..].fill(0.0);
-    }
+    fill_diff(x, n, start, len, &q.center, &mut lin[BLOCK..]);
     for (i, &(a, b)) in q.pairs.iter().enumerate() {
         let (ra, rb) = (row(lin, 1 + a), row(lin, 1 + b));
         for ((o, u), v) in quad[i * BLOCK..(i + 1) * BLOCK].iter_mut().zip(ra).zip(rb) {
@@ -244,14 +237,19 @@ pub(crate) fn log_densities(coef: &[f64], f: usize, k: usize, z: &[f64], lp: &mu
     }
 }
 
-/// [`log_densities`] with fused multiply–adds on four-lane vectors: the
-/// compiler vectorises these plain arrays well once FMA and AVX2 are
-/// enabled, and the fused form halves the instructions, which is what
-/// bounds this loop (on Zen 1 the FMA and the mul + add peaks are equal).
+/// The tiling both bodies share: components in pairs, [`TILE`] samples at
+/// a time; `tile(a0, a1, o)` returns the two partial-sum rows for
+/// coefficient rows `a0`, `a1` and samples `o..o + TILE`. With an odd K
+/// the last pair repeats its component and drops the copy.
 #[inline(always)]
-fn log_densities_fused(coef: &[f64], f: usize, k: usize, z: &[f64], lp: &mut [f64]) {
-    let mut c = 0;
-    while c < k {
+fn for_each_tile(
+    coef: &[f64],
+    f: usize,
+    k: usize,
+    lp: &mut [f64],
+    mut tile: impl FnMut(&[f64], &[f64], usize) -> [[f64; TILE]; 2],
+) {
+    for c in (0..k).step_by(2) {
         let two = c + 1 < k;
         let a0 = &coef[c * f..(c + 1) * f];
         let a1 = if two {
@@ -260,60 +258,57 @@ fn log_densities_fused(coef: &[f64], f: usize, k: usize, z: &[f64], lp: &mut [f6
             a0
         };
         for o in (0..BLOCK).step_by(TILE) {
-            let mut s0 = [0.0f64; TILE];
-            let mut s1 = [0.0f64; TILE];
-            for ((zr, &p0), &p1) in z.chunks_exact(BLOCK).zip(a0).zip(a1) {
-                let zt: &[f64; TILE] = zr[o..o + TILE].try_into().expect("TILE-long slice");
-                for t in 0..TILE {
-                    s0[t] = p0.mul_add(zt[t], s0[t]);
-                    s1[t] = p1.mul_add(zt[t], s1[t]);
-                }
-            }
+            let [s0, s1] = tile(a0, a1, o);
             lp[c * BLOCK + o..c * BLOCK + o + TILE].copy_from_slice(&s0);
             if two {
                 lp[(c + 1) * BLOCK + o..(c + 1) * BLOCK + o + TILE].copy_from_slice(&s1);
             }
         }
-        c += 2;
     }
 }
 
-/// [`log_densities`] on baseline x86-64 (SSE2): two components by [`TILE`]
-/// samples at a time, so each feature row is loaded once per pair and the
-/// 2 × TILE partial sums stay in registers.
+/// [`log_densities`] with fused multiply–adds: the compiler turns these
+/// plain TILE-long arrays into 256-bit FMAs once FMA and AVX2 are enabled,
+/// and the fused form halves the instructions, which is what bounds this
+/// loop (on Zen 1 the FMA and the mul + add peaks are equal).
 #[inline(always)]
-fn log_densities_sse2(coef: &[f64], f: usize, k: usize, z: &[f64], lp: &mut [f64]) {
-    let mut c = 0;
-    while c < k {
-        let two = c + 1 < k;
-        let a0 = &coef[c * f..(c + 1) * f];
-        let a1 = if two {
-            &coef[(c + 1) * f..(c + 2) * f]
-        } else {
-            a0
-        };
-        for o in (0..BLOCK).step_by(TILE) {
-            let mut s0 = [f64x2::ZERO; TILE / 2];
-            let mut s1 = [f64x2::ZERO; TILE / 2];
-            for ((zr, &p0), &p1) in z.chunks_exact(BLOCK).zip(a0).zip(a1) {
-                let (p0, p1) = (f64x2::splat(p0), f64x2::splat(p1));
-                for t in 0..TILE / 2 {
-                    let zt = pair(zr, o + 2 * t);
-                    s0[t] += p0 * zt;
-                    s1[t] += p1 * zt;
-                }
-            }
-            for t in 0..TILE / 2 {
-                let at = o + 2 * t;
-                lp[c * BLOCK + at..c * BLOCK + at + 2].copy_from_slice(&s0[t].to_array());
-                if two {
-                    lp[(c + 1) * BLOCK + at..(c + 1) * BLOCK + at + 2]
-                        .copy_from_slice(&s1[t].to_array());
-                }
+fn log_densities_fused(coef: &[f64], f: usize, k: usize, z: &[f64], lp: &mut [f64]) {
+    for_each_tile(coef, f, k, lp, |a0, a1, o| {
+        let mut s = [[0.0f64; TILE]; 2];
+        for ((zr, &p0), &p1) in z.chunks_exact(BLOCK).zip(a0).zip(a1) {
+            let zt: &[f64; TILE] = zr[o..o + TILE].try_into().expect("TILE-long slice");
+            for t in 0..TILE {
+                s[0][t] = p0.mul_add(zt[t], s[0][t]);
+                s[1][t] = p1.mul_add(zt[t], s[1][t]);
             }
         }
-        c += 2;
-    }
+        s
+    });
+}
+
+/// [`log_densities`] on baseline x86-64 (SSE2): each feature row is loaded
+/// once per pair of components and the 2 × TILE partial sums stay in
+/// registers as two-lane vectors.
+#[inline(always)]
+fn log_densities_sse2(coef: &[f64], f: usize, k: usize, z: &[f64], lp: &mut [f64]) {
+    for_each_tile(coef, f, k, lp, |a0, a1, o| {
+        let mut s0 = [f64x2::ZERO; TILE / 2];
+        let mut s1 = [f64x2::ZERO; TILE / 2];
+        for ((zr, &p0), &p1) in z.chunks_exact(BLOCK).zip(a0).zip(a1) {
+            let (p0, p1) = (f64x2::splat(p0), f64x2::splat(p1));
+            for t in 0..TILE / 2 {
+                let zt = pair(zr, o + 2 * t);
+                s0[t] += p0 * zt;
+                s1[t] += p1 * zt;
+            }
+        }
+        let mut s = [[0.0f64; TILE]; 2];
+        for t in 0..TILE / 2 {
+            s[0][2 * t..2 * t + 2].copy_from_slice(&s0[t].to_array());
+            s[1][2 * t..2 * t + 2].copy_from_slice(&s1[t].to_array());
+        }
+        s
+    });
 }
 
 /// acc[k][f] += Σ_b γ_kb z_fb: 2 components × 4 features per register
@@ -368,8 +363,7 @@ pub(crate) fn e_step_stats(q: &QuadForm, k: usize, data: &DMatrix<f64>) -> Stats
             let mut start = lo;
             while start < hi {
                 let len = BLOCK.min(hi - start);
-                fill_features(q, x, n, start, len, &mut z);
-                log_densities(&q.coef, f, k, &z, &mut lp);
+                q.block_log_densities(x, n, (start, len), &mut z, &mut lp);
                 normalise_block(k, len, &mut lp, &mut lnorm);
                 for v in &lnorm[..len] {
                     loglik += v;

@@ -16,11 +16,11 @@
 use nalgebra::DMatrix;
 use rayon::prelude::*;
 
-use super::Gmr;
-use crate::em::kernel::{BLOCK, Comps, normalise_block};
+use super::{Gmr, weights_underflow};
+use crate::em::kernel::{BLOCK, Comps, normalise_block, ranges};
 use crate::em::lanes::row;
 use crate::em::quadratic::{Basis, QuadForm, log_densities};
-use crate::error::{GmmError, Result};
+use crate::error::Result;
 
 /// Queries per parallel task: small, so that a batch of a thousand
 /// queries still spreads over the threads; fixed, so that the result does
@@ -70,10 +70,7 @@ impl Gmr {
             }
         }
         let x = x_in.as_slice();
-        let ranges: Vec<(usize, usize)> = (0..n.div_ceil(CHUNK))
-            .map(|i| (i * CHUNK, ((i + 1) * CHUNK).min(n)))
-            .collect();
-        let parts: Vec<(usize, usize, Vec<f64>)> = ranges
+        let parts: Vec<(usize, usize, Vec<f64>)> = ranges(n, CHUNK)
             .into_par_iter()
             .map(|(lo, hi)| {
                 let rows = hi - lo;
@@ -89,7 +86,7 @@ impl Gmr {
                     q.block_log_densities(x, n, (start, len), &mut z, &mut lp);
                     normalise_block(k, len, &mut lp, &mut lnorm);
                     if let Some(b) = lnorm[..len].iter().position(|v| !v.is_finite()) {
-                        return Err(far_query(start + b));
+                        return Err(weights_underflow(Some(start + b)));
                     }
                     // g[j][o][b] = Σ_k coef[j][o][k] h_kb.
                     for (cj, gj) in coef.iter().zip(g.iter_mut()) {
@@ -119,16 +116,5 @@ impl Gmr {
             }
         }
         Ok(means)
-    }
-}
-
-/// The error for a query whose every GMR weight underflows.
-fn far_query(row: usize) -> GmmError {
-    GmmError::InvalidParameter {
-        name: "x_in",
-        reason: format!(
-            "row {row} is so far from every component that all GMR weights underflow; \
-             check the input units or query inside the data range"
-        ),
     }
 }
