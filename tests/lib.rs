@@ -2,11 +2,11 @@
 
 use std::path::Path;
 
-use control::dataset::{PreprocessConfig, load_dataset};
 use control::demonstrator::{Demonstrator, DemonstratorConfig};
 use control::episode::{EpisodeLimits, Outcome, run_episode};
-use control::policy_model::PolicyModel;
-use control::training::{TrainConfig, train};
+use control::learn::dataset::{PreprocessConfig, load_dataset};
+use control::learn::policy_model::PolicyModel;
+use control::learn::training::{TrainConfig, train};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use sim2d::Map;

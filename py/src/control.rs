@@ -4,10 +4,10 @@
 use std::path::PathBuf;
 use std::sync::Mutex;
 
-use control::dataset::{PreprocessConfig, load_dataset};
-use control::policy::{PolicyConfig, TrackingPolicy as RsTrackingPolicy};
-use control::policy_model::PolicyModel;
-use control::training::{TrainConfig, train};
+use control::learn::dataset::{PreprocessConfig, load_dataset};
+use control::learn::policy_model::PolicyModel;
+use control::learn::training::{TrainConfig, train};
+use control::policy::tracking::{PolicyConfig, TrackingPolicy as RsTrackingPolicy};
 
 use control::demonstrator::{Demonstrator as RsDemonstrator, DemonstratorConfig};
 use control::episode::{Controller as RsController, EpisodeLimits, Outcome, run_episode as run};

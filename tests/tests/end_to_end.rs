@@ -3,11 +3,11 @@
 //! figures, bad input and the atomic output swap.
 
 use control::eval::Case;
-use control::track_job::{TrackError, TrackOptions, run_track};
+use control::jobs::track::{TrackError, TrackOptions, run_track};
 use gmrnav_tests::{record_demos, train_model};
 use sim2d::Map;
 
-fn bad_input(r: Result<control::track_job::TrackOutput, TrackError>) -> String {
+fn bad_input(r: Result<control::jobs::track::TrackOutput, TrackError>) -> String {
     match r {
         Err(TrackError::BadInput(m)) => m,
         Err(e) => panic!("expected bad input, got {e}"),

@@ -3,8 +3,8 @@
 
 use control::demonstrator::{Demonstrator, DemonstratorConfig};
 use control::episode::{Controller, Outcome};
+use control::eval::report::ControllerStats;
 use control::eval::{Case, RunResult, SuiteConfig, run_case, run_seed, setup_run};
-use control::report::ControllerStats;
 use sim2d::Map;
 use sim2d::map::Shape;
 use sim2d::world::WorldConfig;
@@ -244,12 +244,12 @@ fn stats_count_outcomes_and_average_successes_only() {
 
 #[test]
 fn the_moving_obstacle_crosses_the_nominal_path() {
-    use control::grid::OccupancyGrid;
-    use control::planner::plan;
+    use control::demonstrator::grid::OccupancyGrid;
+    use control::demonstrator::planner::plan;
     for name in ["task1", "task2"] {
         let map = Map::builtin(name).unwrap();
         let c = cfg(1);
-        let m = control::eval::crossing_obstacle(&map, &c, 0.25).unwrap();
+        let m = control::eval::cases::crossing_obstacle(&map, &c, 0.25).unwrap();
         assert_eq!(m.path.len(), 3);
         assert_eq!(m.speed, c.moving_speed_mps);
         // The track's two ends lie on opposite sides of the nominal path.
@@ -265,7 +265,7 @@ fn the_moving_obstacle_crosses_the_nominal_path() {
         let closest = path
             .points()
             .iter()
-            .map(|p| control::tracking_experiment::distance_to_polyline(*p, &[e0, e1]))
+            .map(|p| control::eval::tracking_experiment::distance_to_polyline(*p, &[e0, e1]))
             .fold(f64::INFINITY, f64::min);
         assert!(
             closest < 0.03,

@@ -1,6 +1,6 @@
 //! The tracking experiment's metrics on cases with known answers.
 
-use control::tracking_experiment::{
+use control::eval::tracking_experiment::{
     aligned_pairs, compare_series, distance_to_polyline, path_rmse,
 };
 

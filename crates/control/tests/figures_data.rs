@@ -1,12 +1,12 @@
 //! The numbers behind the figures are the ones computed from the data, and
 //! the figure files are written and non-trivial.
 
+use control::eval::tracking_experiment::{DemoReference, TrackingRun, compare_series};
 use control::eval::{Case, SuiteConfig, run_case};
 use control::figures::{
     component_ellipses, demonstrations, ellipse_points, eval_overview, gmr_band, linspace,
     tracking_paths, variable_figure, velocities, velocity_series,
 };
-use control::tracking_experiment::{DemoReference, TrackingRun, compare_series};
 use gmm_core::{CovarianceType, GaussianMixture};
 use nalgebra::{DMatrix, DVector};
 use sim2d::{Map, Pose2};

@@ -7,11 +7,11 @@
 
 mod support;
 
-use control::dataset::{PreprocessConfig, load_dataset};
 use control::episode::{Episode, EpisodeLimits, Outcome, run_episode};
-use control::policy::{PolicyConfig, TimeIndexing, TrackingPolicy};
-use control::policy_model::PolicyModel;
-use control::training::{TrainConfig, train};
+use control::learn::dataset::{PreprocessConfig, load_dataset};
+use control::learn::policy_model::PolicyModel;
+use control::learn::training::{TrainConfig, train};
+use control::policy::tracking::{PolicyConfig, TimeIndexing, TrackingPolicy};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;

@@ -4,13 +4,13 @@
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
-use control::dataset::{PreprocessConfig, Variable};
 use control::episode::Controller;
-use control::policy::{
+use control::learn::dataset::{PreprocessConfig, Variable};
+use control::learn::policy_model::{PolicyModel, TrainRecord, VariableModel};
+use control::policy::tracking::{
     PolicyConfig, TimeIndexing, TrackingPolicy, closest_scan_point, diff_drive_command,
     fuse_heading,
 };
-use control::policy_model::{PolicyModel, TrainRecord, VariableModel};
 use gmm_core::gmr::Gmr;
 use gmm_core::tracking::wrap_angle;
 use gmm_core::{CovarianceType, GaussianMixture};
@@ -399,12 +399,12 @@ fn bad_configurations_are_rejected_by_name() {
 
 /// A straight demonstration from (1, 3) to (6, 3) over `duration` s, heading
 /// rising linearly 0 → 0.2 rad, as a preprocessed `Demo` with `n` rows.
-fn straight_demo(n: usize, duration: f64) -> control::dataset::Demo {
+fn straight_demo(n: usize, duration: f64) -> control::learn::dataset::Demo {
     let goal = [6.0, 3.0];
     let s = |i: usize| i as f64 / (n - 1) as f64;
     let x = DMatrix::from_fn(n, 2, |i, j| if j == 0 { 1.0 + 5.0 * s(i) } else { 3.0 });
     let d_rg = DMatrix::from_fn(n, 2, |i, j| goal[j] - x[(i, j)]);
-    control::dataset::Demo {
+    control::learn::dataset::Demo {
         source: "straight".into(),
         duration,
         theta: (0..n).map(|i| 0.2 * s(i)).collect(),
@@ -417,7 +417,7 @@ fn straight_demo(n: usize, duration: f64) -> control::dataset::Demo {
 
 #[test]
 fn recorded_reference_interpolates_and_maps_time() {
-    use control::reference::{RecordedReference, Reference};
+    use control::policy::reference::{RecordedReference, Reference};
     let r = RecordedReference::from_demo(&straight_demo(11, 5.0), 10.0).unwrap();
     assert_eq!(r.duration(), 5.0);
     // Half-way between rows 2 and 3 (t = 1.25 s): x = 1 + 5·0.25.
@@ -436,7 +436,7 @@ fn recorded_reference_interpolates_and_maps_time() {
 
 #[test]
 fn recorded_reference_rejects_bad_input() {
-    use control::reference::RecordedReference;
+    use control::policy::reference::RecordedReference;
     let e = RecordedReference::from_demo(&straight_demo(1, 5.0), 10.0)
         .unwrap_err()
         .to_string();
@@ -462,7 +462,7 @@ fn recorded_reference_rejects_bad_input() {
 
 #[test]
 fn policy_with_reference_tracks_the_reference_means() {
-    use control::reference::RecordedReference;
+    use control::policy::reference::RecordedReference;
     use std::sync::Arc;
     // A reference 0.5 m above the GMR mean: the policy must aim at it.
     let mut demo = straight_demo(21, 10.0);

@@ -6,11 +6,11 @@ mod support;
 use std::path::Path;
 use std::sync::OnceLock;
 
-use control::dataset::{
+use control::learn::dataset::{
     Filter, PreprocessConfig, Variable, build_dataset, load_dataset, read_runs,
 };
-use control::policy_model::{PolicyModel, map_digest};
-use control::training::{TrainConfig, format_table, train};
+use control::learn::policy_model::{PolicyModel, map_digest};
+use control::learn::training::{TrainConfig, format_table, train};
 use sim2d::Map;
 
 /// Four task1 demonstrations recorded once for the whole file.

@@ -1,7 +1,7 @@
 //! `track`: runs the learned GMR policy in closed loop from seeded unseen
 //! starts, side by side with the demonstrator, and writes an MCAP per policy
 //! run, `report.json`, the figures and a console summary
-//! (see `control::track_job`).
+//! (see `control::jobs::track`).
 //!
 //! Exit codes: 0 success, 2 bad input (missing or corrupt model, a model
 //! trained for another map, unknown or invalid map, bad options), 1 anything else.
@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use control::track_job::{TrackError, TrackOptions, run_track};
+use control::jobs::track::{TrackError, TrackOptions, run_track};
 use indicatif::{ProgressBar, ProgressStyle};
 
 /// Run the GMR tracking policy (and the demonstrator) from seeded unseen

@@ -15,10 +15,10 @@ use std::process::ExitCode;
 use anyhow::Result;
 use clap::Parser;
 use control::ControlError;
-use control::cli::{BadInput, exit_code};
-use control::dataset::{Filter, PreprocessConfig, load_dataset};
-use control::policy_model::PolicyModel;
-use control::training::{Progress, TrainConfig, format_table, train};
+use control::jobs::cli::{BadInput, exit_code};
+use control::learn::dataset::{Filter, PreprocessConfig, load_dataset};
+use control::learn::policy_model::PolicyModel;
+use control::learn::training::{Progress, TrainConfig, format_table, train};
 use indicatif::{ProgressBar, ProgressStyle};
 
 /// Fit the GMR policy model from recorded demonstrations.

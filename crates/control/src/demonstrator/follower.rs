@@ -31,8 +31,8 @@
 
 use sim2d::{LaserScan, Pose2, Twist};
 
+use super::path::Path;
 use crate::error::{ControlError, Result, non_negative, positive};
-use crate::path::Path;
 
 /// Parameters of the follower.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,24 +1,30 @@
 //! The demonstrator: the stand-in for the ROS navigation stack the paper used
 //! to drive its demonstrations. An inflated costmap of the map
-//! ([`crate::grid`]), a global A* plan from the start to the goal
-//! ([`crate::planner`]) and a pure-pursuit follower that uses the depth scan
-//! ([`crate::follower`]).
+//! ([`self::grid`]), a global A* plan from the start to the goal
+//! ([`self::planner`]) and a pure-pursuit follower that uses the depth scan
+//! ([`self::follower`]).
 //!
 //! It plans once per episode, at [`Controller::reset`], from the ground-truth
 //! pose (the pose a localisation stack such as AMCL would supply), and follows
 //! that pose; odometry drift therefore does not bend the demonstrations. The grid
 //! is rebuilt only when the map's static geometry changes.
 
+pub mod follower;
+pub mod geometry;
+pub mod grid;
+pub mod path;
+pub mod planner;
+
 use sim2d::map::{Map, Obstacle};
 use sim2d::world::WorldConfig;
 use sim2d::{Observation, Twist};
 
+use self::follower::{FollowerConfig, FollowerState, follow};
+use self::grid::{GridConfig, OccupancyGrid};
+use self::path::Path;
+use self::planner::{PlannerConfig, plan};
 use crate::episode::Controller;
 use crate::error::{ControlError, Result, positive};
-use crate::follower::{FollowerConfig, FollowerState, follow};
-use crate::grid::{GridConfig, OccupancyGrid};
-use crate::path::Path;
-use crate::planner::{PlannerConfig, plan};
 
 /// Parameters of the demonstrator.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -28,9 +28,9 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use sim2d::Map;
 
-use crate::dataset::{Dataset, PreprocessConfig, Variable};
 use crate::error::{ControlError, Result};
-use crate::training::{TrainConfig, VariableFit};
+use crate::learn::dataset::{Dataset, PreprocessConfig, Variable};
+use crate::learn::training::{TrainConfig, VariableFit};
 
 /// The `format` tag.
 pub const FORMAT: &str = "gmrnav-policy";

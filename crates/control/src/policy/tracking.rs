@@ -44,11 +44,11 @@ use sim2d::map::Map;
 use sim2d::world::WorldConfig;
 use sim2d::{LaserScan, Observation, Pose2, Twist};
 
-use crate::dataset::Variable;
 use crate::episode::Controller;
 use crate::error::{ControlError, Result, positive};
-use crate::policy_model::PolicyModel;
-use crate::reference::Reference;
+use crate::learn::dataset::Variable;
+use crate::learn::policy_model::PolicyModel;
+use crate::policy::reference::Reference;
 
 /// How the policy's time τ advances (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq)]

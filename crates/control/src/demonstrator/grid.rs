@@ -7,7 +7,7 @@
 //!   the origin is the map's lower-left corner.
 //! - A cell is *occupied* when an obstacle's interior overlaps the cell's square
 //!   with positive area, or the square reaches beyond the map border (the walls).
-//!   The overlap tests are exact for boxes, circles and polygons ([`crate::geometry`]).
+//!   The overlap tests are exact for boxes, circles and polygons ([`super::geometry`]).
 //! - The distance transform is the exact Euclidean distance transform of the
 //!   occupied raster (Felzenszwalb & Huttenlocher 2012, two 1-D passes): the distance
 //!   from a cell centre to the nearest occupied cell centre. The true distance from a
@@ -22,8 +22,8 @@
 
 use sim2d::map::Map;
 
+use super::geometry::{border_distance, shape_overlaps_rect};
 use crate::error::{ControlError, Result, non_negative, positive};
-use crate::geometry::{border_distance, shape_overlaps_rect};
 
 /// Parameters of the occupancy grid.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -289,8 +289,8 @@ fn edt_1d(f: &[f64], d: &mut [f64], v: &mut [usize], z: &mut [f64]) {
 
 #[cfg(test)]
 mod tests {
+    use crate::demonstrator::geometry::static_distance;
     use super::*;
-    use crate::geometry::static_distance;
     use sim2d::map::{Obstacle, Shape, StartRegion};
 
     fn map_with(obstacles: Vec<Shape>) -> Map {

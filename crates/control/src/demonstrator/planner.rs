@@ -19,9 +19,9 @@
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
+use super::grid::OccupancyGrid;
+use super::path::Path;
 use crate::error::{ControlError, Result, non_negative, positive};
-use crate::grid::OccupancyGrid;
-use crate::path::Path;
 
 /// Parameters of the global planner.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -468,9 +468,9 @@ pub fn plan(
 
 #[cfg(test)]
 mod tests {
+    use crate::demonstrator::geometry::static_distance;
+    use crate::demonstrator::grid::GridConfig;
     use super::*;
-    use crate::geometry::static_distance;
-    use crate::grid::GridConfig;
     use sim2d::map::{Map, Obstacle, Shape, StartRegion};
 
     /// The paper's task 1 geometry (METHOD §3), built here so the test does

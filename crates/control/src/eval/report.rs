@@ -11,8 +11,8 @@ use serde::Serialize;
 
 use crate::episode::Outcome;
 use crate::error::{ControlError, Result};
+use crate::eval::tracking_experiment::TrackingMetrics;
 use crate::eval::{Case, RunResult, SuiteConfig};
-use crate::tracking_experiment::TrackingMetrics;
 
 /// Format tag of `report.json`.
 pub const FORMAT: &str = "gmrnav-track-report";

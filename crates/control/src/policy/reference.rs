@@ -7,8 +7,8 @@
 //! weighting). The paper's tracking experiment (§5, figs. 11–12) uses this to
 //! follow its second demonstration: [`RecordedReference`].
 
-use crate::dataset::Demo;
 use crate::error::{ControlError, Result};
+use crate::learn::dataset::Demo;
 
 /// The desired means at one time.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -24,8 +24,8 @@ use gmm_core::em::{GmmParams, InitMethod};
 use gmm_core::selection::{SelectionRow, select_n_components};
 use nalgebra::DMatrix;
 
-use crate::dataset::{Dataset, Variable};
 use crate::error::{ControlError, Result};
+use crate::learn::dataset::{Dataset, Variable};
 
 /// Parameters of the training.
 #[derive(Debug, Clone, PartialEq)]

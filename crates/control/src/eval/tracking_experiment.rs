@@ -1,7 +1,7 @@
 //! The paper's tracking experiment (§5, figs. 11–12): follow a desired
 //! trajectory in closed loop from the start of a recorded demonstration
 //! (the paper uses its second one, and the `track` job follows that
-//! demonstration's own trajectory, [`crate::reference::RecordedReference`]),
+//! demonstration's own trajectory, [`crate::policy::reference::RecordedReference`]),
 //! then compare
 //! - the expected path (the desired trajectory) with
 //!   the actual one: [`path_rmse`];

@@ -24,19 +24,18 @@ use sim2d::world::{World, WorldConfig};
 
 use gmm_core::gmr::Gmr;
 
-use crate::cli::{BadInput, load_map};
-use crate::dataset::{Dataset, Variable, build_dataset, read_runs};
 use crate::demonstrator::{Demonstrator, DemonstratorConfig};
 use crate::episode::Controller;
 use crate::error::ControlError;
+use crate::eval::report::{CaseReport, FORMAT, Report, VERSION};
+use crate::eval::tracking_experiment::{DemoReference, TrackingRun, run_tracking};
 use crate::eval::{Case, RecordTo, RunResult, SuiteConfig, run_case};
-use crate::figures;
-use crate::policy::{PolicyConfig, TrackingPolicy};
-use crate::policy_model::PolicyModel;
-use crate::reference::RecordedReference;
-use crate::report::{CaseReport, FORMAT, Report, VERSION};
-use crate::staging::{StagingError, fresh_tmp, swap_in};
-use crate::tracking_experiment::{DemoReference, TrackingRun, run_tracking};
+use crate::jobs::cli::{BadInput, load_map};
+use crate::jobs::staging::{StagingError, fresh_tmp, swap_in};
+use crate::learn::dataset::{Dataset, Variable, build_dataset, read_runs};
+use crate::learn::policy_model::PolicyModel;
+use crate::policy::reference::RecordedReference;
+use crate::policy::tracking::{PolicyConfig, TrackingPolicy};
 
 /// The runs of one case, per controller (name, runs).
 type CaseRuns = (Case, Vec<(String, Vec<RunResult>)>);
@@ -197,7 +196,7 @@ fn tracking(
     model: &PolicyModel,
     world_config: &WorldConfig,
     reference: &DemoReference,
-    desired: &crate::dataset::Demo,
+    desired: &crate::learn::dataset::Demo,
     limits: crate::episode::EpisodeLimits,
 ) -> Result<Vec<TrackingRun>, ControlError> {
     let pconf = PolicyConfig::for_world(world_config);
@@ -295,6 +294,7 @@ fn tracking(
 }
 
 /// Names of a variable's components for the figures.
+#[cfg(feature = "figures")]
 fn component_names(v: Variable) -> &'static [&'static str] {
     match v {
         Variable::X => &["x (m)", "y (m)"],
@@ -305,6 +305,7 @@ fn component_names(v: Variable) -> &'static [&'static str] {
 }
 
 /// Figures 6–10 (need the demonstrations), 11–12 (tracking), overview.
+#[cfg(feature = "figures")]
 fn draw_figures(
     dir: &Path,
     map: &Map,
@@ -313,6 +314,7 @@ fn draw_figures(
     tracking: &[TrackingRun],
     cases: &[CaseRuns],
 ) -> Result<Vec<PathBuf>, ControlError> {
+    use crate::figures;
     let mut out = Vec::new();
     if let Some((runs, dataset)) = demos {
         let p = dir.join("fig06_demonstrations.png");
@@ -366,6 +368,23 @@ fn draw_figures(
         out.push(p);
     }
     Ok(out)
+}
+
+/// Without the `figures` feature there is nothing to draw with: asking for
+/// figures is an error that says how to get them.
+#[cfg(not(feature = "figures"))]
+fn draw_figures(
+    _dir: &Path,
+    _map: &Map,
+    _model: &PolicyModel,
+    _demos: Option<(&[(String, RecordedRun)], &Dataset)>,
+    _tracking: &[TrackingRun],
+    _cases: &[CaseRuns],
+) -> Result<Vec<PathBuf>, ControlError> {
+    Err(ControlError::InvalidArgument {
+        name: "figures",
+        reason: "this build of `control` has no figures: enable its `figures` feature, or set figures = false".into(),
+    })
 }
 
 /// Runs the `track` job (module docs). `bar`, when given, shows the runs' progress.

@@ -1,0 +1,7 @@
+//! The learned controllers: the paper's GMR tracking policy ([`tracking`])
+//! and the desired trajectories it can follow ([`mod@reference`]).
+
+pub mod reference;
+pub mod tracking;
+
+pub use tracking::{PolicyConfig, TimeIndexing, TrackingPolicy};
