@@ -34,8 +34,8 @@
 use rand::{Rng, RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
-use sim2d::map::{Map, MovingObstacle, Shape};
 use sim2d::Pose2;
+use sim2d::map::{Map, MovingObstacle, Shape};
 
 use crate::demonstrator::DemonstratorConfig;
 use crate::demonstrator::grid::OccupancyGrid;
