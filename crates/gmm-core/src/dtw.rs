@@ -19,7 +19,7 @@
 
 use nalgebra::DMatrix;
 
-use crate::checks::{check_matrix, check_series};
+use crate::checks;
 use crate::error::{GmmError, Result};
 
 /// Result of [`dtw`].
@@ -53,8 +53,8 @@ pub struct DtwMultiResult {
 /// Errors when a series is empty or has a non-finite value, or when the
 /// band is narrower than the length difference (no path would fit).
 pub fn dtw(a: &[f64], b: &[f64], band: Option<usize>) -> Result<DtwResult> {
-    check_series("a", a)?;
-    check_series("b", b)?;
+    checks::series("a", a)?;
+    checks::series("b", b)?;
     let (distance, path) = align(a.len(), b.len(), band, |i, j| (a[i] - b[j]).abs())?;
     let correlation = pearson(path.iter().map(|&(i, j)| (a[i], b[j])));
     Ok(DtwResult {
@@ -84,15 +84,9 @@ pub fn dtw_multi(
                 ),
             });
         }
-        check_matrix(m)?;
+        checks::matrix(name, m)?;
     }
-    if a.ncols() != b.ncols() {
-        return Err(GmmError::ShapeMismatch {
-            what: "columns of b (must match a)".into(),
-            expected: format!("{}", a.ncols()),
-            got: format!("{}", b.ncols()),
-        });
-    }
+    checks::count("columns of b (must match a)", b.ncols(), a.ncols())?;
     let d = a.ncols();
     let (distance, path) = align(a.nrows(), b.nrows(), band, |i, j| {
         (0..d)

@@ -1,6 +1,8 @@
 //! The one error type of gmm-core. Every message says what is wrong and,
 //! where there is one, how to fix it.
 
+use std::path::PathBuf;
+
 use thiserror::Error;
 
 /// Everything that can go wrong in gmm-core.
@@ -14,11 +16,13 @@ pub enum GmmError {
         /// What is wrong with it and what would be valid.
         reason: String,
     },
-    /// The data contain NaN or an infinity.
+    /// An argument contains NaN or an infinity.
     #[error(
-        "data contain a non-finite value ({value}) at row {row}, column {col}: remove or impute it"
+        "{what} contains {value} at row {row}, column {col}: remove or impute non-finite values"
     )]
     NonFinite {
+        /// The argument, as the user spelled it (e.g. `data`, `x_in`).
+        what: &'static str,
         /// Row (sample) index.
         row: usize,
         /// Column (feature) index.
@@ -85,10 +89,10 @@ pub enum GmmError {
         source: Box<GmmError>,
     },
     /// A model file could not be read or is invalid.
-    #[error("model file {path}: {reason}")]
+    #[error("model file {}: {reason}", path.display())]
     ModelFile {
-        /// The file's path.
-        path: String,
+        /// The file's path (or what stands for it, e.g. `<string>`).
+        path: PathBuf,
         /// What is wrong.
         reason: String,
     },

@@ -39,8 +39,9 @@ use std::f64::consts::PI;
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 
-use crate::em::kernel::ranges;
+use crate::checks;
 use crate::error::{GmmError, Result};
+use crate::kernel::exact::ranges;
 use crate::model::GaussianMixture;
 
 mod mean_batch;
@@ -246,7 +247,7 @@ impl Gmr {
         let n = x_in.nrows();
         let d_o = self.output.len();
         // Fixed chunks of queries, each run sequentially with one scratch
-        // buffer: few tasks (cheap on a busy machine) and results that do
+        // buffer: few tasks (cheap when the cores are shared) and results that do
         // not depend on the thread count.
         let parts: Vec<(Vec<f64>, Vec<DMatrix<f64>>)> = ranges(n, BATCH_CHUNK)
             .into_par_iter()
@@ -284,39 +285,22 @@ impl Gmr {
 
     /// A batch must have one column per input dimension and finite values.
     fn check_batch(&self, x_in: &DMatrix<f64>) -> Result<()> {
-        let di = self.input.len();
-        if x_in.ncols() != di {
-            return Err(GmmError::ShapeMismatch {
-                what: "x_in columns (one per GMR input dimension)".into(),
-                expected: format!("{di}"),
-                got: format!("{}", x_in.ncols()),
-            });
-        }
-        if let Some((idx, v)) = x_in.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(GmmError::NonFinite {
-                row: idx % x_in.nrows(),
-                col: idx / x_in.nrows(),
-                value: *v,
-            });
-        }
-        Ok(())
+        checks::count(
+            "x_in columns (one per GMR input dimension)",
+            x_in.ncols(),
+            self.input.len(),
+        )?;
+        checks::matrix("x_in", x_in)
     }
 
+    /// A query is one row of a batch: the same checks, the same errors.
     fn check_query(&self, x_in: &[f64]) -> Result<()> {
-        if x_in.len() != self.input.len() {
-            return Err(GmmError::ShapeMismatch {
-                what: "x_in (one value per GMR input dimension)".into(),
-                expected: format!("{} values", self.input.len()),
-                got: format!("{} values", x_in.len()),
-            });
-        }
-        if let Some((i, v)) = x_in.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(GmmError::InvalidParameter {
-                name: "x_in",
-                reason: format!("value {i} is {v}; GMR queries must be finite"),
-            });
-        }
-        Ok(())
+        checks::len(
+            "x_in (one value per GMR input dimension)",
+            x_in.len(),
+            self.input.len(),
+        )?;
+        checks::finite("x_in", x_in)
     }
 
     fn check_prediction(&self, out: &GmrPrediction) -> Result<()> {
@@ -706,6 +690,48 @@ mod tests {
             Err(GmmError::NonFinite { row: 1, col: 0, .. })
         ));
         assert!(gmr.predict_batch(&DMatrix::zeros(2, 2)).is_err());
+    }
+
+    #[test]
+    fn a_non_finite_query_is_one_error_single_or_batched() {
+        let gmm = GaussianMixture::from_params(
+            DVector::from_vec(vec![1.0]),
+            vec![DVector::zeros(3)],
+            vec![DMatrix::identity(3, 3)],
+            CovarianceType::Full,
+        )
+        .unwrap();
+        let gmr = Gmr::new(&gmm, &[0, 1], &[2]).unwrap();
+        let query = [0.5, f64::NAN];
+        let single = gmr.predict(&query).unwrap_err();
+        let mut out = gmr.new_prediction_with_derivative();
+        let into = gmr.predict_into(&query, &mut out).unwrap_err();
+        let batch = gmr
+            .predict_batch(&DMatrix::from_row_slice(1, 2, &query))
+            .unwrap_err();
+        let means = gmr
+            .predict_mean_batch(&DMatrix::from_row_slice(1, 2, &query))
+            .unwrap_err();
+        assert!(
+            matches!(
+                into,
+                GmmError::NonFinite {
+                    what: "x_in",
+                    row: 0,
+                    col: 1,
+                    ..
+                }
+            ),
+            "{into}"
+        );
+        // NaN ≠ NaN, so compare the messages, which carry every field.
+        for e in [&single, &batch, &means] {
+            assert_eq!(e.to_string(), into.to_string());
+        }
+        assert_eq!(
+            into.to_string(),
+            "x_in contains NaN at row 0, column 1: remove or impute non-finite values"
+        );
     }
 
     #[test]

@@ -4,6 +4,7 @@
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 use serde::{Deserialize, Serialize};
 
+use crate::checks;
 use crate::error::{GmmError, Result};
 
 /// Shape of the component covariances.
@@ -110,7 +111,7 @@ impl GaussianMixture {
                     got: format!("{} values", m.len()),
                 });
             }
-            if let Some(v) = m.iter().find(|v| !v.is_finite()) {
+            if let Some((_, v)) = checks::first_non_finite(m.as_slice()) {
                 return Err(GmmError::InvalidParameter {
                     name: "means",
                     reason: format!("mean of component {c} contains {v}"),
@@ -123,7 +124,7 @@ impl GaussianMixture {
                     got: format!("{}x{}", s.nrows(), s.ncols()),
                 });
             }
-            if let Some(v) = s.iter().find(|v| !v.is_finite()) {
+            if let Some((_, v)) = checks::first_non_finite(s.as_slice()) {
                 return Err(GmmError::InvalidParameter {
                     name: "covariances",
                     reason: format!("covariance of component {c} contains {v}"),

@@ -147,9 +147,9 @@ struct Doc {
     metadata: serde_json::Value,
 }
 
-fn err(source: &str, reason: impl Into<String>) -> GmmError {
+fn err(source: &Path, reason: impl Into<String>) -> GmmError {
     GmmError::ModelFile {
-        path: source.to_string(),
+        path: source.to_path_buf(),
         reason: reason.into(),
     }
 }
@@ -183,7 +183,8 @@ impl ModelFile {
 
     /// Parses and validates a model file; `source` names it in errors
     /// (a path, or e.g. `"<string>"`).
-    pub fn from_json(s: &str, source: &str) -> Result<Self> {
+    pub fn from_json(s: &str, source: impl AsRef<Path>) -> Result<Self> {
+        let source = source.as_ref();
         let v: serde_json::Value = serde_json::from_str(s).map_err(|e| {
             err(
                 source,
@@ -258,15 +259,14 @@ impl ModelFile {
     /// rename), so a crash never leaves a half-written model behind.
     pub fn save(&self, path: &Path) -> Result<()> {
         write_atomic(path, format!("{}\n", self.to_json()).as_bytes())
-            .map_err(|reason| err(&path.display().to_string(), reason))
+            .map_err(|reason| err(path, reason))
     }
 
     /// Reads and validates a model file.
     pub fn load(path: &Path) -> Result<Self> {
-        let name = path.display().to_string();
         let s =
-            std::fs::read_to_string(path).map_err(|e| err(&name, format!("cannot read: {e}")))?;
-        Self::from_json(&s, &name)
+            std::fs::read_to_string(path).map_err(|e| err(path, format!("cannot read: {e}")))?;
+        Self::from_json(&s, path)
     }
 }
 
@@ -281,7 +281,7 @@ impl GaussianMixture {
     }
 
     /// Parses and validates a model file's text; `source` names it in errors.
-    pub fn from_json(s: &str, source: &str) -> Result<Self> {
+    pub fn from_json(s: &str, source: impl AsRef<Path>) -> Result<Self> {
         Ok(ModelFile::from_json(s, source)?.model)
     }
 

@@ -11,9 +11,9 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use rayon::prelude::*;
 
-use crate::em::check_data;
-use crate::em::kernel::{BLOCK, Comps, Scratch, chunks, log_prob_block};
+use crate::checks;
 use crate::error::{GmmError, Result};
+use crate::kernel::exact::{BLOCK, Comps, Scratch, chunks, log_prob_block};
 use crate::model::GaussianMixture;
 
 /// Per-sample log-density and (if asked) responsibilities, in row order.
@@ -22,7 +22,7 @@ fn evaluate(
     data: &DMatrix<f64>,
     want_resp: bool,
 ) -> Result<(Vec<f64>, Vec<f64>)> {
-    check_data(data, Some(model.n_features()))?;
+    checks::data(data, Some(model.n_features()))?;
     let comps = Comps::from_model(model);
     let (n, k) = (data.nrows(), model.n_components());
     let x = data.as_slice();

@@ -9,6 +9,7 @@ use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 
+use crate::checks;
 use crate::em::GmmParams;
 use crate::error::{GmmError, Result};
 
@@ -69,13 +70,11 @@ pub fn select_n_components(
     n_folds: usize,
     params: &GmmParams,
 ) -> Result<Selection> {
-    if groups.len() != data.nrows() {
-        return Err(GmmError::ShapeMismatch {
-            what: "groups (one demonstration label per data row)".into(),
-            expected: format!("{} labels", data.nrows()),
-            got: format!("{} labels", groups.len()),
-        });
-    }
+    checks::count(
+        "groups labels (one demonstration label per data row)",
+        groups.len(),
+        data.nrows(),
+    )?;
     if ks.is_empty() {
         return Err(GmmError::InvalidParameter {
             name: "ks",

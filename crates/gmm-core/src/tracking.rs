@@ -30,6 +30,7 @@ use std::f64::consts::PI;
 
 use nalgebra::{DMatrix, DVector, Matrix2, Vector2};
 
+use crate::checks;
 use crate::error::{GmmError, Result};
 
 /// Relative tolerance on the symmetry of a precision matrix.
@@ -61,8 +62,8 @@ impl GaussianEstimate {
     /// An estimate from a mean and a covariance (e.g. a GMR prediction); the
     /// covariance must be positive definite.
     pub fn from_covariance(mean: DVector<f64>, covariance: &DMatrix<f64>) -> Result<Self> {
-        check_square("covariance", covariance, mean.len())?;
-        check_finite("covariance", covariance.as_slice())?;
+        checks::square("covariance", covariance, mean.len())?;
+        checks::matrix("covariance", covariance)?;
         let chol = covariance
             .clone()
             .cholesky()
@@ -81,9 +82,9 @@ impl GaussianEstimate {
                 reason: "the mean is empty".into(),
             });
         }
-        check_finite(what, self.mean.as_slice())?;
-        check_square(what, &self.precision, n)?;
-        check_finite(what, self.precision.as_slice())?;
+        checks::finite(what, self.mean.as_slice())?;
+        checks::square(what, &self.precision, n)?;
+        checks::matrix(what, &self.precision)?;
         check_symmetric(what, &self.precision)?;
         // Fast path: a Cholesky factor exists exactly when the matrix is
         // positive definite, the usual case; only a semi-definite or
@@ -172,10 +173,10 @@ impl ConstrainedFusion {
         b: &DVector<f64>,
     ) -> Result<&mut Self> {
         let n = self.dim();
-        check_square("a", a, n)?;
-        check_finite("a", a.as_slice())?;
-        check_len("b", b, n)?;
-        check_finite("b", b.as_slice())?;
+        checks::square("a", a, n)?;
+        checks::matrix("a", a)?;
+        checks::len("b", b.len(), n)?;
+        checks::finite("b", b.as_slice())?;
         let a_inv = a.clone().try_inverse().ok_or_else(|| GmmError::Singular {
             what: "constraint matrix `a`".into(),
             hint:
@@ -205,9 +206,9 @@ impl ConstrainedFusion {
                 got: format!("{}x{}", c.nrows(), c.ncols()),
             });
         }
-        check_finite("c", c.as_slice())?;
-        check_len("c0", c0, m)?;
-        check_finite("c0", c0.as_slice())?;
+        checks::matrix("c", c)?;
+        checks::len("c0", c0.len(), m)?;
+        checks::finite("c0", c0.as_slice())?;
         let wc = &estimate.precision * c;
         self.weight += c.tr_mul(&wc);
         self.rhs += wc.tr_mul(&(&estimate.mean - c0));
@@ -335,12 +336,12 @@ impl TrackingSolve {
         state: &TrackingState,
         targets: &TrackingTargets,
     ) -> Result<TrackingSolution> {
-        check_finite("x_k", &state.x_k)?;
-        check_finite("theta_k", &[state.theta_k])?;
-        check_finite("goal", &state.goal)?;
-        check_finite("x_hat", &targets.x_hat)?;
-        check_finite("theta_hat", &[targets.theta_hat])?;
-        check_finite("d_rg_hat", &targets.d_rg_hat)?;
+        checks::finite("x_k", &state.x_k)?;
+        checks::finite("theta_k", &[state.theta_k])?;
+        checks::finite("goal", &state.goal)?;
+        checks::finite("x_hat", &targets.x_hat)?;
+        checks::finite("theta_hat", &[targets.theta_hat])?;
+        checks::finite("d_rg_hat", &targets.d_rg_hat)?;
         check_weight2("w_x", &targets.w_x)?;
         check_weight2("w_rg", &targets.w_rg)?;
         let v = |a: [f64; 2]| Vector2::new(a[0], a[1]);
@@ -348,8 +349,8 @@ impl TrackingSolve {
         let mut rhs =
             targets.w_x * v(targets.x_hat) + targets.w_rg * (v(state.goal) - v(targets.d_rg_hat));
         if let Some(p) = state.obstacle_point {
-            check_finite("obstacle_point", &p)?;
-            check_finite("d_ro_hat", &targets.d_ro_hat)?;
+            checks::finite("obstacle_point", &p)?;
+            checks::finite("d_ro_hat", &targets.d_ro_hat)?;
             check_weight2("w_ro", &targets.w_ro)?;
             w += targets.w_ro;
             rhs += targets.w_ro * (v(p) - v(targets.d_ro_hat));
@@ -387,7 +388,7 @@ impl TrackingSolve {
 /// The precision of a 2×2 covariance (e.g. a GMR prediction's block), for
 /// [`TrackingTargets`]. Errors when it is not positive definite.
 pub fn weight_from_covariance(covariance: &Matrix2<f64>) -> Result<Matrix2<f64>> {
-    check_finite("covariance", covariance.as_slice())?;
+    checks::finite_in("covariance", covariance.as_slice(), 2)?;
     let chol = covariance.cholesky().ok_or_else(|| GmmError::InvalidParameter {
         name: "covariance",
         reason: "not positive definite, so it has no precision; regularise it (add a small multiple of I)".into(),
@@ -402,7 +403,7 @@ pub fn wrap_angle(a: f64) -> f64 {
 }
 
 fn check_weight2(name: &'static str, w: &Matrix2<f64>) -> Result<()> {
-    check_finite(name, w.as_slice())?;
+    checks::finite_in(name, w.as_slice(), 2)?;
     let scale = w.amax();
     if (w[(0, 1)] - w[(1, 0)]).abs() > SYMMETRY_TOL * scale {
         return Err(GmmError::InvalidParameter {
@@ -430,38 +431,6 @@ fn symmetrise(m: &mut DMatrix<f64>) {
             m[(j, i)] = v;
         }
     }
-}
-
-fn check_finite(name: &'static str, values: &[f64]) -> Result<()> {
-    match values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-        Some((i, v)) => Err(GmmError::InvalidParameter {
-            name,
-            reason: format!("entry {i} is {v}; all values must be finite"),
-        }),
-        None => Ok(()),
-    }
-}
-
-fn check_square(name: &'static str, m: &DMatrix<f64>, n: usize) -> Result<()> {
-    if m.nrows() != n || m.ncols() != n {
-        return Err(GmmError::ShapeMismatch {
-            what: format!("`{name}`"),
-            expected: format!("{n}x{n}"),
-            got: format!("{}x{}", m.nrows(), m.ncols()),
-        });
-    }
-    Ok(())
-}
-
-fn check_len(name: &'static str, v: &DVector<f64>, n: usize) -> Result<()> {
-    if v.len() != n {
-        return Err(GmmError::ShapeMismatch {
-            what: format!("`{name}`"),
-            expected: format!("{n} values"),
-            got: format!("{} values", v.len()),
-        });
-    }
-    Ok(())
 }
 
 fn check_symmetric(name: &'static str, m: &DMatrix<f64>) -> Result<()> {

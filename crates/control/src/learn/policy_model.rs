@@ -334,7 +334,7 @@ impl PolicyModel {
                 ));
             }
             let gmm =
-                GaussianMixture::from_json(&vd.gmm.to_string(), &format!("{source}: {at}.gmm"))
+                GaussianMixture::from_json(&vd.gmm.to_string(), format!("{source}: {at}.gmm"))
                     .map_err(|e| model_err(source, format!("{at}.gmm: {e}")))?;
             if gmm.n_features() != 1 + var.dim() {
                 return Err(model_err(

@@ -6,7 +6,7 @@ use nalgebra::DMatrix;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::Params;
+use super::fit::Params;
 use crate::error::{GmmError, Result};
 
 /// Lloyd iterations after k-means++ seeding (stops earlier when no label
@@ -227,15 +227,7 @@ pub(crate) fn params_from_resp(
         means.push(mean);
         covs.push(cov);
     }
-    let total: f64 = weights.iter().sum();
-    for w in &mut weights {
-        *w /= total;
-    }
-    Params {
-        weights,
-        means,
-        covs,
-    }
+    Params::from_masses(weights, means, covs)
 }
 
 /// A generator per restart, all from one seed: restart r always gets the

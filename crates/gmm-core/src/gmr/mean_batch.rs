@@ -2,7 +2,7 @@
 //! queries: what `gmr`'s `GMM.predict` computes.
 //!
 //! The input marginal of every component is evaluated as in the fast EM
-//! pass ([`crate::em::quadratic`]): about the centre c of the batch, ln
+//! pass ([`crate::kernel::quadratic`]): about the centre c of the batch, ln
 //! π_k N(ξ; μ_k^I, Σ_k^I) is linear in the quadratic features of ξ − c, so
 //! one small matrix product gives all K log-densities of a block of 64
 //! queries, and the weights h_k come from the same vectorised log-sum-exp.
@@ -17,10 +17,10 @@ use nalgebra::DMatrix;
 use rayon::prelude::*;
 
 use super::{Gmr, weights_underflow};
-use crate::em::kernel::{BLOCK, Comps, normalise_block, ranges};
-use crate::em::lanes::row;
-use crate::em::quadratic::{Basis, QuadForm, log_densities};
 use crate::error::Result;
+use crate::kernel::exact::{BLOCK, Comps, normalise_block, ranges};
+use crate::kernel::lanes::row;
+use crate::kernel::quadratic::{Basis, QuadForm, log_densities};
 
 /// Queries per parallel task: small, so that a batch of a thousand
 /// queries still spreads over the threads; fixed, so that the result does

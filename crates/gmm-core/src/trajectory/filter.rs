@@ -2,7 +2,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::{check_matrix, check_series};
+use crate::checks;
 use crate::error::{GmmError, Result};
 
 fn check_window(window: usize, n: usize) -> Result<()> {
@@ -32,7 +32,7 @@ fn check_window(window: usize, n: usize) -> Result<()> {
 ///
 /// Errors on an empty series, a non-finite value or a bad window.
 pub fn moving_average(x: &[f64], window: usize) -> Result<Vec<f64>> {
-    check_series("x", x)?;
+    checks::series("x", x)?;
     check_window(window, x.len())?;
     let n = x.len();
     // Prefix sums make every window O(1).
@@ -61,7 +61,7 @@ pub fn moving_average(x: &[f64], window: usize) -> Result<Vec<f64>> {
 /// Errors on an empty series, a non-finite value, a bad window (even, zero
 /// or longer than the series) or `polyorder ≥ window`.
 pub fn savitzky_golay(x: &[f64], window: usize, polyorder: usize) -> Result<Vec<f64>> {
-    check_series("x", x)?;
+    checks::series("x", x)?;
     check_window(window, x.len())?;
     if polyorder >= window {
         return Err(GmmError::InvalidParameter {
@@ -116,7 +116,7 @@ pub fn savitzky_golay_columns(
 }
 
 fn map_columns(x: &DMatrix<f64>, f: impl Fn(&[f64]) -> Result<Vec<f64>>) -> Result<DMatrix<f64>> {
-    check_matrix(x)?;
+    checks::matrix("x", x)?;
     let mut out = DMatrix::zeros(x.nrows(), x.ncols());
     for c in 0..x.ncols() {
         let col: Vec<f64> = x.column(c).iter().copied().collect();

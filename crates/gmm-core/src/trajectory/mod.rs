@@ -16,23 +16,3 @@ pub use filter::{moving_average, moving_average_columns, savitzky_golay, savitzk
 pub use resample::resample_uniform;
 pub use trim::trim_still;
 pub use unwrap::unwrap_angles;
-
-pub(crate) use crate::checks::{check_matrix, check_series};
-use crate::error::{GmmError, Result};
-
-/// Errors unless `t` is finite and strictly increasing.
-pub(crate) fn check_times(t: &[f64]) -> Result<()> {
-    check_series("t", t)?;
-    if let Some(i) = (1..t.len()).find(|&i| t[i] <= t[i - 1]) {
-        return Err(GmmError::InvalidParameter {
-            name: "t",
-            reason: format!(
-                "times must increase strictly, but t[{i}] = {} follows t[{}] = {}",
-                t[i],
-                i - 1,
-                t[i - 1]
-            ),
-        });
-    }
-    Ok(())
-}

@@ -2,7 +2,7 @@
 
 use nalgebra::DMatrix;
 
-use super::{check_matrix, check_times};
+use crate::checks;
 use crate::error::{GmmError, Result};
 
 /// Resamples `values` (one row per time in `t`) to `n_points` times spaced
@@ -24,21 +24,7 @@ pub fn resample_uniform(
             reason: format!("is {n_points}; resampling needs at least 2 points (default 200)"),
         });
     }
-    if t.len() != values.nrows() {
-        return Err(GmmError::ShapeMismatch {
-            what: "values rows (one per time in t)".into(),
-            expected: format!("{}", t.len()),
-            got: format!("{}", values.nrows()),
-        });
-    }
-    if t.len() < 2 {
-        return Err(GmmError::InvalidParameter {
-            name: "t",
-            reason: format!("{} samples; resampling needs at least 2", t.len()),
-        });
-    }
-    check_times(t)?;
-    check_matrix(values)?;
+    checks::timed_rows(t, "values", values, "resampling")?;
     let (t0, t1) = (t[0], t[t.len() - 1]);
     let step = (t1 - t0) / (n_points - 1) as f64;
     let times: Vec<f64> = (0..n_points)

@@ -4,7 +4,7 @@ use std::ops::Range;
 
 use nalgebra::DMatrix;
 
-use super::{check_matrix, check_times};
+use crate::checks;
 use crate::error::{GmmError, Result};
 
 /// The index range of `positions` (one row per sample, any number of
@@ -30,21 +30,7 @@ pub fn trim_still(
             reason: format!("is {speed_threshold}; it must be finite and ≥ 0 (e.g. 0.01 m/s)"),
         });
     }
-    if t.len() != positions.nrows() {
-        return Err(GmmError::ShapeMismatch {
-            what: "positions rows (one per time in t)".into(),
-            expected: format!("{}", t.len()),
-            got: format!("{}", positions.nrows()),
-        });
-    }
-    if t.len() < 2 {
-        return Err(GmmError::InvalidParameter {
-            name: "t",
-            reason: format!("{} samples; trimming needs at least 2", t.len()),
-        });
-    }
-    check_times(t)?;
-    check_matrix(positions)?;
+    checks::timed_rows(t, "positions", positions, "trimming")?;
     let moving = |i: usize| {
         let step = (positions.row(i + 1) - positions.row(i)).norm();
         step / (t[i + 1] - t[i]) >= speed_threshold

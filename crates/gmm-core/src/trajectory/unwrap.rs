@@ -2,7 +2,7 @@
 
 use std::f64::consts::PI;
 
-use super::check_series;
+use crate::checks;
 use crate::error::Result;
 
 /// Removes the 2π jumps from a series of angles (radians) so it is
@@ -12,7 +12,7 @@ use crate::error::Result;
 ///
 /// Errors on an empty series or a non-finite value.
 pub fn unwrap_angles(x: &[f64]) -> Result<Vec<f64>> {
-    check_series("x", x)?;
+    checks::series("x", x)?;
     let mut out = Vec::with_capacity(x.len());
     out.push(x[0]);
     let mut correction = 0.0;

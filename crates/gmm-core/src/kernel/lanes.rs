@@ -10,7 +10,7 @@
 
 use wide::f64x2;
 
-use super::kernel::BLOCK;
+use super::exact::BLOCK;
 
 /// Row `j` of a row-major matrix with [`BLOCK`] columns.
 #[inline]

@@ -13,7 +13,7 @@
 //! M-step statistics (n_k, Σγx', Σγx'x'ᵀ) are another, Γ·Zᵀ. The features
 //! are built once per sample instead of once per sample *and component*,
 //! and both products are register-tiled dot products over contiguous rows.
-//! This is the kernel of the EM benchmark; [`super::kernel`] keeps the
+//! This is the kernel of the EM benchmark; [`super::exact`] keeps the
 //! exact per-component pass for everything else.
 //!
 //! Precision: expanding (x − μ)ᵀP(x − μ) about c instead of μ costs a
@@ -25,12 +25,12 @@
 //! about 1e−10 absolute in a log-density, and the M-step's own
 //! cancellation check still applies after it.
 //!
-//! Determinism is as in [`super::kernel`]: fixed chunks reduced in order.
+//! Determinism is as in [`super::exact`]: fixed chunks reduced in order.
 
 use nalgebra::DMatrix;
 use rayon::prelude::*;
 
-use super::kernel::{BLOCK, Comps, Stats, chunks, fill_diff, normalise_block};
+use super::exact::{BLOCK, Comps, Stats, chunks, fill_diff, normalise_block};
 use super::lanes::{dot, dot2x4, dot4, pair, row, sum};
 use multiversion::multiversion;
 use multiversion::target::match_target;
@@ -312,8 +312,8 @@ fn log_densities_sse2(coef: &[f64], f: usize, k: usize, z: &[f64], lp: &mut [f64
 }
 
 /// acc[k][f] += Σ_b γ_kb z_fb: 2 components × 4 features per register
-/// tile. (FMA builds of this loop, 128- and 256-bit, measured no faster
-/// on this machine, so it has one version.)
+/// tile. One version only: FMA builds of this loop (128- and 256-bit)
+/// are no faster, unlike the E-step product's.
 fn accumulate(f: usize, k: usize, gamma: &[f64], z: &[f64], acc: &mut [f64]) {
     let mut c = 0;
     while c < k {
@@ -348,7 +348,7 @@ fn accumulate(f: usize, k: usize, gamma: &[f64], z: &[f64], acc: &mut [f64]) {
 
 /// One E-step over `data` with the M-step statistics about the centre of
 /// `q`, through the shared features (same contract as
-/// [`super::kernel::e_step_stats`] with every centre equal to c).
+/// [`super::exact::e_step_stats`] with every centre equal to c).
 pub(crate) fn e_step_stats(q: &QuadForm, k: usize, data: &DMatrix<f64>) -> Stats {
     let (n, d, f) = (data.nrows(), q.d, q.f);
     let x = data.as_slice();
@@ -398,9 +398,8 @@ pub(crate) fn e_step_stats(q: &QuadForm, k: usize, data: &DMatrix<f64>) -> Stats
 #[cfg(test)]
 mod tests {
     use super::{Basis, QuadForm, e_step_stats, log_densities_fused, log_densities_sse2};
-    use crate::em::kernel::BLOCK;
-    use crate::em::kernel::{self, Comps};
-    use crate::em::m_step;
+    use crate::em::fit::m_step;
+    use crate::kernel::exact::{self, BLOCK, Comps};
     use nalgebra::DMatrix;
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;
@@ -462,11 +461,11 @@ mod tests {
                 let (data, comps) = problem(9_000, 5, k, 6.0, 1.0, diag);
                 let q = QuadForm::new(&comps, &Basis::new(&data)).expect("well conditioned");
                 let fast = e_step_stats(&q, k, &data);
-                let exact = kernel::e_step_stats(&comps, &data, None);
-                assert!(rel(fast.loglik, exact.loglik) < 1e-12);
+                let slow = exact::e_step_stats(&comps, &data, None);
+                assert!(rel(fast.loglik, slow.loglik) < 1e-12);
                 let centers: Vec<Vec<f64>> = comps.comps.iter().map(|c| c.mean.clone()).collect();
                 let (a, redo_a) = m_step(&fast, &q.centers(k), 5, 0.0, diag, 1).unwrap();
-                let (b, redo_b) = m_step(&exact, &centers, 5, 0.0, diag, 1).unwrap();
+                let (b, redo_b) = m_step(&slow, &centers, 5, 0.0, diag, 1).unwrap();
                 assert!(!redo_a && !redo_b);
                 for c in 0..k {
                     assert!(rel(a.weights[c], b.weights[c]) < 1e-12);
