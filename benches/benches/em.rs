@@ -1,5 +1,6 @@
-//! One EM iteration (E-step + M-step) from a given initialisation at the
-//! sizes of issue 2: (N, D, K) = (2000, 3, 6), (2000, 9, 10), (100000, 8, 10).
+//! One EM iteration (E-step + M-step) from a given initialisation at three
+//! sizes (N, D, K): a small and a wide model on 2000 samples,
+//! (2000, 3, 6) and (2000, 9, 10), and a large data set, (100000, 8, 10).
 //!
 //! `cargo bench -p gmrnav-benches --bench em`
 
@@ -25,8 +26,8 @@ fn em_iteration(c: &mut Criterion) {
     g.finish();
 }
 
-// No plots: criterion's plotters backend needs system fonts, which this
-// machine and CI do not have (it panics with FontUnavailable).
+// No plots: criterion's plotters backend needs system fonts, and without
+// them it panics with FontUnavailable.
 criterion_group! {
     name = benches;
     config = Criterion::default().without_plots();

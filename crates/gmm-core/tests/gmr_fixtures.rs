@@ -8,7 +8,7 @@ use gmm_core::{CovarianceType, GaussianMixture};
 use nalgebra::{DMatrix, DVector};
 use serde_json::Value;
 
-/// Agreement required by the issue: 1e-9 relative. Each entry is compared
+/// Agreement required with the `gmr` package: 1e-9 relative. Each entry is compared
 /// relative to the largest magnitude of the quantity it belongs to (a
 /// near-zero off-diagonal covariance has no meaningful relative error of its
 /// own).
