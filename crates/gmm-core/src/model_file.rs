@@ -70,36 +70,78 @@ const MODEL_HEADER: Header<'static> = Header {
     version_hint: "",
 };
 
+/// Why a file's `format` and `version` are not the ones a [`Header`]
+/// expects, in that header's words.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum HeaderError {
+    /// The `format` tag names another kind of file.
+    #[error("format is \"{found}\", expected \"{expected}\": not {kind}{hint}")]
+    WrongFormat {
+        /// The tag the file has.
+        found: String,
+        /// The tag expected.
+        expected: String,
+        /// What such a file is ([`Header::kind`]).
+        kind: String,
+        /// [`Header::wrong_format_hint`].
+        hint: String,
+    },
+    /// There is no `format` string.
+    #[error("no \"format\" string: not {kind} (expected \"{expected}\")")]
+    NoFormat {
+        /// The tag expected.
+        expected: String,
+        /// What such a file is ([`Header::kind`]).
+        kind: String,
+    },
+    /// The `version` is not the one this build reads.
+    #[error("version {found} is not supported (this build reads version {expected}){hint}")]
+    Unsupported {
+        /// The version the file declares.
+        found: u64,
+        /// The version this build reads.
+        expected: u64,
+        /// [`Header::version_hint`].
+        hint: String,
+    },
+    /// There is no integer `version`.
+    #[error("no integer \"version\" field")]
+    NoVersion,
+}
+
 impl Header<'_> {
     /// Checks the `format` and `version` fields of a parsed file.
     ///
     /// # Errors
-    /// The reason, for the caller to wrap in its own error with the file's
-    /// name: a missing or other `format` tag, or a missing or unsupported
-    /// `version`.
-    pub fn check(&self, doc: &serde_json::Value) -> std::result::Result<(), String> {
-        let (format, version, kind) = (self.format, self.version, self.kind);
+    /// A missing or other `format` tag, or a missing or unsupported
+    /// `version`; the caller wraps it in its own error with the file's
+    /// name.
+    pub fn check(&self, doc: &serde_json::Value) -> std::result::Result<(), HeaderError> {
         match doc.get("format").and_then(|f| f.as_str()) {
-            Some(f) if f == format => {}
+            Some(f) if f == self.format => {}
             Some(other) => {
-                return Err(format!(
-                    "format is \"{other}\", expected \"{format}\": not {kind}{}",
-                    self.wrong_format_hint
-                ));
+                return Err(HeaderError::WrongFormat {
+                    found: other.to_string(),
+                    expected: self.format.to_string(),
+                    kind: self.kind.to_string(),
+                    hint: self.wrong_format_hint.to_string(),
+                });
             }
             None => {
-                return Err(format!(
-                    "no \"format\" string: not {kind} (expected \"{format}\")"
-                ));
+                return Err(HeaderError::NoFormat {
+                    expected: self.format.to_string(),
+                    kind: self.kind.to_string(),
+                });
             }
         }
         match doc.get("version").and_then(|v| v.as_u64()) {
-            Some(v) if v == version => Ok(()),
-            Some(other) => Err(format!(
-                "version {other} is not supported (this build reads version {version}){}",
-                self.version_hint
-            )),
-            None => Err("no integer \"version\" field".into()),
+            Some(v) if v == self.version => Ok(()),
+            Some(found) => Err(HeaderError::Unsupported {
+                found,
+                expected: self.version,
+                hint: self.version_hint.to_string(),
+            }),
+            None => Err(HeaderError::NoVersion),
         }
     }
 }
@@ -110,10 +152,16 @@ impl Header<'_> {
 /// temporary file is removed when anything fails.
 ///
 /// # Errors
-/// The reason, for the caller to wrap in its own error with the file's
-/// name: the path has no file name, or the write, flush or rename failed.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::result::Result<(), String> {
-    let name = path.file_name().ok_or("the path has no file name")?;
+/// The I/O error, for the caller to wrap in its own error with the
+/// file's name: `InvalidInput` when the path has no file name, else the
+/// failed create, write, flush or rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let name = path.file_name().ok_or_else(|| {
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "the path has no file name",
+        )
+    })?;
     // Hidden and tagged with the process id, so concurrent writers of the
     // same target never share a temporary file.
     let mut tmp_name = std::ffi::OsString::from(".");
@@ -126,9 +174,8 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::result::Result<(), String
         f.sync_all()?;
         std::fs::rename(&tmp, path)
     };
-    write().map_err(|e| {
+    write().inspect_err(|_| {
         let _ = std::fs::remove_file(&tmp);
-        format!("cannot write: {e}")
     })
 }
 
@@ -196,7 +243,7 @@ impl ModelFile {
         }
         MODEL_HEADER
             .check(&v)
-            .map_err(|reason| err(source, reason))?;
+            .map_err(|e| err(source, e.to_string()))?;
         let doc: Doc = serde_json::from_value(v).map_err(|e| err(source, e.to_string()))?;
         let (k, d) = (doc.n_components, doc.n_features);
         if doc.weights.len() != k {
@@ -259,7 +306,7 @@ impl ModelFile {
     /// rename), so a crash never leaves a half-written model behind.
     pub fn save(&self, path: &Path) -> Result<()> {
         write_atomic(path, format!("{}\n", self.to_json()).as_bytes())
-            .map_err(|reason| err(path, reason))
+            .map_err(|e| err(path, format!("cannot write: {e}")))
     }
 
     /// Reads and validates a model file.
@@ -317,23 +364,26 @@ mod tests {
         assert_eq!(h.check(&json!({"format": "fmt", "version": 3})), Ok(()));
         let e = h
             .check(&json!({"format": "other", "version": 3}))
-            .unwrap_err();
+            .unwrap_err()
+            .to_string();
         assert_eq!(
             e,
             "format is \"other\", expected \"fmt\": not a thing (use X)"
         );
-        let e = h.check(&json!({"version": 3})).unwrap_err();
+        let e = h.check(&json!({"version": 3})).unwrap_err().to_string();
         assert_eq!(e, "no \"format\" string: not a thing (expected \"fmt\")");
         let e = h
             .check(&json!({"format": "fmt", "version": 4}))
-            .unwrap_err();
+            .unwrap_err()
+            .to_string();
         assert_eq!(
             e,
             "version 4 is not supported (this build reads version 3); redo it"
         );
         let e = h
             .check(&json!({"format": "fmt", "version": "3"}))
-            .unwrap_err();
+            .unwrap_err()
+            .to_string();
         assert_eq!(e, "no integer \"version\" field");
     }
 
@@ -349,14 +399,13 @@ mod tests {
 
     #[test]
     fn write_atomic_failures_say_why() {
-        assert_eq!(
-            write_atomic(Path::new("/"), b"x").unwrap_err(),
-            "the path has no file name"
-        );
+        let e = write_atomic(Path::new("/"), b"x").unwrap_err();
+        assert_eq!(e.kind(), std::io::ErrorKind::InvalidInput);
+        assert_eq!(e.to_string(), "the path has no file name");
         let dir = tempfile::tempdir().unwrap();
         let missing = dir.path().join("no_such_folder").join("f.json");
         let e = write_atomic(&missing, b"x").unwrap_err();
-        assert!(e.starts_with("cannot write: "), "{e}");
+        assert_eq!(e.kind(), std::io::ErrorKind::NotFound, "{e}");
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
     }
 }

@@ -282,7 +282,7 @@ impl PolicyModel {
         })?;
         HEADER
             .check(&v)
-            .map_err(|reason| model_err(source, reason))?;
+            .map_err(|e| model_err(source, e.to_string()))?;
         let doc: Doc = serde_json::from_value(v).map_err(|e| model_err(source, e.to_string()))?;
         let pos = |name: &str, x: f64| -> Result<()> {
             if x.is_finite() && x > 0.0 {
@@ -384,7 +384,7 @@ impl PolicyModel {
     /// Writes the bundle atomically.
     pub fn save(&self, path: &Path) -> Result<()> {
         write_atomic(path, format!("{}\n", self.to_json()).as_bytes())
-            .map_err(|reason| model_err(&path.display().to_string(), reason))
+            .map_err(|e| model_err(&path.display().to_string(), format!("cannot write: {e}")))
     }
 
     /// Reads and validates a bundle.
