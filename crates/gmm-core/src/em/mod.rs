@@ -36,6 +36,9 @@
 //! skipped and counted ([`FittedGmm::failed_restarts`]); the fit fails only
 //! when every restart does.
 //!
+//! [`GmmError::EmptyComponent`]: crate::GmmError::EmptyComponent
+//! [`GmmError::NotPositiveDefinite`]: crate::GmmError::NotPositiveDefinite
+//!
 //! # Layout
 //! - `params.rs`: [`GmmParams`] (the consuming builder and its
 //!   validation) and [`InitMethod`];
