@@ -6,9 +6,19 @@
 mod em_support;
 
 use gmm_core::em::{GmmParams, InitMethod};
-use gmm_core::{CovarianceType, GaussianMixture};
+use gmm_core::{CovarianceType, GaussianMixture, GmmError};
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
+
+/// Seeds per configuration of the log-likelihood grid (48 configurations).
+const SEEDS: u64 = 8;
+/// Percentage of the grid's fits that must succeed. 383 of the 384 do
+/// (one component collapses onto a few points): requiring 95 % keeps
+/// the monotonicity check about nearly every fit, fails if EM errors for a
+/// whole covariance type or init (50 %) or for one grid dimension value
+/// (a third or a quarter), and leaves room for other CPUs' SIMD paths, which
+/// round differently, to collapse a few more fits.
+const MIN_OK_PERCENT: usize = 95;
 
 fn bits(m: &GaussianMixture) -> Vec<u64> {
     m.weights()
@@ -49,20 +59,6 @@ proptest! {
     }
 
     #[test]
-    fn log_likelihood_never_decreases_without_reg_covar(seed in 0u64..1000, d in 1usize..4, k in 1usize..5, diag: bool, random: bool) {
-        let x = em_support::blobs(120, d, 2, seed);
-        let init = if random { InitMethod::Random } else { InitMethod::KMeansPlusPlus };
-        let fit = GmmParams::new(k).covariance_type(cov_type(diag)).reg_covar(0.0).tol(0.0).max_iter(25).init(init).seed(seed).fit(&x);
-        // A degenerate collapse is a legitimate, reported outcome with reg_covar = 0.
-        if let Ok(fit) = fit {
-            let t = fit.log_likelihood_trace();
-            for w in t.windows(2) {
-                prop_assert!(w[1] >= w[0] - 1e-12 * w[0].abs().max(1.0), "decrease {} -> {}", w[0], w[1]);
-            }
-        }
-    }
-
-    #[test]
     fn save_load_gives_identical_predictions(seed in 0u64..1000, d in 1usize..5, k in 1usize..4, diag: bool) {
         let x = em_support::blobs(60, d, k, seed);
         let m = GmmParams::new(k).covariance_type(cov_type(diag)).seed(seed).fit(&x).unwrap().into_model();
@@ -76,6 +72,65 @@ proptest! {
         prop_assert!(a.iter().zip(b.iter()).all(|(u, v)| u.to_bits() == v.to_bits()));
         prop_assert_eq!(m.predict(&q).unwrap(), back.predict(&q).unwrap());
     }
+}
+
+/// Every combination of dimension, component count, covariance type and
+/// init, over several seeds: a grid rather than proptest samples, so that
+/// the count of successful fits below is the same on every run.
+#[test]
+fn log_likelihood_never_decreases_without_reg_covar() {
+    let (mut fits, mut ok) = (0usize, 0usize);
+    let mut collapses = Vec::new();
+    for seed in 0..SEEDS {
+        for d in 1..=3 {
+            for k in 1..=4 {
+                for diag in [false, true] {
+                    for init in [InitMethod::KMeansPlusPlus, InitMethod::Random] {
+                        let case = format!("seed {seed}, d {d}, k {k}, diag {diag}, {init:?}");
+                        let x = em_support::blobs(120, d, 2, seed);
+                        let fit = GmmParams::new(k)
+                            .covariance_type(cov_type(diag))
+                            .reg_covar(0.0)
+                            .tol(0.0)
+                            .max_iter(25)
+                            .init(init)
+                            .seed(seed)
+                            .fit(&x);
+                        fits += 1;
+                        match fit {
+                            Ok(fit) => {
+                                ok += 1;
+                                let t = fit.log_likelihood_trace();
+                                assert!(t.len() >= 2, "{case}: trace too short to check: {t:?}");
+                                for w in t.windows(2) {
+                                    assert!(
+                                        w[1] >= w[0] - 1e-12 * w[0].abs().max(1.0),
+                                        "{case}: log-likelihood decreased {} -> {}",
+                                        w[0],
+                                        w[1]
+                                    );
+                                }
+                            }
+                            // Without reg_covar a component may legitimately
+                            // collapse onto a few points; that is reported,
+                            // and any other error is a bug.
+                            Err(
+                                e @ (GmmError::NotPositiveDefinite { .. }
+                                | GmmError::EmptyComponent { .. }),
+                            ) => collapses.push(format!("{case}: {e}")),
+                            Err(e) => panic!("{case}: unexpected error {e}"),
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // Without this count the check above would pass, vacuously, if every
+    // fit errored.
+    assert!(
+        ok * 100 >= fits * MIN_OK_PERCENT,
+        "only {ok} of {fits} fits succeeded (need {MIN_OK_PERCENT} %): {collapses:#?}"
+    );
 }
 
 #[test]
