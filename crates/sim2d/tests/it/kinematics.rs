@@ -6,14 +6,19 @@ use sim2d::{Pose2, Twist};
 
 use crate::{open_map, pose, world_at};
 
-/// The ideal unicycle under the same rate limits, integrated finely: the
-/// reference a constant command must follow.
+/// The ideal unicycle under the same rate limits: the reference a constant
+/// command must follow. The world's limiter holds each physics step's twist
+/// for the whole step (v = min(a·(k+1)·h, v_cmd) in step k), so the
+/// reference does too, and integrates each step exactly as an arc. A
+/// continuous ramp a·t instead is half a step out, which leaves a correct
+/// world 4 mrad and 2.5 mm off, and one without the mid-step heading
+/// (see [`ARC_TOLERANCE`]) 2.53 mm: it could not tell the two apart.
 fn reference(cfg: &WorldConfig, cmd: Twist, t_end: f64) -> Pose2 {
-    let h = 1e-4;
+    let h = 1.0 / cfg.physics_hz;
     let n = (t_end / h).round() as usize;
     let mut p = Pose2::default();
-    for k in 0..n {
-        let t = (k as f64 + 0.5) * h;
+    for k in 1..=n {
+        let t = k as f64 * h;
         let tw = Twist {
             v: (cfg.robot.max_accel * t).min(cmd.v),
             omega: (cfg.robot.max_alpha * t).min(cmd.omega),
@@ -22,6 +27,15 @@ fn reference(cfg: &WorldConfig, cmd: Twist, t_end: f64) -> Pose2 {
     }
     p
 }
+
+/// How far (m, rad) the world may be from [`reference`] over the test's
+/// 10 s arc. It measures 6 µm in position, 10 µrad in heading and 2 µm in
+/// the circle's centre: Rapier turns the body by a linearised rotation, the
+/// reference exactly. Without the mid-step heading in `World::physics_step`
+/// (the body moving along the heading it starts the step with), each step's
+/// chord turns by ω·h/2 = 4 mrad, and position and centre are 5.0 mm off.
+/// 0.1 mm sits 17 times above the first and 50 times below the second.
+const ARC_TOLERANCE: f64 = 1e-4;
 
 #[test]
 fn constant_twist_traces_the_analytic_arc_within_limits() {
@@ -38,9 +52,12 @@ fn constant_twist_traces_the_analytic_arc_within_limits() {
         let r = reference(&cfg, cmd, t);
         let (gx, gy) = (obs.pose.x - start.x, obs.pose.y - start.y);
         let err = (gx - r.x).hypot(gy - r.y);
-        assert!(err < 0.01, "t = {t}: off the reference arc by {err} m");
+        assert!(
+            err < ARC_TOLERANCE,
+            "t = {t}: off the reference arc by {err} m"
+        );
         let dth = sim2d::odometry::wrap_angle(obs.pose.theta - r.theta);
-        assert!(dth.abs() < 0.01, "t = {t}: heading off by {dth}");
+        assert!(dth.abs() < ARC_TOLERANCE, "t = {t}: heading off by {dth}");
         // Acceleration limits hold between control steps.
         let tw = obs.odom.twist;
         assert!((tw.v - prev.v).abs() <= cfg.robot.max_accel * dt + 1e-9);
@@ -54,7 +71,8 @@ fn constant_twist_traces_the_analytic_arc_within_limits() {
             let centre = (obs.pose.x - rad * s, obs.pose.y + rad * c);
             let (s0, c0) = r.theta.sin_cos();
             let rc = (start.x + r.x - rad * s0, start.y + r.y + rad * c0);
-            assert!((centre.0 - rc.0).hypot(centre.1 - rc.1) < 0.01);
+            let off = (centre.0 - rc.0).hypot(centre.1 - rc.1);
+            assert!(off < ARC_TOLERANCE, "t = {t}: circle centre off by {off} m");
         }
     }
 }
