@@ -1,16 +1,45 @@
-"""Type stubs of the extension module `gmrnav._gmrnav` (Rust, pyo3)."""
+"""Type stubs of the extension module `gmrnav._gmrnav` (Rust, pyo3).
+
+`mypy.stubtest` (in `.ci/run`) checks them against the built extension. As
+there: pyo3 classes cannot be subclassed (`@final`) except `Controller`,
+each has its own instance layout (`@disjoint_base`, PEP 800; a final class
+needs no mark), and constructors are `__new__` (pyo3's `#[new]`)."""
 
 import os
-from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union, final
 
 import numpy as np
 import numpy.typing as npt
+from typing_extensions import disjoint_base
+
+__all__ = [
+    "Mixture",
+    "fit",
+    "select_n_components",
+    "dtw",
+    "trim_still_range",
+    "moving_average",
+    "savitzky_golay",
+    "unwrap",
+    "resample",
+    "World",
+    "Observation",
+    "Odometry",
+    "LaserScan",
+    "read_run",
+    "Controller",
+    "Demonstrator",
+    "TrackingPolicy",
+    "run_episode",
+    "train_policy",
+]
 
 _Path = Union[str, "os.PathLike[str]"]
 _Array = npt.ArrayLike
 _F64 = npt.NDArray[np.float64]
 _I64 = npt.NDArray[np.int64]
 
+@final
 class Mixture:
     """A fitted Gaussian mixture (gmm-core's GaussianMixture)."""
 
@@ -96,12 +125,14 @@ def savitzky_golay(x: _Array, window: int, polyorder: int) -> _F64: ...
 def unwrap(x: _Array) -> _F64: ...
 def resample(t: _Array, values: _Array, n_points: int = 200) -> Tuple[_F64, _F64]: ...
 
+@final
 class Odometry:
     @property
     def pose(self) -> _F64: ...
     @property
     def twist(self) -> _F64: ...
 
+@final
 class LaserScan:
     @property
     def stamp(self) -> float: ...
@@ -121,6 +152,7 @@ class LaserScan:
     def angles(self) -> _F64: ...
     def __len__(self) -> int: ...
 
+@final
 class Observation:
     @property
     def t(self) -> float: ...
@@ -137,6 +169,7 @@ class Observation:
     @property
     def contact_count(self) -> int: ...
 
+@final
 class World:
     """A simulated world with one TurtleBot (sim2d)."""
 
@@ -198,12 +231,14 @@ class World:
 
 def read_run(path: _Path) -> Dict[str, Any]: ...
 
+@disjoint_base
 class Controller:
     @property
     def name(self) -> str: ...
 
+@final
 class Demonstrator(Controller):
-    def __init__(self, world_map: Optional[World] = None) -> None: ...
+    def __new__(cls, world_map: Optional[World] = None) -> "Demonstrator": ...
 
 def run_episode(
     world: World,
@@ -216,10 +251,11 @@ def run_episode(
     stop_speed: float = 0.02,
 ) -> Dict[str, Any]: ...
 
+@final
 class TrackingPolicy(Controller):
-    def __init__(
-        self, model: _Path, goal: Optional[_Array] = None, world: Optional[World] = None
-    ) -> None: ...
+    def __new__(
+        cls, model: _Path, goal: Optional[_Array] = None, world: Optional[World] = None
+    ) -> "TrackingPolicy": ...
     @property
     def map_name(self) -> str: ...
     @property
