@@ -10,13 +10,17 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use control::jobs::track::{TrackError, TrackOptions, run_track};
-use indicatif::{ProgressBar, ProgressStyle};
+use control::jobs::cli::{Bar, exit_code};
+use control::jobs::track::{Options, run};
 
 /// Run the GMR tracking policy (and the demonstrator) from seeded unseen
 /// starts; with --eval, the whole generalisation suite.
+///
+/// Writes an MCAP per policy run and report.json to the track folder, the
+/// figures to the figure folder, and prints the success, collisions,
+/// clearance and time per case and controller.
 #[derive(Debug, Parser)]
-#[command(version, about)]
+#[command(version, about, long_about)]
 struct Args {
     /// The model bundle written by `train`.
     #[arg(long, default_value = "runs/task1/model.json")]
@@ -53,46 +57,30 @@ struct Args {
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    let opts = TrackOptions {
-        model: args.model.clone(),
-        map: args.map.clone(),
+    let opts = Options {
+        model: args.model,
+        map: args.map,
         n: args.n as usize,
         seed: args.seed,
         eval: args.eval,
-        out: args.out.clone(),
-        figures_dir: args.figures.clone(),
+        out: args.out,
+        figures_dir: args.figures,
         figures: !args.no_figures,
         max_time: args.max_time,
         record_demonstrator: args.record_demonstrator,
     };
-    let bar = ProgressBar::new(0);
-    bar.set_style(
-        ProgressStyle::with_template(
-            "track [{bar:40}] {pos}/{len} runs {msg} ({elapsed}, eta {eta})",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
-    );
-    match run_track(&opts, Some(&bar)) {
-        Ok(out) => {
-            bar.finish_and_clear();
-            print!("{}", out.report.table());
-            for n in &out.notes {
-                println!("note: {n}");
-            }
-            println!("wrote {}", out.report_path.display());
-            if let Some(f) = out.figures.first().and_then(|p| p.parent()) {
-                println!("wrote {} figures to {}", out.figures.len(), f.display());
-            }
-            ExitCode::SUCCESS
+    let mut bar = Bar::new();
+    let result = run(&opts, &mut bar);
+    bar.finish(&result);
+    if let Ok(out) = &result {
+        print!("{}", out.report.table());
+        for n in &out.notes {
+            println!("note: {n}");
         }
-        Err(e) => {
-            bar.abandon();
-            eprintln!("track: error: {e}");
-            match e {
-                TrackError::BadInput(_) => ExitCode::from(2),
-                TrackError::Failed(_) => ExitCode::from(1),
-            }
+        println!("wrote {}", out.report_path.display());
+        if let Some(f) = out.figures.first().and_then(|p| p.parent()) {
+            println!("wrote {} figures to {}", out.figures.len(), f.display());
         }
     }
+    exit_code("track", &result)
 }

@@ -1,52 +1,166 @@
-//! What the `demo`, `train` and `track` binaries share: the error that is
-//! the user's to fix (exit code 2), the exit code of a run, and reading a
-//! `--map` argument.
+//! What the `demo`, `train` and `track` binaries share: the exit code of a
+//! job, reading a `--map` argument, and the progress bar drawn from a job's
+//! [`Event`]s.
+//!
+//! # Choices
+//! A map file without a `name` is named after its file stem when it is
+//! loaded ([`load_map`]), rather than labelled at each place that prints
+//! it: the name then reaches every output the same way (messages, figure
+//! titles, the MCAP metadata, `index.json`, `report.json`, the model's
+//! `map_name`). A model's map digest covers the name, so a model trained
+//! on `foo.json` through the binaries matches `--map foo.json` of `track`,
+//! but not the same file read with `Map::load` directly.
 
 use std::path::Path;
 use std::process::ExitCode;
 
+use indicatif::{ProgressBar, ProgressStyle};
 use sim2d::Map;
 
-/// An error that is the user's to fix (bad arguments, missing or unusable
-/// input files): exit code 2. Its message names the argument.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("{0}")]
-pub struct BadInput(pub String);
+use crate::jobs::{Event, JobError, Progress};
 
-/// Prints a failed run's error chain as `<program>: error: ...` and returns
-/// the exit code: 0 on success, 2 when the error is a [`BadInput`], 1
-/// otherwise.
-pub fn exit_code(program: &str, result: anyhow::Result<()>) -> ExitCode {
+/// The exit status of a job's result: 0 on success, else
+/// [`JobError::code`] (2 bad input, 1 anything else).
+pub fn status<T>(result: &Result<T, JobError>) -> u8 {
     match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("{program}: error: {e:#}");
-            if e.downcast_ref::<BadInput>().is_some() {
-                ExitCode::from(2)
-            } else {
-                ExitCode::from(1)
-            }
-        }
+        Ok(_) => 0,
+        Err(e) => e.code(),
     }
 }
 
+/// Prints a failed job's error as `<program>: error: …` on stderr and
+/// returns the exit code of [`status`].
+pub fn exit_code<T>(program: &str, result: &Result<T, JobError>) -> ExitCode {
+    if let Err(e) = result {
+        eprintln!("{program}: error: {e}");
+    }
+    ExitCode::from(status(result))
+}
+
 /// Loads `arg` as a builtin map name (`task1`, `task2`) or, when it looks
-/// like a path (ends in `.json`, has a `/`, or exists), a map file.
+/// like a path (ends in `.json`, has a `/`, or exists), a map file. A map
+/// file without a `name` gets its file stem as name (module `# Choices`).
 ///
 /// # Errors
-/// The map is unknown, unreadable or invalid; the message starts with
-/// `--map <arg>`.
-pub fn load_map(arg: &str) -> Result<Map, BadInput> {
+/// [`JobError::BadInput`]: the map is unknown, unreadable or invalid; the
+/// message starts with `--map <arg>`.
+pub fn load_map(arg: &str) -> Result<Map, JobError> {
     let path = Path::new(arg);
     let looks_like_path = arg.ends_with(".json") || arg.contains('/') || path.exists();
     let map = if looks_like_path {
-        Map::load(path)
+        Map::load(path).map(|mut m| {
+            if m.name.is_empty() {
+                m.name = map_label(path);
+            }
+            m
+        })
     } else {
         Map::builtin(arg)
     };
     map.map_err(|e| {
-        BadInput(format!(
+        JobError::bad(format!(
             "--map {arg}: {e} (use a builtin name, task1 or task2, or the path of a JSON map)"
         ))
     })
+}
+
+/// The name of a map file without a `name`: its file stem (`maps/corridor.json`
+/// → `corridor`), or the whole path when it has none.
+pub fn map_label(path: &Path) -> String {
+    path.file_stem().map_or_else(
+        || path.display().to_string(),
+        |s| s.to_string_lossy().into_owned(),
+    )
+}
+
+/// A [`Progress`] that draws a job's events as a terminal progress bar on
+/// stderr (hidden when stderr is not a terminal; notes are then printed
+/// as lines).
+#[derive(Debug)]
+pub struct Bar {
+    bar: ProgressBar,
+    /// What a step is, shown after the count.
+    unit: &'static str,
+}
+
+impl Bar {
+    /// A bar that appears at the job's first [`Event::Begin`].
+    pub fn new() -> Self {
+        let bar = ProgressBar::new(0);
+        bar.set_style(
+            ProgressStyle::with_template(
+                "{prefix} [{bar:40}] {pos}/{len} {msg} ({elapsed}, eta {eta})",
+            )
+            .expect("valid template")
+            .progress_chars("=> "),
+        );
+        Self { bar, unit: "" }
+    }
+
+    /// Removes the bar after a success; leaves it on screen, where it
+    /// stopped, after a failure.
+    pub fn finish<T>(&self, result: &Result<T, JobError>) {
+        if result.is_ok() {
+            self.bar.finish_and_clear();
+        } else {
+            self.bar.abandon();
+        }
+    }
+}
+
+impl Default for Bar {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Progress for Bar {
+    fn event(&mut self, event: Event) {
+        match event {
+            Event::Begin { label, total, unit } => {
+                self.bar.set_prefix(label);
+                self.bar.set_length(total);
+                self.bar.set_position(0);
+                self.unit = unit;
+                self.bar.set_message(unit);
+            }
+            Event::Doing(what) => self.bar.set_message(format!("{} {what}", self.unit)),
+            Event::Step => self.bar.inc(1),
+            // indicatif drops lines printed on a hidden bar.
+            Event::Note(msg) if self.bar.is_hidden() => eprintln!("{msg}"),
+            Event::Note(msg) => self.bar.println(msg),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_status_is_0_on_success_2_for_bad_input_1_otherwise() {
+        assert_eq!(status::<()>(&Ok(())), 0);
+        assert_eq!(status::<()>(&Err(JobError::bad("--n 0"))), 2);
+        assert_eq!(status::<()>(&Err(JobError::failed("gave up"))), 1);
+    }
+
+    #[test]
+    fn a_map_file_without_a_name_is_named_after_its_stem() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut doc: serde_json::Value =
+            serde_json::from_str(&Map::builtin("task1").unwrap().to_json()).unwrap();
+        doc.as_object_mut().unwrap().remove("name");
+        let path = dir.path().join("corridor.json");
+        std::fs::write(&path, doc.to_string()).unwrap();
+        let map = load_map(path.to_str().unwrap()).unwrap();
+        assert_eq!(map.name, "corridor");
+        // A name in the file is kept.
+        doc["name"] = "mine".into();
+        std::fs::write(&path, doc.to_string()).unwrap();
+        assert_eq!(load_map(path.to_str().unwrap()).unwrap().name, "mine");
+        assert_eq!(load_map("task2").unwrap().name, "task2");
+        let e = load_map("task9").unwrap_err();
+        assert_eq!(e.code(), 2);
+        assert!(e.to_string().starts_with("--map task9: "), "{e}");
+    }
 }

@@ -2,11 +2,15 @@
 //! next to its destination and swaps it in only when everything is written,
 //! so an interrupted or failed run leaves the previous output intact.
 //!
+//! [`Staged`] is that folder as a guard: [`Staged::new`] creates it,
+//! [`Staged::commit`] swaps it in, and dropping it uncommitted (an error
+//! returned with `?`, a panic) removes it.
+//!
 //! For a destination `dir/name`, the temporary folder is
 //! `dir/.name.tmp-<pid>` and the previous output is moved aside to
-//! `dir/.name.old-<pid>` during the swap. The next [`fresh_tmp`] of the same
-//! destination removes such leftovers of interrupted runs (one writer per
-//! destination is assumed).
+//! `dir/.name.old-<pid>` during the swap. The next [`Staged::new`] of the
+//! same destination removes such leftovers of interrupted (killed) runs
+//! (one writer per destination is assumed).
 
 use std::path::{Path, PathBuf};
 
@@ -50,17 +54,71 @@ fn split(dest: &Path) -> Result<(&Path, String), StagingError> {
     Ok((parent, name))
 }
 
-/// Creates `dest`'s parent folder, removes leftovers `.<name>.*` of
-/// interrupted runs there, and creates a fresh temporary folder for the
-/// new contents of `dest`.
-///
-/// Leftovers are removed best-effort: one that cannot be removed does not
-/// stop the run (the temporary folder's name carries the process id).
-///
-/// # Errors
-/// `dest` has no folder name, or the parent or the temporary folder cannot
-/// be created (the destination is not writable).
-pub fn fresh_tmp(dest: &Path) -> Result<PathBuf, StagingError> {
+/// A staged output folder: written in place of `dest`, swapped in by
+/// [`Staged::commit`], removed when dropped without it.
+#[derive(Debug)]
+pub struct Staged {
+    tmp: PathBuf,
+    dest: PathBuf,
+    committed: bool,
+}
+
+impl Staged {
+    /// Creates `dest`'s parent folder, removes leftovers `.<name>.*` of
+    /// interrupted runs there, and creates a fresh temporary folder for
+    /// the new contents of `dest`.
+    ///
+    /// Leftovers are removed best-effort: one that cannot be removed does
+    /// not stop the run (the temporary folder's name carries the process
+    /// id).
+    ///
+    /// # Errors
+    /// `dest` has no folder name, or the parent or the temporary folder
+    /// cannot be created (the destination is not writable).
+    pub fn new(dest: &Path) -> Result<Self, StagingError> {
+        Ok(Self {
+            tmp: fresh_tmp(dest)?,
+            dest: dest.to_path_buf(),
+            committed: false,
+        })
+    }
+
+    /// The temporary folder to write into.
+    pub fn path(&self) -> &Path {
+        &self.tmp
+    }
+
+    /// Where the folder goes on [`Staged::commit`].
+    pub fn dest(&self) -> &Path {
+        &self.dest
+    }
+
+    /// Replaces the destination by the staged folder, keeping the previous
+    /// destination aside until the new one is in place.
+    ///
+    /// # Errors
+    /// A rename fails; the staged folder is then removed, and the
+    /// destination still holds the previous output, or (if only the second
+    /// rename failed) it is at `.<name>.old-<pid>` next to it.
+    pub fn commit(mut self) -> Result<(), StagingError> {
+        swap_in(&self.tmp, &self.dest)?;
+        self.committed = true;
+        Ok(())
+    }
+}
+
+impl Drop for Staged {
+    /// An uncommitted folder is a partial output: removed, best-effort (a
+    /// leftover is removed by the next [`Staged::new`]).
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_dir_all(&self.tmp);
+        }
+    }
+}
+
+/// The temporary folder of [`Staged::new`].
+fn fresh_tmp(dest: &Path) -> Result<PathBuf, StagingError> {
     let (parent, name) = split(dest)?;
     std::fs::create_dir_all(parent).map_err(fail("cannot create the folder", parent))?;
     if let Ok(entries) = std::fs::read_dir(parent) {
@@ -76,13 +134,8 @@ pub fn fresh_tmp(dest: &Path) -> Result<PathBuf, StagingError> {
     Ok(tmp)
 }
 
-/// Replaces `dest` by `tmp` (from [`fresh_tmp`]), keeping the previous
-/// `dest` aside until the new one is in place.
-///
-/// # Errors
-/// A rename fails; `dest` then still holds the previous output, or (if
-/// only the second rename failed) it is at `.<name>.old-<pid>` next to it.
-pub fn swap_in(tmp: &Path, dest: &Path) -> Result<(), StagingError> {
+/// The swap of [`Staged::commit`].
+fn swap_in(tmp: &Path, dest: &Path) -> Result<(), StagingError> {
     let (_, name) = split(dest)?;
     let old = dest.with_file_name(format!(".{name}.old-{}", std::process::id()));
     if dest.exists() {
@@ -100,26 +153,63 @@ pub fn swap_in(tmp: &Path, dest: &Path) -> Result<(), StagingError> {
 mod tests {
     use super::*;
 
+    fn names(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+
     #[test]
-    fn swap_replaces_the_folder_and_leaves_no_leftovers() {
+    fn commit_replaces_the_folder_and_leaves_no_leftovers() {
         let dir = tempfile::tempdir().unwrap();
         let dest = dir.path().join("out");
         std::fs::create_dir(&dest).unwrap();
         std::fs::write(dest.join("old.txt"), "old").unwrap();
         // A leftover of an interrupted run is removed.
         std::fs::create_dir(dir.path().join(".out.tmp-1")).unwrap();
-        let tmp = fresh_tmp(&dest).unwrap();
-        std::fs::write(tmp.join("new.txt"), "new").unwrap();
+        let staged = Staged::new(&dest).unwrap();
+        assert_eq!(staged.dest(), dest);
+        std::fs::write(staged.path().join("new.txt"), "new").unwrap();
         // The previous output is untouched until the swap.
         assert!(dest.join("old.txt").exists());
-        swap_in(&tmp, &dest).unwrap();
-        assert!(dest.join("new.txt").exists());
-        assert!(!dest.join("old.txt").exists());
-        let names: Vec<_> = std::fs::read_dir(dir.path())
-            .unwrap()
-            .map(|e| e.unwrap().file_name())
-            .collect();
-        assert_eq!(names, ["out"]);
+        staged.commit().unwrap();
+        assert_eq!(names(&dest), ["new.txt"]);
+        assert_eq!(names(dir.path()), ["out"]);
+    }
+
+    #[test]
+    fn commit_creates_a_missing_destination() {
+        let dir = tempfile::tempdir().unwrap();
+        let dest = dir.path().join("a/b");
+        let staged = Staged::new(&dest).unwrap();
+        std::fs::write(staged.path().join("x"), "x").unwrap();
+        staged.commit().unwrap();
+        assert_eq!(names(&dest), ["x"]);
+        assert_eq!(names(&dir.path().join("a")), ["b"]);
+    }
+
+    #[test]
+    fn dropping_without_commit_keeps_the_previous_output_and_leaves_nothing() {
+        let dir = tempfile::tempdir().unwrap();
+        let dest = dir.path().join("out");
+        std::fs::create_dir(&dest).unwrap();
+        std::fs::write(dest.join("old.txt"), "old").unwrap();
+        let staged = Staged::new(&dest).unwrap();
+        let tmp = staged.path().to_path_buf();
+        std::fs::create_dir(tmp.join("sub")).unwrap();
+        std::fs::write(tmp.join("sub/new.txt"), "new").unwrap();
+        // As an error returned with `?` mid-job would.
+        drop(staged);
+        assert!(!tmp.exists());
+        assert_eq!(names(dir.path()), ["out"]);
+        assert_eq!(names(&dest), ["old.txt"]);
+        assert_eq!(
+            std::fs::read_to_string(dest.join("old.txt")).unwrap(),
+            "old"
+        );
     }
 
     #[test]
@@ -127,10 +217,10 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let file = dir.path().join("file");
         std::fs::write(&file, "").unwrap();
-        let e = fresh_tmp(&file.join("out")).unwrap_err();
+        let e = Staged::new(&file.join("out")).unwrap_err();
         assert_eq!(e.path, file);
         assert!(e.to_string().starts_with("cannot create the folder"), "{e}");
-        let e = fresh_tmp(Path::new("/")).unwrap_err();
+        let e = Staged::new(Path::new("/")).unwrap_err();
         assert!(e.to_string().contains("not a folder name"), "{e}");
     }
 }

@@ -1,5 +1,4 @@
-//! The `track` job, as a library entry point (the binary and the end-to-end
-//! test both call [`run_track`]).
+//! The `track` job (the binary and the end-to-end test both call [`run`]).
 //!
 //! 1. Loads the map and the model bundle, and checks that the model was
 //!    trained for this map (by digest).
@@ -10,14 +9,14 @@
 //!    model's runs folder (the first if there is only one).
 //! 4. Writes `report.json` and the figures.
 //!
-//! Everything goes to temporary folders next to the outputs
+//! Everything goes to [`Staged`] folders next to the outputs
 //! (`.track.tmp-<pid>`, `.figures.tmp-<pid>`) that replace `track/` and
 //! `figures/` only at the end: an interrupted or failed run leaves the previous
 //! outputs intact (the next run removes such leftovers).
 
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
-use indicatif::ProgressBar;
 use sim2d::map::Map;
 use sim2d::read::RecordedRun;
 use sim2d::world::{World, WorldConfig};
@@ -30,8 +29,9 @@ use crate::error::ControlError;
 use crate::eval::report::{CaseReport, FORMAT, Report, VERSION};
 use crate::eval::tracking_experiment::{DemoReference, TrackingRun, run_tracking};
 use crate::eval::{Case, RecordTo, RunResult, SuiteConfig, run_case};
-use crate::jobs::cli::{BadInput, load_map};
-use crate::jobs::staging::{StagingError, fresh_tmp, swap_in};
+use crate::jobs::cli::load_map;
+use crate::jobs::staging::{Staged, StagingError};
+use crate::jobs::{Event, JobError, Progress};
 use crate::learn::dataset::{Dataset, Variable, build_dataset, read_runs};
 use crate::learn::policy_model::PolicyModel;
 use crate::policy::reference::RecordedReference;
@@ -40,9 +40,9 @@ use crate::policy::tracking::{PolicyConfig, TrackingPolicy};
 /// The runs of one case, per controller (name, runs).
 type CaseRuns = (Case, Vec<(String, Vec<RunResult>)>);
 
-/// Options of [`run_track`] (the binary's arguments).
-#[derive(Debug, Clone)]
-pub struct TrackOptions {
+/// Options of [`run`] (the binary's arguments).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Options {
     /// The model bundle (`runs/task1/model.json`).
     pub model: PathBuf,
     /// A builtin map name or a map file.
@@ -66,7 +66,7 @@ pub struct TrackOptions {
     pub record_demonstrator: bool,
 }
 
-impl TrackOptions {
+impl Options {
     /// The defaults of the binary for `model` and `map`.
     pub fn new(model: impl Into<PathBuf>, map: &str) -> Self {
         Self {
@@ -84,21 +84,9 @@ impl TrackOptions {
     }
 }
 
-/// Why [`run_track`] failed.
-#[derive(Debug, thiserror::Error)]
-pub enum TrackError {
-    /// The user's to fix (exit code 2): missing or corrupt model, a model
-    /// of another map, a missing map, bad options.
-    #[error("{0}")]
-    BadInput(String),
-    /// Anything else (exit code 1).
-    #[error(transparent)]
-    Failed(#[from] ControlError),
-}
-
-/// What [`run_track`] produced.
+/// What [`run`] produced.
 #[derive(Debug, Clone)]
-pub struct TrackOutput {
+pub struct Output {
     /// The report (also in `report.json`).
     pub report: Report,
     /// The track folder.
@@ -111,24 +99,22 @@ pub struct TrackOutput {
     pub notes: Vec<String>,
 }
 
-fn bad(msg: impl Into<String>) -> TrackError {
-    TrackError::BadInput(msg.into())
-}
-
-impl From<BadInput> for TrackError {
-    fn from(BadInput(msg): BadInput) -> Self {
-        TrackError::BadInput(msg)
-    }
+fn bad(msg: impl Into<String>) -> JobError {
+    JobError::bad(msg)
 }
 
 /// An output folder that cannot be staged or swapped in is the user's to
 /// fix (an unwritable or odd `--out` / `--figures`).
-fn staging_err(e: StagingError) -> TrackError {
+fn staging_err(e: StagingError) -> JobError {
     bad(e.to_string())
 }
 
 /// Loads the model and checks it against `map`.
-pub fn load_model(path: &Path, map: &Map) -> Result<PolicyModel, TrackError> {
+///
+/// # Errors
+/// [`JobError::BadInput`] naming `--model`: missing, unreadable, corrupt,
+/// or trained for another map.
+pub fn load_model(path: &Path, map: &Map) -> Result<PolicyModel, JobError> {
     if !path.exists() {
         return Err(bad(format!(
             "--model {}: no such file; train one first (`train --runs <folder>`) or pass --model",
@@ -387,11 +373,14 @@ fn draw_figures(
     })
 }
 
-/// Runs the `track` job (module docs). `bar`, when given, shows the runs' progress.
-pub fn run_track(
-    opts: &TrackOptions,
-    bar: Option<&ProgressBar>,
-) -> Result<TrackOutput, TrackError> {
+/// Runs the `track` job (module docs). `progress` gets one step per run.
+///
+/// # Errors
+/// [`JobError::BadInput`]: bad options, an unknown or invalid map, a
+/// missing or corrupt model or one of another map, an unwritable output
+/// folder. [`JobError::Failed`]: a run or a figure failed; the previous
+/// outputs are then intact.
+pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobError> {
     if opts.n == 0 {
         return Err(bad("--n 0: ask for at least 1 run"));
     }
@@ -430,134 +419,124 @@ pub fn run_track(
     } else {
         vec![Case::InRegion]
     };
-    let tmp = fresh_tmp(&out_dir).map_err(staging_err)?;
-    let result = (|| -> Result<TrackOutput, TrackError> {
-        let pconf = PolicyConfig::for_world(&world_config);
-        let make_gmr = |m: &PolicyModel| -> crate::error::Result<Box<dyn Controller>> {
-            Ok(Box::new(TrackingPolicy::new(m.clone(), pconf)?))
-        };
-        let make_policy = || make_gmr(&model);
-        let dconf = DemonstratorConfig::for_world(&world_config);
-        let make_demo = || -> crate::error::Result<Box<dyn Controller>> {
-            Ok(Box::new(Demonstrator::new(dconf)?))
-        };
-        if let Some(b) = bar {
-            b.set_length((cases.len() * opts.n * 2) as u64);
+    let staged = Staged::new(&out_dir).map_err(staging_err)?;
+    let pconf = PolicyConfig::for_world(&world_config);
+    let make_policy = || -> crate::error::Result<Box<dyn Controller>> {
+        Ok(Box::new(TrackingPolicy::new(model.clone(), pconf)?))
+    };
+    let dconf = DemonstratorConfig::for_world(&world_config);
+    let make_demo =
+        || -> crate::error::Result<Box<dyn Controller>> { Ok(Box::new(Demonstrator::new(dconf)?)) };
+    progress.event(Event::Begin {
+        label: "track".into(),
+        total: (cases.len() * opts.n * 2) as u64,
+        unit: "runs",
+    });
+    // The runs of a case report from rayon's threads.
+    let progress = Mutex::new(progress);
+    let report_event = |e: Event| {
+        // A sink that panicked poisoned the lock; its events no longer matter.
+        if let Ok(mut p) = progress.lock() {
+            p.event(e);
         }
-        let tick = || {
-            if let Some(b) = bar {
-                b.inc(1);
-            }
-        };
-        let rec = RecordTo { dir: tmp.clone() };
-        let mut results: Vec<CaseRuns> = Vec::new();
-        for &case in &cases {
-            if let Some(b) = bar {
-                b.set_message(case.name());
-            }
-            let gmr = run_case(
-                &map,
-                case,
-                &suite,
-                &make_policy,
-                &world_config,
-                Some(&rec),
-                &tick,
-            )?;
-            let dem_rec = opts.record_demonstrator.then_some(&rec);
-            let dem = run_case(
-                &map,
-                case,
-                &suite,
-                &make_demo,
-                &world_config,
-                dem_rec,
-                &tick,
-            )?;
-            results.push((
-                case,
-                vec![("gmr".to_string(), gmr), ("demonstrator".to_string(), dem)],
-            ));
-        }
+    };
+    let tick = || report_event(Event::Step);
+    let rec = RecordTo {
+        dir: staged.path().to_path_buf(),
+    };
+    let mut results: Vec<CaseRuns> = Vec::new();
+    for &case in &cases {
+        report_event(Event::Doing(case.name().to_string()));
+        let gmr = run_case(
+            &map,
+            case,
+            &suite,
+            &make_policy,
+            &world_config,
+            Some(&rec),
+            &tick,
+        )?;
+        let dem_rec = opts.record_demonstrator.then_some(&rec);
+        let dem = run_case(
+            &map,
+            case,
+            &suite,
+            &make_demo,
+            &world_config,
+            dem_rec,
+            &tick,
+        )?;
+        results.push((
+            case,
+            vec![("gmr".to_string(), gmr), ("demonstrator".to_string(), dem)],
+        ));
+    }
 
-        // The tracking experiment and figures 6-10 need the demonstrations.
-        let demos = match read_runs(&runs_folder) {
-            Ok(runs) => match build_dataset(&runs, &model.preprocess) {
-                Ok(ds) => Some((runs, ds)),
-                Err(e) => {
-                    notes.push(format!("demonstrations in {} not usable ({e}): tracking experiment and figures 6-10 skipped", runs_folder.display()));
-                    None
-                }
-            },
+    // The tracking experiment and figures 6-10 need the demonstrations.
+    let demos = match read_runs(&runs_folder) {
+        Ok(runs) => match build_dataset(&runs, &model.preprocess) {
+            Ok(ds) => Some((runs, ds)),
             Err(e) => {
-                notes.push(format!("no demonstrations next to the model ({e}): tracking experiment and figures 6-10 skipped"));
+                notes.push(format!("demonstrations in {} not usable ({e}): tracking experiment and figures 6-10 skipped", runs_folder.display()));
                 None
             }
-        };
-        let tracking_runs = match demos.as_ref().and_then(|(runs, ds)| {
-            let i = reference_index(runs)?;
-            Some((reference_demo(runs, opts.seed)?, ds.demos.get(i)?))
-        }) {
-            Some((reference, desired)) => tracking(
-                &map,
-                &model,
-                &world_config,
-                &reference,
-                desired,
-                suite.limits,
-            )?,
-            None => Vec::new(),
-        };
-        let report = Report {
-            format: FORMAT,
-            version: VERSION,
-            map: map.name.clone(),
-            model: opts.model.display().to_string(),
-            eval: opts.eval,
-            suite,
-            cases: results
-                .iter()
-                .map(|(case, per)| CaseReport::new(*case, &suite, per))
-                .collect(),
-            tracking: tracking_runs.iter().map(|t| t.metrics.clone()).collect(),
-        };
-        report.write(&tmp.join("report.json"))?;
-        let mut figs = Vec::new();
-        if opts.figures {
-            let ftmp = fresh_tmp(&fig_dir).map_err(staging_err)?;
-            let drawn = draw_figures(
-                &ftmp,
-                &map,
-                &model,
-                demos.as_ref().map(|(r, d)| (r.as_slice(), d)),
-                &tracking_runs,
-                &results,
-            );
-            match drawn {
-                Ok(list) => {
-                    swap_in(&ftmp, &fig_dir).map_err(staging_err)?;
-                    figs = list
-                        .iter()
-                        .filter_map(|p| p.file_name().map(|f| fig_dir.join(f)))
-                        .collect();
-                }
-                Err(e) => {
-                    let _ = std::fs::remove_dir_all(&ftmp);
-                    return Err(e.into());
-                }
-            }
+        },
+        Err(e) => {
+            notes.push(format!("no demonstrations next to the model ({e}): tracking experiment and figures 6-10 skipped"));
+            None
         }
-        swap_in(&tmp, &out_dir).map_err(staging_err)?;
-        Ok(TrackOutput {
-            report,
-            report_path: out_dir.join("report.json"),
-            out_dir: out_dir.clone(),
-            figures: figs,
-            notes: std::mem::take(&mut notes),
-        })
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_dir_all(&tmp);
+    };
+    let tracking_runs = match demos.as_ref().and_then(|(runs, ds)| {
+        let i = reference_index(runs)?;
+        Some((reference_demo(runs, opts.seed)?, ds.demos.get(i)?))
+    }) {
+        Some((reference, desired)) => tracking(
+            &map,
+            &model,
+            &world_config,
+            &reference,
+            desired,
+            suite.limits,
+        )?,
+        None => Vec::new(),
+    };
+    let report = Report {
+        format: FORMAT,
+        version: VERSION,
+        map: map.name.clone(),
+        model: opts.model.display().to_string(),
+        eval: opts.eval,
+        suite,
+        cases: results
+            .iter()
+            .map(|(case, per)| CaseReport::new(*case, &suite, per))
+            .collect(),
+        tracking: tracking_runs.iter().map(|t| t.metrics.clone()).collect(),
+    };
+    report.write(&staged.path().join("report.json"))?;
+    let mut figures = Vec::new();
+    if opts.figures {
+        let fig_staged = Staged::new(&fig_dir).map_err(staging_err)?;
+        let drawn = draw_figures(
+            fig_staged.path(),
+            &map,
+            &model,
+            demos.as_ref().map(|(r, d)| (r.as_slice(), d)),
+            &tracking_runs,
+            &results,
+        )?;
+        fig_staged.commit().map_err(staging_err)?;
+        figures = drawn
+            .iter()
+            .filter_map(|p| p.file_name().map(|f| fig_dir.join(f)))
+            .collect();
     }
-    result
+    staged.commit().map_err(staging_err)?;
+    Ok(Output {
+        report,
+        report_path: out_dir.join("report.json"),
+        out_dir,
+        figures,
+        notes,
+    })
 }

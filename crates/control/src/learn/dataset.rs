@@ -41,6 +41,7 @@ use sim2d::Map;
 use sim2d::read::{RecordedRun, read_run};
 
 use crate::error::{ControlError, Result};
+use crate::learn::demo_index::DemoIndex;
 
 /// The noise filter of step 4.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -253,9 +254,9 @@ fn data_err(path: &Path, reason: impl Into<String>) -> ControlError {
     }
 }
 
-/// The MCAP files of `runs_dir/demos`: those listed in `index.json` when it
-/// exists (so runs the demo binary did not save are never picked up), else
-/// every `*.mcap` in name order.
+/// The MCAP files of `runs_dir/demos`: those listed in `index.json` (a
+/// [`DemoIndex`], its header checked) when it exists, so runs the demo job
+/// did not save are never picked up; else every `*.mcap` in name order.
 pub fn demo_files(runs_dir: &Path) -> Result<Vec<PathBuf>> {
     if !runs_dir.is_dir() {
         return Err(data_err(
@@ -272,26 +273,11 @@ pub fn demo_files(runs_dir: &Path) -> Result<Vec<PathBuf>> {
     }
     let index = dir.join("index.json");
     let files: Vec<PathBuf> = if index.exists() {
-        let text = std::fs::read_to_string(&index)
-            .map_err(|e| data_err(&index, format!("cannot read: {e}")))?;
-        let v: serde_json::Value = serde_json::from_str(&text)
-            .map_err(|e| data_err(&index, format!("not valid JSON (corrupt?): {e}")))?;
-        let demos = v.get("demos").and_then(|d| d.as_array()).ok_or_else(|| {
-            data_err(
-                &index,
-                "no \"demos\" array; re-record with the demo binary or delete index.json",
-            )
-        })?;
-        demos
+        DemoIndex::load(&index)?
+            .demos
             .iter()
-            .enumerate()
-            .map(|(i, d)| {
-                d.get("file")
-                    .and_then(|f| f.as_str())
-                    .map(|f| dir.join(f))
-                    .ok_or_else(|| data_err(&index, format!("demos[{i}] has no \"file\" string")))
-            })
-            .collect::<Result<_>>()?
+            .map(|d| dir.join(&d.file))
+            .collect()
     } else {
         let entries =
             std::fs::read_dir(&dir).map_err(|e| data_err(&dir, format!("cannot list: {e}")))?;

@@ -1,0 +1,219 @@
+//! The `train` job: recorded demonstrations → the policy model `model.json`.
+//!
+//! Reads `RUNS/demos/*.mcap` (those listed in `index.json` when present),
+//! preprocesses them (trim, filter, unwrap, resample to T points), chooses
+//! K per variable by cross-validation over whole demonstrations, fits, and
+//! writes the bundle atomically (an interrupted run leaves the previous
+//! model intact). The selection tables are in the [`Output`].
+
+use std::path::PathBuf;
+
+use crate::ControlError;
+use crate::jobs::{Event, JobError, Progress};
+use crate::learn::dataset::{Dataset, Filter, PreprocessConfig, load_dataset};
+use crate::learn::policy_model::PolicyModel;
+use crate::learn::training::{self, TrainConfig, VariableFit, format_table};
+
+/// Options of [`run`] (the `train` binary's arguments).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Options {
+    /// The runs folder (with `demos/` from the demo job).
+    pub runs: PathBuf,
+    /// Force K for every variable (skips the cross-validation sweep).
+    pub k: Option<usize>,
+    /// Candidate K for the sweep ([`parse_ks`] reads the binary's `--ks`).
+    pub ks: Vec<usize>,
+    /// Cross-validation folds of whole demonstrations (capped at the number of runs).
+    pub folds: usize,
+    /// Points per resampled demonstration, T.
+    pub t_points: usize,
+    /// Savitzky–Golay window in frames (odd; 1 = no filtering).
+    pub filter_window: usize,
+    /// Seed of the folds and of EM.
+    pub seed: u64,
+    /// Output file (default `runs/model.json`).
+    pub out: Option<PathBuf>,
+}
+
+impl Options {
+    /// The binary's defaults for `runs`: K in 1..=12 by 5-fold
+    /// cross-validation, T = 200, window 9, seed 0.
+    pub fn new(runs: impl Into<PathBuf>) -> Self {
+        Self {
+            runs: runs.into(),
+            k: None,
+            ks: (1..=12).collect(),
+            folds: 5,
+            t_points: 200,
+            filter_window: 9,
+            seed: 0,
+            out: None,
+        }
+    }
+}
+
+/// What [`run`] produced.
+#[derive(Debug, Clone)]
+pub struct Output {
+    /// The training set's summary line (demonstrations, map, duration, T, N).
+    pub dataset_summary: String,
+    /// Per variable, its selection table (from [`format_table`]), followed
+    /// by a note when EM stopped without converging.
+    pub tables: Vec<String>,
+    /// The model (also in `model_path`).
+    pub model: PolicyModel,
+    /// Where the model was written.
+    pub model_path: PathBuf,
+}
+
+/// Reads the binary's `--ks`: a range `1..=12` / `1-12` or a list `2,4,6`.
+///
+/// # Errors
+/// The text is neither, or holds a K of 0; the message says what is expected.
+pub fn parse_ks(s: &str) -> Result<Vec<usize>, String> {
+    let bad = || {
+        format!("--ks {s}: expected a range like 1..=12 or 1-12, or a list like 2,4,6 of K >= 1")
+    };
+    let s = s.trim();
+    let ks: Vec<usize> = if let Some((a, b)) = s.split_once("..=").or_else(|| s.split_once('-')) {
+        let (a, b): (usize, usize) = (
+            a.trim().parse().map_err(|_| bad())?,
+            b.trim().parse().map_err(|_| bad())?,
+        );
+        (a..=b).collect()
+    } else {
+        s.split(',')
+            .map(|x| x.trim().parse::<usize>().map_err(|_| bad()))
+            .collect::<Result<_, _>>()?
+    };
+    if ks.is_empty() || ks.contains(&0) {
+        return Err(bad());
+    }
+    Ok(ks)
+}
+
+/// A bad configuration or unusable demonstrations are the user's to fix.
+fn classify(e: ControlError) -> JobError {
+    match e {
+        ControlError::InvalidArgument { .. } | ControlError::Dataset { .. } => {
+            JobError::bad(e.to_string())
+        }
+        e => e.into(),
+    }
+}
+
+fn summary(dataset: &Dataset) -> String {
+    format!(
+        "{} demonstrations of map `{}`, mean duration {:.2} s, T = {}, N = {} rows per variable",
+        dataset.n_demos(),
+        dataset.map.name,
+        dataset.mean_duration,
+        dataset.t.len(),
+        dataset.n_demos() * dataset.t.len()
+    )
+}
+
+/// A variable's selection table, and a note when EM did not converge.
+fn table(fit: &VariableFit) -> String {
+    let mut text = format_table(fit);
+    if !fit.converged {
+        text += &format!(
+            "  note: EM stopped at max_iter ({} iterations) without converging\n",
+            fit.n_iter
+        );
+    }
+    text
+}
+
+/// Runs the `train` job (module docs). `progress` gets one step per fit.
+///
+/// # Errors
+/// [`JobError::BadInput`]: bad options, a missing or corrupt runs folder,
+/// zero or unusable demonstrations, an unwritable `out`.
+/// [`JobError::Failed`]: the fitting itself failed.
+pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobError> {
+    let filter = if opts.filter_window <= 1 {
+        Filter::None
+    } else {
+        Filter::SavitzkyGolay {
+            window: opts.filter_window,
+            polyorder: 3.min(opts.filter_window - 1),
+        }
+    };
+    let pre = PreprocessConfig {
+        t_points: opts.t_points,
+        filter,
+        ..PreprocessConfig::default()
+    };
+    let cfg = TrainConfig {
+        ks: opts.ks.clone(),
+        forced_k: opts.k,
+        n_folds: opts.folds,
+        seed: opts.seed,
+        ..TrainConfig::default()
+    };
+    pre.validate().map_err(classify)?;
+    cfg.validate().map_err(classify)?;
+    let dataset = load_dataset(&opts.runs, &pre).map_err(classify)?;
+    let dataset_summary = summary(&dataset);
+    let per_var = if cfg.forced_k.is_some() {
+        1
+    } else {
+        cfg.ks.len() as u64 + 1
+    };
+    progress.event(Event::Begin {
+        label: "train".into(),
+        total: 4 * per_var,
+        unit: "fits",
+    });
+    let fits = training::train(&dataset, &cfg, &mut |p| {
+        progress.event(Event::Doing(match p {
+            training::Progress::Candidate { variable, k } => {
+                format!("{} K={k} (cross-validation)", variable.name())
+            }
+            training::Progress::Final { variable, k } => {
+                format!("{} K={k} (final fit)", variable.name())
+            }
+        }));
+        progress.event(Event::Step);
+    })
+    .map_err(classify)?;
+    let tables = fits.iter().map(table).collect();
+    let model = PolicyModel::from_training(&dataset, &cfg, fits);
+    let model_path = opts
+        .out
+        .clone()
+        .unwrap_or_else(|| opts.runs.join("model.json"));
+    model
+        .save(&model_path)
+        .map_err(|e| JobError::bad(format!("--out {}: {e}", model_path.display())))?;
+    Ok(Output {
+        dataset_summary,
+        tables,
+        model,
+        model_path,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ks_are_ranges_or_lists_of_positive_k() {
+        assert_eq!(parse_ks("1..=3").unwrap(), [1, 2, 3]);
+        assert_eq!(parse_ks(" 2-4 ").unwrap(), [2, 3, 4]);
+        assert_eq!(parse_ks("2, 4,6").unwrap(), [2, 4, 6]);
+        for bad in ["0..=3", "abc", "", "3..=1", "1,0"] {
+            let e = parse_ks(bad).unwrap_err();
+            assert!(e.starts_with(&format!("--ks {}", bad.trim())), "{e}");
+        }
+    }
+
+    #[test]
+    fn a_missing_runs_folder_is_bad_input() {
+        let e = run(&Options::new("/no/such/runs"), &mut ()).unwrap_err();
+        assert_eq!(e.code(), 2);
+        assert!(e.to_string().contains("no such folder"), "{e}");
+    }
+}
