@@ -3,13 +3,13 @@
 //! figures, bad input and the atomic output swap.
 
 use control::eval::Case;
-use control::jobs::track::{TrackError, TrackOptions, run_track};
+use control::jobs::track::{Options, Output, run};
+use control::jobs::{Event, JobError};
 use gmrnav_tests::{record_demos, train_model};
-use sim2d::Map;
 
-fn bad_input(r: Result<control::jobs::track::TrackOutput, TrackError>) -> String {
+fn bad_input(r: Result<Output, JobError>) -> String {
     match r {
-        Err(TrackError::BadInput(m)) => m,
+        Err(JobError::BadInput(m)) => m,
         Err(e) => panic!("expected bad input, got {e}"),
         Ok(_) => panic!("expected bad input, got success"),
     }
@@ -19,27 +19,20 @@ fn bad_input(r: Result<control::jobs::track::TrackOutput, TrackError>) -> String
 fn demo_train_track_on_task1() {
     let dir = tempfile::tempdir().unwrap();
     let runs = dir.path().join("task1");
-    let map = Map::builtin("task1").unwrap();
-    record_demos(&map, 6, &runs).unwrap();
+    record_demos("task1", 6, &runs).unwrap();
     train_model(&runs, (1..=8).collect()).unwrap();
     let model = runs.join("model.json");
 
     // Bad input first (cheap): each is exit code 2 with a message naming it.
-    let m = bad_input(run_track(
-        &TrackOptions::new(runs.join("nope.json"), "task1"),
-        None,
-    ));
+    let m = bad_input(run(&Options::new(runs.join("nope.json"), "task1"), &mut ()));
     assert!(m.contains("--model") && m.contains("no such file"), "{m}");
     let corrupt = runs.join("corrupt.json");
     std::fs::write(&corrupt, "{\"format\": \"gmrnav-policy\", ").unwrap();
-    let m = bad_input(run_track(&TrackOptions::new(&corrupt, "task1"), None));
+    let m = bad_input(run(&Options::new(&corrupt, "task1"), &mut ()));
     assert!(m.contains("--model"), "{m}");
-    let m = bad_input(run_track(&TrackOptions::new(&model, "task2"), None));
+    let m = bad_input(run(&Options::new(&model, "task2"), &mut ()));
     assert!(m.contains("another map"), "{m}");
-    let m = bad_input(run_track(
-        &TrackOptions::new(&model, "no/such/map.json"),
-        None,
-    ));
+    let m = bad_input(run(&Options::new(&model, "no/such/map.json"), &mut ()));
     assert!(m.contains("--map"), "{m}");
 
     // Previous outputs and a leftover of an interrupted run.
@@ -47,21 +40,24 @@ fn demo_train_track_on_task1() {
     std::fs::create_dir_all(&track_dir).unwrap();
     std::fs::write(track_dir.join("old.txt"), "previous").unwrap();
     std::fs::create_dir_all(runs.join(".track.tmp-1")).unwrap();
-    let failing = TrackOptions {
+    let failing = Options {
         max_time: -1.0,
-        ..TrackOptions::new(&model, "task1")
+        ..Options::new(&model, "task1")
     };
-    bad_input(run_track(&failing, None));
+    bad_input(run(&failing, &mut ()));
     assert!(
         track_dir.join("old.txt").exists(),
         "a failed run touched the previous outputs"
     );
 
-    let opts = TrackOptions {
+    let opts = Options {
         n: 10,
-        ..TrackOptions::new(&model, "task1")
+        ..Options::new(&model, "task1")
     };
-    let out = run_track(&opts, None).unwrap();
+    let mut steps = 0;
+    let mut count = |e: Event| steps += u64::from(e == Event::Step);
+    let out = run(&opts, &mut count).unwrap();
+    assert_eq!(steps, 20, "one progress step per run of each controller");
     assert!(
         !track_dir.join("old.txt").exists(),
         "outputs were not replaced"
@@ -137,12 +133,12 @@ fn demo_train_track_on_task1() {
     );
 
     // Same seed, same report.
-    let again = run_track(
-        &TrackOptions {
+    let again = run(
+        &Options {
             figures: false,
             ..opts
         },
-        None,
+        &mut (),
     )
     .unwrap();
     assert_eq!(again.report, out.report);

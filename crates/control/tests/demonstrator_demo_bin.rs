@@ -121,7 +121,41 @@ fn bad_input_exits_with_code_2_and_a_message() {
     assert!(stderr(&o).contains("--odom-slip"), "{}", stderr(&o));
     let o = demo(&["--help"]);
     assert!(o.status.success());
-    assert!(String::from_utf8_lossy(&o.stdout).contains("--map"));
+    let help = String::from_utf8_lossy(&o.stdout);
+    assert!(help.contains("--map"));
+    assert!(
+        help.starts_with("Record demonstrations of the built-in navigation stack"),
+        "{help}"
+    );
+}
+
+#[test]
+fn a_map_file_without_a_name_is_labelled_by_its_file_stem() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut map: serde_json::Value =
+        serde_json::from_str(&sim2d::Map::builtin("task1").unwrap().to_json()).unwrap();
+    map.as_object_mut().unwrap().remove("name");
+    let path = dir.path().join("corridor.json");
+    std::fs::write(&path, map.to_string()).unwrap();
+    let out = dir.path().join("c");
+    let o = demo(&[
+        "--map",
+        path.to_str().unwrap(),
+        "--n",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("1 demonstrations of corridor in"),
+        "{stdout}"
+    );
+    let index = control::learn::demo_index::DemoIndex::load(&out.join("demos/index.json")).unwrap();
+    assert_eq!(index.map, "corridor");
+    let run = sim2d::read::read_run(&out.join("demos/demo_000.mcap")).unwrap();
+    assert_eq!(run.map_name, "corridor");
 }
 
 #[test]

@@ -54,6 +54,10 @@ fn help_documents_the_options() {
         .unwrap();
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.starts_with("Run the GMR tracking policy (and the demonstrator)"),
+        "--help does not open with what track does:\n{text}"
+    );
     for opt in ["--model", "--map", "--n", "--seed", "--eval", "--out"] {
         assert!(text.contains(opt), "--help lacks {opt}");
     }

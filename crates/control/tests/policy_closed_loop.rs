@@ -8,9 +8,8 @@
 mod support;
 
 use control::episode::{Episode, EpisodeLimits, Outcome, run_episode};
-use control::learn::dataset::{PreprocessConfig, load_dataset};
+use control::jobs::train;
 use control::learn::policy_model::PolicyModel;
-use control::learn::training::{TrainConfig, train};
 use control::policy::tracking::{PolicyConfig, TimeIndexing, TrackingPolicy};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -18,16 +17,15 @@ use rayon::prelude::*;
 use sim2d::Map;
 use sim2d::world::{World, WorldConfig};
 
-fn trained_model(map: &Map, n_demos: u64, k: usize) -> PolicyModel {
+/// The `demo` and `train` jobs: `n_demos` demonstrations, K forced to `k`.
+fn trained_model(map: &Map, n_demos: u32, k: usize) -> PolicyModel {
     let dir = tempfile::tempdir().unwrap();
-    support::record_demos(map, n_demos, dir.path());
-    let ds = load_dataset(dir.path(), &PreprocessConfig::default()).unwrap();
-    let cfg = TrainConfig {
-        forced_k: Some(k),
-        ..TrainConfig::default()
+    support::record_demos(&map.name, n_demos, dir.path());
+    let opts = train::Options {
+        k: Some(k),
+        ..train::Options::new(dir.path())
     };
-    let fits = train(&ds, &cfg, &mut |_| {}).unwrap();
-    PolicyModel::from_training(&ds, &cfg, fits)
+    train::run(&opts, &mut ()).unwrap().model
 }
 
 fn closed_loop(map: &Map, model: &PolicyModel, config: PolicyConfig, runs: u64) -> Vec<Episode> {

@@ -119,4 +119,10 @@ fn bad_input_exits_with_code_2_and_a_message() {
     let o = train(&["--help"]);
     assert!(o.status.success());
     assert!(text(&o).contains("--runs") && text(&o).contains("--ks"));
+    // It opens with what the binary does, not the crate's description.
+    assert!(
+        text(&o).starts_with("Fit the GMR policy model from recorded demonstrations"),
+        "{}",
+        text(&o)
+    );
 }

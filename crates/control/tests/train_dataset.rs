@@ -9,6 +9,7 @@ use std::sync::OnceLock;
 use control::learn::dataset::{
     Filter, PreprocessConfig, Variable, build_dataset, load_dataset, read_runs,
 };
+use control::learn::demo_index::DemoIndex;
 use control::learn::policy_model::{PolicyModel, map_digest};
 use control::learn::training::{TrainConfig, format_table, train};
 use sim2d::Map;
@@ -18,7 +19,7 @@ fn demos_dir() -> &'static Path {
     static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
     DIR.get_or_init(|| {
         let dir = tempfile::tempdir().unwrap();
-        support::record_demos(&Map::builtin("task1").unwrap(), 4, dir.path());
+        support::record_demos("task1", 4, dir.path());
         dir
     })
     .path()
@@ -249,19 +250,24 @@ fn bad_runs_folders_are_named_errors() {
     let e = load_dataset(dir.path(), &cfg).unwrap_err().to_string();
     assert!(e.contains("demo_001.mcap") && e.contains("corrupt"), "{e}");
     // index.json decides which files are used.
-    std::fs::write(
-        dir.path().join("demos/index.json"),
-        r#"{"demos": [{"file": "demo_000.mcap"}]}"#,
-    )
-    .unwrap();
+    let mut index = DemoIndex::load(&demos_dir().join("demos/index.json")).unwrap();
+    index.demos.truncate(1);
+    assert_eq!(index.demos[0].file, "demo_000.mcap");
+    let index_path = dir.path().join("demos/index.json");
+    index.write(&index_path).unwrap();
     assert_eq!(load_dataset(dir.path(), &cfg).unwrap().n_demos(), 1);
-    std::fs::write(dir.path().join("demos/index.json"), "{oops").unwrap();
+    std::fs::write(&index_path, "{oops").unwrap();
     let e = load_dataset(dir.path(), &cfg).unwrap_err().to_string();
     assert!(
         e.contains("index.json") && e.contains("not valid JSON"),
         "{e}"
     );
-    std::fs::write(dir.path().join("demos/index.json"), r#"{"demos": []}"#).unwrap();
+    // An index without a header (or of another format) is refused, not guessed at.
+    std::fs::write(&index_path, r#"{"demos": [{"file": "demo_000.mcap"}]}"#).unwrap();
+    let e = load_dataset(dir.path(), &cfg).unwrap_err().to_string();
+    assert!(e.contains("index.json") && e.contains("\"format\""), "{e}");
+    index.demos.clear();
+    index.write(&index_path).unwrap();
     let e = load_dataset(dir.path(), &cfg).unwrap_err().to_string();
     assert!(e.contains("zero demonstrations"), "{e}");
 }
