@@ -119,10 +119,12 @@ fn bad_input_exits_with_code_2_and_a_message() {
     let o = train(&["--help"]);
     assert!(o.status.success());
     assert!(text(&o).contains("--runs") && text(&o).contains("--ks"));
-    // It opens with what the binary does, not the crate's description.
-    assert!(
-        text(&o).starts_with("Fit the GMR policy model from recorded demonstrations"),
-        "{}",
-        text(&o)
-    );
+    // Both helps open with what the binary does, not the crate's description.
+    for o in [o, train(&["-h"])] {
+        assert!(
+            text(&o).starts_with("Fit the GMR policy model from recorded demonstrations"),
+            "{}",
+            text(&o)
+        );
+    }
 }

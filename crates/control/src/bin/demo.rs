@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use control::jobs::cli::{Bar, exit_code};
+use control::jobs::cli::{exit_code, with_bar};
 use control::jobs::demo::{Options, run};
 
 /// Record demonstrations of the built-in navigation stack (A* on an inflated
@@ -19,7 +19,7 @@ use control::jobs::demo::{Options, run};
 /// with the runs that were not saved (those that did not reach the goal
 /// cleanly). The previous OUT/demos is replaced only when all are recorded.
 #[derive(Debug, Parser)]
-#[command(version, about, long_about)]
+#[command(version)]
 struct Args {
     /// A builtin map name (task1, task2) or the path of a JSON map file.
     #[arg(long, default_value = "task1")]
@@ -59,9 +59,7 @@ fn main() -> ExitCode {
         sensor_noise: args.sensor_noise,
         odom_slip: args.odom_slip,
     };
-    let mut bar = Bar::new();
-    let result = run(&opts, &mut bar);
-    bar.finish(&result);
+    let result = with_bar(|progress| run(&opts, progress));
     if let Ok(out) = &result {
         println!("{}", out.summary());
     }

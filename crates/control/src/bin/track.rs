@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use control::jobs::cli::{Bar, exit_code};
+use control::jobs::cli::{exit_code, with_bar};
 use control::jobs::track::{Options, run};
 
 /// Run the GMR tracking policy (and the demonstrator) from seeded unseen
@@ -20,7 +20,7 @@ use control::jobs::track::{Options, run};
 /// figures to the figure folder, and prints the success, collisions,
 /// clearance and time per case and controller.
 #[derive(Debug, Parser)]
-#[command(version, about, long_about)]
+#[command(version)]
 struct Args {
     /// The model bundle written by `train`.
     #[arg(long, default_value = "runs/task1/model.json")]
@@ -69,9 +69,7 @@ fn main() -> ExitCode {
         max_time: args.max_time,
         record_demonstrator: args.record_demonstrator,
     };
-    let mut bar = Bar::new();
-    let result = run(&opts, &mut bar);
-    bar.finish(&result);
+    let result = with_bar(|progress| run(&opts, progress));
     if let Ok(out) = &result {
         print!("{}", out.report.table());
         for n in &out.notes {

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use control::jobs::cli::{Bar, exit_code};
+use control::jobs::cli::{exit_code, with_bar};
 use control::jobs::train::{Options, parse_ks, run};
 
 /// One `--ks` value: a list of K (an alias, so that clap takes it as one
@@ -22,7 +22,7 @@ type Ks = Vec<usize>;
 /// selection tables and writes RUNS/model.json (the previous model is
 /// replaced only by a complete one).
 #[derive(Debug, Parser)]
-#[command(version, about, long_about)]
+#[command(version)]
 struct Args {
     /// The runs folder (with demos/ from the `demo` binary).
     #[arg(long, default_value = "runs/task1")]
@@ -62,9 +62,7 @@ fn main() -> ExitCode {
         seed: args.seed,
         out: args.out,
     };
-    let mut bar = Bar::new();
-    let result = run(&opts, &mut bar);
-    bar.finish(&result);
+    let result = with_bar(|progress| run(&opts, progress));
     if let Ok(out) = &result {
         println!("{}", out.dataset_summary);
         for t in &out.tables {

@@ -108,6 +108,17 @@ impl Bar {
     }
 }
 
+/// Runs `job` with a [`Bar`] as its progress sink, and removes the bar
+/// (success) or leaves it where it stopped (failure) before returning.
+pub fn with_bar<T>(
+    job: impl FnOnce(&mut dyn Progress) -> Result<T, JobError>,
+) -> Result<T, JobError> {
+    let mut bar = Bar::new();
+    let result = job(&mut bar);
+    bar.finish(&result);
+    result
+}
+
 impl Default for Bar {
     fn default() -> Self {
         Self::new()
