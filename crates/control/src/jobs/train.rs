@@ -69,11 +69,11 @@ pub struct Output {
 /// Reads the binary's `--ks`: a range `1..=12` / `1-12` or a list `2,4,6`.
 ///
 /// # Errors
-/// The text is neither, or holds a K of 0; the message says what is expected.
+/// The text is neither, or holds a K of 0; the message says what is
+/// expected (it is clap's `invalid value` reason).
 pub fn parse_ks(s: &str) -> Result<Vec<usize>, String> {
-    let bad = || {
-        format!("--ks {s}: expected a range like 1..=12 or 1-12, or a list like 2,4,6 of K >= 1")
-    };
+    // clap names the option and the value before this message.
+    let bad = || "expected a range like 1..=12 or 1-12, or a list like 2,4,6 of K >= 1".to_string();
     let s = s.trim();
     let ks: Vec<usize> = if let Some((a, b)) = s.split_once("..=").or_else(|| s.split_once('-')) {
         let (a, b): (usize, usize) = (
@@ -206,7 +206,7 @@ mod tests {
         assert_eq!(parse_ks("2, 4,6").unwrap(), [2, 4, 6]);
         for bad in ["0..=3", "abc", "", "3..=1", "1,0"] {
             let e = parse_ks(bad).unwrap_err();
-            assert!(e.starts_with(&format!("--ks {}", bad.trim())), "{e}");
+            assert!(e.starts_with("expected a range like 1..=12"), "{bad}: {e}");
         }
     }
 
