@@ -2,9 +2,13 @@
 //! [`World`] from a start pose until it reaches the goal or runs out of time.
 //!
 //! # Rules
-//! - Each control step: the controller sees the observation, returns a command,
-//!   the frame (observation + command) is recorded, then the world advances one
-//!   control period with that command. The last observation is recorded too.
+//! - Each control step: the controller sees what its [`Controller::access`]
+//!   allows (a [`SensorView`] of the observation; the map and a ground-truth
+//!   [`Localisation`] only for a
+//!   [`MapAwareController`](crate::controller::MapAwareController), see
+//!   [`crate::controller`]), returns a command, the frame (the whole
+//!   observation + command) is recorded, then the world advances one control
+//!   period with that command. The last observation is recorded too.
 //! - The goal counts as *reached* when the ground-truth centre is within
 //!   `goal_tolerance_m` of it and the measured speed is at most `stop_speed_mps`
 //!   (set it to `f64::INFINITY` to accept passing through); the episode ends there.
@@ -24,17 +28,10 @@ use sim2d::record::{Frame, Recorder};
 use sim2d::world::World;
 use sim2d::{Observation, Pose2, Twist};
 
+// Re-exported: `run_episode` takes it, and its users import it from here.
+pub use crate::controller::Controller;
+use crate::controller::{Access, Localisation, RobotSpec, SensorView};
 use crate::error::{ControlError, Result, positive};
-
-/// Something that drives the robot: the demonstrator, the GMR policy, …
-pub trait Controller {
-    /// Prepares for an episode on `map` from the first observation.
-    fn reset(&mut self, map: &Map, obs: &Observation) -> Result<()>;
-    /// The command for the current observation.
-    fn command(&mut self, obs: &Observation) -> Result<Twist>;
-    /// A short name for reports ("demonstrator", "gmr").
-    fn name(&self) -> &str;
-}
 
 /// When an episode ends.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -115,6 +112,35 @@ pub struct Episode {
     pub final_goal_distance_m: f64,
 }
 
+/// Resets `controller` with what its access allows of `obs` (module docs).
+fn reset(
+    controller: &mut dyn Controller,
+    map: &Map,
+    obs: &Observation,
+    goal: [f64; 2],
+    spec: &RobotSpec,
+) -> Result<()> {
+    let view = SensorView::from_observation(obs, goal, spec);
+    match controller.access() {
+        Access::Sensors(c) => c.reset(&view),
+        Access::MapAware(c) => c.reset(map, &view, &Localisation::ground_truth(obs)),
+    }
+}
+
+/// The command of `controller` for what its access allows of `obs`.
+fn command(
+    controller: &mut dyn Controller,
+    obs: &Observation,
+    goal: [f64; 2],
+    spec: &RobotSpec,
+) -> Result<Twist> {
+    let view = SensorView::from_observation(obs, goal, spec);
+    match controller.access() {
+        Access::Sensors(c) => c.command(&view),
+        Access::MapAware(c) => c.command(&view, &Localisation::ground_truth(obs)),
+    }
+}
+
 /// Runs `controller` in `world` from `start` (world reset with `seed`) until the
 /// goal is reached or `limits.max_time_s` passes; records every frame to
 /// `recorder` when given (the caller finishes it).
@@ -152,14 +178,15 @@ pub fn run_episode(
     let radius = world.config().robot.radius;
     let goal = map.goal;
     let has_moving = !map.moving.is_empty();
-    controller.reset(&map, &obs)?;
+    let spec = RobotSpec::from_world(world.config());
+    reset(controller, &map, &obs, goal, &spec)?;
     let contacts0 = obs.contact_count;
     let (mut t, mut poses, mut cmds) = (Vec::new(), Vec::new(), Vec::new());
     let mut min_clearance = f64::INFINITY;
     let mut path_length = 0.0;
     let mut reached = false;
     loop {
-        let cmd = controller.command(&obs)?;
+        let cmd = command(controller, &obs, goal, &spec)?;
         if !(cmd.v.is_finite() && cmd.omega.is_finite()) {
             return Err(ControlError::InvalidArgument {
                 name: "command",

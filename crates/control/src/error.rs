@@ -46,7 +46,7 @@ pub enum ControlError {
     },
     /// The controller was asked for a command before `reset`.
     #[error(
-        "controller `{0}` was not reset: call Controller::reset with the map and the first observation"
+        "controller `{0}` was not reset: call its reset before its first command (run_episode does)"
     )]
     NotReset(String),
     /// An error from the simulator.

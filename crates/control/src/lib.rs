@@ -2,7 +2,9 @@
 //!
 //! - [`demonstrator`]: the demonstrator, a small navigation stack (costmap,
 //!   A*, pure pursuit) that drives the demonstrations;
-//! - [`episode`]: the [`episode::Controller`] trait and closed-loop runs;
+//! - [`controller`]: what a controller may see: the sensor-side view for
+//!   every controller, the map only for one that declares it needs it;
+//! - [`episode`]: closed-loop runs of a [`controller::Controller`];
 //! - [`learn`]: recorded runs → dataset → one GMM per variable → the model file;
 //! - [`policy`]: the learned controllers;
 //! - [`eval`]: the generalisation suite's cases and runs, the paper's tracking
@@ -13,6 +15,7 @@
 //!
 //! `ARCHITECTURE.md` at the repository root draws the data flow.
 
+pub mod controller;
 pub mod demonstrator;
 pub mod episode;
 pub mod error;

@@ -3,7 +3,8 @@
 
 use control::ControlError;
 use control::demonstrator::{Demonstrator, DemonstratorConfig};
-use control::episode::{Controller, Episode, EpisodeLimits, Outcome, run_episode};
+use control::controller::{Localisation, MapAwareController, RobotSpec, SensorView};
+use control::episode::{Episode, EpisodeLimits, Outcome, run_episode};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -226,8 +227,10 @@ fn a_start_inside_an_obstacle_or_its_margin_is_a_clear_error() {
     // Not reset: a command is an error, not a panic.
     let mut fresh = Demonstrator::new(DemonstratorConfig::default()).unwrap();
     let obs = world.observation().clone();
+    let spec = RobotSpec::from_world(&cfg);
+    let view = SensorView::from_observation(&obs, map.goal, &spec);
     assert!(matches!(
-        fresh.command(&obs),
+        fresh.command(&view, &Localisation::ground_truth(&obs)),
         Err(ControlError::NotReset(_))
     ));
 }

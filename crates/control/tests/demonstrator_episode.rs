@@ -3,24 +3,31 @@
 
 use control::ControlError;
 use control::demonstrator::{Demonstrator, DemonstratorConfig};
-use control::episode::{Controller, EpisodeLimits, Outcome, run_episode};
+use control::controller::{Access, Controller, SensorController, SensorView};
+use control::episode::{EpisodeLimits, Outcome, run_episode};
 use sim2d::map::Map;
 use sim2d::record::Recorder;
 use sim2d::world::{World, WorldConfig};
-use sim2d::{Observation, Pose2, Twist};
+use sim2d::{Pose2, Twist};
 
 /// Always the same command.
 struct Constant(Twist);
 
-impl Controller for Constant {
-    fn reset(&mut self, _map: &Map, _obs: &Observation) -> control::Result<()> {
+impl SensorController for Constant {
+    fn reset(&mut self, _view: &SensorView<'_>) -> control::Result<()> {
         Ok(())
     }
-    fn command(&mut self, _obs: &Observation) -> control::Result<Twist> {
+    fn command(&mut self, _view: &SensorView<'_>) -> control::Result<Twist> {
         Ok(self.0)
     }
+}
+
+impl Controller for Constant {
     fn name(&self) -> &str {
         "constant"
+    }
+    fn access(&mut self) -> Access<'_> {
+        Access::Sensors(self)
     }
 }
 

@@ -4,7 +4,7 @@
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
-use control::episode::Controller;
+use control::controller::{RobotSpec, SensorController, SensorView};
 use control::learn::dataset::{PreprocessConfig, Variable};
 use control::learn::policy_model::{PolicyModel, TrainRecord, VariableModel};
 use control::policy::tracking::{
@@ -17,7 +17,7 @@ use gmm_core::{CovarianceType, GaussianMixture};
 use nalgebra::{DMatrix, DVector, Matrix2, Vector2};
 use sim2d::map::Map;
 use sim2d::world::WorldConfig;
-use sim2d::{LaserScan, Observation, Odometry, Pose2, Twist};
+use sim2d::{LaserScan, Odometry, Pose2, Twist};
 
 /// A two-component GMM over [t, v] whose v moves linearly with t and is
 /// correlated with it (so GMR's covariance depends on t).
@@ -112,18 +112,21 @@ fn scan_with_return(r: f64) -> LaserScan {
     }
 }
 
-fn observation(t: f64, pose: Pose2, scan: LaserScan) -> Observation {
-    Observation {
+/// The default world's robot.
+static SPEC: std::sync::LazyLock<RobotSpec> =
+    std::sync::LazyLock::new(|| RobotSpec::from_world(&WorldConfig::default()));
+
+/// What the policy is given at time `t`: odometry at `pose` (at rest), `scan`, `goal`.
+fn sensed(t: f64, pose: Pose2, scan: &LaserScan, goal: [f64; 2]) -> SensorView<'_> {
+    SensorView {
         t,
-        pose,
         odom: Odometry {
             pose,
             twist: Twist { v: 0.0, omega: 0.0 },
         },
         scan,
-        closest_point: None,
-        collided: false,
-        contact_count: 0,
+        goal,
+        spec: &SPEC,
     }
 }
 
@@ -188,9 +191,10 @@ fn policy_step_is_the_numerical_optimum_of_the_imitation_metric() {
         y: 2.8,
         theta: 0.2,
     };
-    let obs = observation(3.0, pose, scan_with_return(1.5));
-    policy.reset(&map, &obs).unwrap();
-    policy.command(&obs).unwrap();
+    let scan = scan_with_return(1.5);
+    let view = sensed(3.0, pose, &scan, map.goal);
+    policy.reset(&view).unwrap();
+    policy.command(&view).unwrap();
     let step = *policy.last_step().unwrap();
     assert!(step.obstacle_used);
     let tq = step.t_query;
@@ -206,7 +210,7 @@ fn policy_step_is_the_numerical_optimum_of_the_imitation_metric() {
     let px = pred(Variable::X, &[1, 2]);
     let prg = pred(Variable::DRg, &[1, 2]);
     let pro = pred(Variable::DRo, &[1, 2]);
-    let p = closest_scan_point(&obs.scan, &pose, 0.0).unwrap();
+    let p = closest_scan_point(&scan, &pose, 0.0).unwrap();
     let (s, c) = pose.theta.sin_cos();
     assert!((p[0] - (pose.x + 1.5 * c)).abs() < 1e-12 && (p[1] - (pose.y + 1.5 * s)).abs() < 1e-12);
     let v = |d: &DVector<f64>| Vector2::new(d[0], d[1]);
@@ -242,9 +246,9 @@ fn without_a_return_the_obstacle_term_is_dropped() {
     };
     // A return closer than range_min is not valid either.
     for scan in [scan_with_return(f64::INFINITY), scan_with_return(0.2)] {
-        let obs = observation(3.0, pose, scan);
-        policy.reset(&map, &obs).unwrap();
-        policy.command(&obs).unwrap();
+        let view = sensed(3.0, pose, &scan, map.goal);
+        policy.reset(&view).unwrap();
+        policy.command(&view).unwrap();
         assert!(!policy.last_step().unwrap().obstacle_used);
     }
 }
@@ -261,9 +265,10 @@ fn the_gate_drops_a_return_the_demonstrations_never_saw() {
         y: 2.8,
         theta: PI - 0.3,
     };
-    let obs = observation(3.0, pose, scan_with_return(0.5));
-    policy.reset(&map, &obs).unwrap();
-    policy.command(&obs).unwrap();
+    let scan = scan_with_return(0.5);
+    let view = sensed(3.0, pose, &scan, map.goal);
+    policy.reset(&view).unwrap();
+    policy.command(&view).unwrap();
     assert!(!policy.last_step().unwrap().obstacle_used);
 }
 
@@ -356,10 +361,11 @@ fn the_policy_stops_at_the_goal_and_needs_a_reset() {
         y: 3.01,
         theta: 0.0,
     };
-    let obs = observation(9.0, pose, scan_with_return(f64::INFINITY));
-    assert!(policy.command(&obs).is_err(), "command before reset");
-    policy.reset(&Map::builtin("task1").unwrap(), &obs).unwrap();
-    let cmd = policy.command(&obs).unwrap();
+    let scan = scan_with_return(f64::INFINITY);
+    let view = sensed(9.0, pose, &scan, Map::builtin("task1").unwrap().goal);
+    assert!(policy.command(&view).is_err(), "command before reset");
+    policy.reset(&view).unwrap();
+    let cmd = policy.command(&view).unwrap();
     assert_eq!((cmd.v, cmd.omega), (0.0, 0.0));
 }
 
@@ -487,9 +493,10 @@ fn policy_with_reference_tracks_the_reference_means() {
         y: 3.5,
         theta: 0.0,
     };
-    let obs = observation(0.0, pose, scan_with_return(f64::INFINITY));
-    p.reset(&map, &obs).unwrap();
-    p.command(&obs).unwrap();
+    let scan = scan_with_return(f64::INFINITY);
+    let view = sensed(0.0, pose, &scan, map.goal);
+    p.reset(&view).unwrap();
+    p.command(&view).unwrap();
     let s = *p.last_step().unwrap();
     // On the reference: x* is the reference's next point (x̂ and o − d̂_rg agree).
     assert!((s.x_hat[1] - 3.5).abs() < 1e-12, "{s:?}");

@@ -4,10 +4,12 @@
 //! ([`self::planner`]) and a pure-pursuit follower that uses the depth scan
 //! ([`self::follower`]).
 //!
-//! It plans once per episode, at [`Controller::reset`], from the ground-truth
-//! pose (the pose a localisation stack such as AMCL would supply), and follows
-//! that pose; odometry drift therefore does not bend the demonstrations. The grid
-//! is rebuilt only when the map's static geometry changes.
+//! It is a [`MapAwareController`]: it needs the map to plan, and it plans once
+//! per episode, at [`MapAwareController::reset`], from its [`Localisation`]
+//! (the ground-truth pose, the stand-in for the pose a localisation stack such
+//! as AMCL would supply), and follows that pose; odometry drift therefore does
+//! not bend the demonstrations. The grid is rebuilt only when the map's static
+//! geometry changes.
 
 pub mod follower;
 pub mod geometry;
@@ -17,13 +19,13 @@ pub mod planner;
 
 use sim2d::map::{Map, Obstacle};
 use sim2d::world::WorldConfig;
-use sim2d::{Observation, Twist};
+use sim2d::Twist;
 
 use self::follower::{FollowerConfig, FollowerState, follow};
 use self::grid::{GridConfig, OccupancyGrid};
 use self::path::Path;
 use self::planner::{PlannerConfig, plan};
-use crate::episode::Controller;
+use crate::controller::{Access, Controller, Localisation, MapAwareController, SensorView};
 use crate::error::{ControlError, Result, positive};
 
 /// Parameters of the demonstrator.
@@ -129,7 +131,17 @@ impl Demonstrator {
 }
 
 impl Controller for Demonstrator {
-    fn reset(&mut self, map: &Map, obs: &Observation) -> Result<()> {
+    fn name(&self) -> &str {
+        "demonstrator"
+    }
+
+    fn access(&mut self) -> Access<'_> {
+        Access::MapAware(self)
+    }
+}
+
+impl MapAwareController for Demonstrator {
+    fn reset(&mut self, map: &Map, view: &SensorView<'_>, loc: &Localisation) -> Result<()> {
         let key: GridKey = (map.size, map.obstacles.clone());
         if self.grid.as_ref().is_none_or(|(k, _)| *k != key) {
             let grid = OccupancyGrid::from_map(map, &self.config.grid)?;
@@ -140,15 +152,15 @@ impl Controller for Demonstrator {
             .ok_or_else(|| ControlError::NotReset(self.name().into()))?;
         self.path = Some(plan(
             grid,
-            [obs.pose.x, obs.pose.y],
-            map.goal,
+            [loc.pose.x, loc.pose.y],
+            view.goal,
             &self.config.planner,
         )?);
         self.state = FollowerState::default();
         Ok(())
     }
 
-    fn command(&mut self, obs: &Observation) -> Result<Twist> {
+    fn command(&mut self, view: &SensorView<'_>, loc: &Localisation) -> Result<Twist> {
         let path = self
             .path
             .as_ref()
@@ -156,14 +168,10 @@ impl Controller for Demonstrator {
         follow(
             &self.config.follower,
             &mut self.state,
-            &obs.pose,
+            &loc.pose,
             path,
-            &obs.scan,
+            view.scan,
             self.config.control_dt,
         )
-    }
-
-    fn name(&self) -> &str {
-        "demonstrator"
     }
 }

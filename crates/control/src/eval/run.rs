@@ -10,7 +10,8 @@ use sim2d::record::{RecordOptions, Recorder};
 use sim2d::world::{World, WorldConfig};
 
 use super::cases::{Case, RunSetup, SuiteConfig, setup_run};
-use crate::episode::{Controller, EpisodeLimits, Outcome, run_episode};
+use crate::controller::Controller;
+use crate::episode::{EpisodeLimits, Outcome, run_episode};
 use crate::error::{ControlError, Result};
 
 /// What one run gave.

@@ -32,9 +32,12 @@ use gmm_core::dtw::dtw;
 use serde::Serialize;
 use sim2d::map::Map;
 use sim2d::world::World;
-use sim2d::{Observation, Pose2, Twist};
+use sim2d::{Pose2, Twist};
 
-use crate::episode::{Controller, Episode, EpisodeLimits, run_episode};
+use crate::controller::{
+    Access, Controller, Localisation, MapAwareController, SensorController, SensorView,
+};
+use crate::episode::{Episode, EpisodeLimits, run_episode};
 use crate::error::{ControlError, Result};
 
 /// Distance from `p` to the polyline `line` (≥ 1 point).
@@ -249,27 +252,78 @@ impl TrackingRun {
 }
 
 /// A controller wrapper that records the body velocities a probe reads after
-/// each command.
+/// each command. It is driven as its inner controller is (its
+/// [`Controller::access`] mirrors the inner one's), so it passes on exactly
+/// what the inner controller may see.
 struct Probed<'a, C, F> {
     inner: &'a mut C,
     probe: F,
     out: Vec<[f64; 3]>,
 }
 
+impl<C: Controller, F> Probed<'_, C, F> {
+    /// The error for an inner controller whose access changed between the
+    /// wrapper's `access` and the call it forwards.
+    fn access_changed(&self) -> ControlError {
+        ControlError::InvalidArgument {
+            name: "controller",
+            reason: format!(
+                "`{}` changed its Controller::access during an episode: it must always return the same kind",
+                self.inner.name()
+            ),
+        }
+    }
+}
+
 impl<C: Controller, F: FnMut(&C, &Twist) -> [f64; 3]> Controller for Probed<'_, C, F> {
-    fn reset(&mut self, map: &Map, obs: &Observation) -> Result<()> {
-        self.out.clear();
-        self.inner.reset(map, obs)
+    fn name(&self) -> &str {
+        self.inner.name()
     }
 
-    fn command(&mut self, obs: &Observation) -> Result<Twist> {
-        let cmd = self.inner.command(obs)?;
+    fn access(&mut self) -> Access<'_> {
+        if matches!(self.inner.access(), Access::Sensors(_)) {
+            Access::Sensors(self)
+        } else {
+            Access::MapAware(self)
+        }
+    }
+}
+
+impl<C: Controller, F: FnMut(&C, &Twist) -> [f64; 3]> SensorController for Probed<'_, C, F> {
+    fn reset(&mut self, view: &SensorView<'_>) -> Result<()> {
+        self.out.clear();
+        match self.inner.access() {
+            Access::Sensors(c) => c.reset(view),
+            Access::MapAware(_) => Err(self.access_changed()),
+        }
+    }
+
+    fn command(&mut self, view: &SensorView<'_>) -> Result<Twist> {
+        let cmd = match self.inner.access() {
+            Access::Sensors(c) => c.command(view)?,
+            Access::MapAware(_) => return Err(self.access_changed()),
+        };
         self.out.push((self.probe)(self.inner, &cmd));
         Ok(cmd)
     }
+}
 
-    fn name(&self) -> &str {
-        self.inner.name()
+impl<C: Controller, F: FnMut(&C, &Twist) -> [f64; 3]> MapAwareController for Probed<'_, C, F> {
+    fn reset(&mut self, map: &Map, view: &SensorView<'_>, loc: &Localisation) -> Result<()> {
+        self.out.clear();
+        match self.inner.access() {
+            Access::MapAware(c) => c.reset(map, view, loc),
+            Access::Sensors(_) => Err(self.access_changed()),
+        }
+    }
+
+    fn command(&mut self, view: &SensorView<'_>, loc: &Localisation) -> Result<Twist> {
+        let cmd = match self.inner.access() {
+            Access::MapAware(c) => c.command(view, loc)?,
+            Access::Sensors(_) => return Err(self.access_changed()),
+        };
+        self.out.push((self.probe)(self.inner, &cmd));
+        Ok(cmd)
     }
 }
 

@@ -12,7 +12,7 @@
 //! 2. **GMR** of every variable at τ + h gives x̂, θ̂, d̂_ro, d̂_rg with
 //!    covariances; weights W = Σ̂⁻¹.
 //! 3. **Solve** (gmm-core's [`TrackingSolve`]): x* fuses x̂, o − d̂_rg (o the
-//!    goal of the map the policy was reset on) and p_k − d̂_ro, where p_k is
+//!    goal of the view the policy was reset with) and p_k − d̂_ro, where p_k is
 //!    the closest point of the current scan (the shortest valid beam, put in
 //!    the world with the odometry pose). The obstacle term is dropped without
 //!    a valid beam, and when the measured d_ro = p_k − x_k falls outside the
@@ -33,18 +33,20 @@
 //!    trajectory the query is clamped to D̄, whose x̂ and o − d̂_rg both sit at
 //!    the goal, so a robot that is late still converges and stops.
 //!
-//! The policy only uses what the robot measures: odometry and the scan.
+//! The policy only uses what the robot measures: it is a
+//! [`SensorController`], so it is given the [`SensorView`] (clock, odometry,
+//! scan, goal) and never the map, the ground-truth pose or the simulator's
+//! closest point (see [`crate::controller`]).
 
 use gmm_core::gmr::{Gmr, GmrPrediction};
 use gmm_core::tracking::{
     TrackingSolve, TrackingState, TrackingTargets, weight_from_covariance, wrap_angle,
 };
 use nalgebra::Matrix2;
-use sim2d::map::Map;
 use sim2d::world::WorldConfig;
-use sim2d::{LaserScan, Observation, Pose2, Twist};
+use sim2d::{LaserScan, Pose2, Twist};
 
-use crate::episode::Controller;
+use crate::controller::{Access, Controller, SensorController, SensorView};
 use crate::error::{ControlError, Result, positive};
 use crate::learn::dataset::Variable;
 use crate::learn::policy_model::PolicyModel;
@@ -392,11 +394,11 @@ impl TrackingPolicy {
         best.1
     }
 
-    fn advance_tau(&mut self, obs: &Observation, x_k: [f64; 2]) -> Result<()> {
+    fn advance_tau(&mut self, view: &SensorView<'_>, x_k: [f64; 2]) -> Result<()> {
         let dt = self.config.dt;
         let end = self.end_time();
         self.tau = match self.config.time_indexing {
-            TimeIndexing::Clock => obs.t,
+            TimeIndexing::Clock => view.t,
             TimeIndexing::Phase {
                 lag_free_m,
                 lag_stop_m,
@@ -427,8 +429,18 @@ impl TrackingPolicy {
 }
 
 impl Controller for TrackingPolicy {
-    fn reset(&mut self, map: &Map, _obs: &Observation) -> Result<()> {
-        self.goal = Some(map.goal);
+    fn name(&self) -> &str {
+        "gmr"
+    }
+
+    fn access(&mut self) -> Access<'_> {
+        Access::Sensors(self)
+    }
+}
+
+impl SensorController for TrackingPolicy {
+    fn reset(&mut self, view: &SensorView<'_>) -> Result<()> {
+        self.goal = Some(view.goal);
         self.tau = 0.0;
         self.rate = 1.0;
         self.stopped = false;
@@ -436,11 +448,11 @@ impl Controller for TrackingPolicy {
         Ok(())
     }
 
-    fn command(&mut self, obs: &Observation) -> Result<Twist> {
+    fn command(&mut self, view: &SensorView<'_>) -> Result<Twist> {
         let goal = self
             .goal
             .ok_or_else(|| ControlError::NotReset(self.name().into()))?;
-        let pose = obs.odom.pose;
+        let pose = view.odom.pose;
         let x_k = [pose.x, pose.y];
         if (goal[0] - x_k[0]).hypot(goal[1] - x_k[1]) <= self.config.stop_tolerance_m {
             self.stopped = true;
@@ -448,7 +460,7 @@ impl Controller for TrackingPolicy {
         if self.stopped {
             return Ok(Twist { v: 0.0, omega: 0.0 });
         }
-        self.advance_tau(obs, x_k)?;
+        self.advance_tau(view, x_k)?;
         self.reference = self.expected_position(self.tau)?;
         let h = self.config.dt * self.config.horizon_steps as f64;
         let end = self.end_time();
@@ -474,7 +486,7 @@ impl Controller for TrackingPolicy {
         // seen here (measured d_ro within the chi-square gate of d̂_ro);
         // otherwise it is another obstacle and its term would drag x* away.
         let obstacle_point = if self.config.use_obstacle {
-            closest_scan_point(&obs.scan, &pose, self.config.sensor_offset).filter(|p| {
+            closest_scan_point(view.scan, &pose, self.config.sensor_offset).filter(|p| {
                 let e = nalgebra::Vector2::new(
                     p[0] - x_k[0] - d_ro_hat[0],
                     p[1] - x_k[1] - d_ro_hat[1],
@@ -556,9 +568,5 @@ impl Controller for TrackingPolicy {
             cmd,
         });
         Ok(cmd)
-    }
-
-    fn name(&self) -> &str {
-        "gmr"
     }
 }
