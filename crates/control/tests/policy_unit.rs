@@ -1,6 +1,8 @@
 //! The tracking policy's pieces: the closed-form step against a numerical
 //! optimisation of the imitation metric, the non-holonomic conversion, the
-//! heading fusion and the scan's closest point.
+//! heading fusion and the scan's closest point; and that the policy is driven
+//! by the sensor view alone (by type, and by replaying a run with its ground
+//! truth scrambled).
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -502,4 +504,129 @@ fn policy_with_reference_tracks_the_reference_means() {
     assert!((s.x_hat[1] - 3.5).abs() < 1e-12, "{s:?}");
     assert!((s.x_star[1] - 3.5).abs() < 1e-9, "{s:?}");
     assert!(s.x_star[0] > 1.0 && s.cmd.v > 0.0, "{s:?}");
+}
+
+// The policy is sensor-only: built from a model and a configuration, reset and
+// commanded with a `SensorView`, never given the map, the ground-truth pose or
+// the simulator's closest point.
+
+/// Compiles only if `T` does *not* implement `MapAwareController`: with an
+/// implementation both impls below apply and `_` is ambiguous (the
+/// `static_assertions::assert_not_impl_any!` construction).
+trait NotMapAware<A> {
+    fn check() {}
+}
+impl<T: ?Sized> NotMapAware<()> for T {}
+/// The marker of the second impl.
+struct IsMapAware;
+impl<T: ?Sized + control::controller::MapAwareController> NotMapAware<IsMapAware> for T {}
+
+#[test]
+fn the_policy_is_driven_by_the_sensor_view_alone() {
+    use control::controller::{Access, Controller};
+    fn sensor_controller<T: SensorController>() {}
+    sensor_controller::<TrackingPolicy>();
+    // A compile-time check: this line stops compiling if TrackingPolicy
+    // becomes a MapAwareController, the only way to be given the map.
+    let () = <TrackingPolicy as NotMapAware<_>>::check();
+    // The view's fields, exhaustively: a field added to it (a ground-truth
+    // pose, say) stops this from compiling and has to be justified here.
+    let scan = scan_with_return(1.5);
+    let SensorView {
+        t: _,
+        odom: _,
+        scan: _,
+        goal: _,
+        spec: _,
+    } = sensed(0.0, Pose2::default(), &scan, [0.0; 2]);
+    let RobotSpec {
+        body: _,
+        sensor: _,
+        control_dt: _,
+    } = *SPEC;
+    // And the episode loop drives it as it says.
+    let mut policy = TrackingPolicy::new(model(), config()).unwrap();
+    assert!(matches!(policy.access(), Access::Sensors(_)));
+}
+
+#[test]
+fn the_policys_commands_depend_only_on_the_sensor_view() {
+    use control::episode::{EpisodeLimits, run_episode};
+    use sim2d::Observation;
+    use sim2d::world::World;
+    let map = Map::builtin("task1").unwrap();
+    // Wheel slip: odometry drifts away from the ground-truth pose.
+    let cfg = WorldConfig {
+        odom_slip: 0.05,
+        ..WorldConfig::default()
+    };
+    let spec = RobotSpec::from_world(&cfg);
+    let start = Pose2 {
+        x: 1.0,
+        y: 3.0,
+        theta: 0.1,
+    };
+    let (seed, steps) = (7, 120);
+    let limits = EpisodeLimits {
+        max_time_s: steps as f64 * spec.control_dt,
+        ..EpisodeLimits::default()
+    };
+    let mut world = World::new(&map, cfg).unwrap();
+    let mut policy = TrackingPolicy::new(model(), config()).unwrap();
+    let ep = run_episode(&mut world, &mut policy, start, seed, limits, None).unwrap();
+    assert_eq!(ep.cmds.len(), steps + 1, "the run went to its time limit");
+
+    // Replay the same world with three policies: one given views of
+    // observations whose ground truth is scrambled, one given views whose
+    // odometry is replaced by the ground-truth pose (what a leak would look
+    // like), one given true views as a control.
+    let scramble = |obs: &Observation| Observation {
+        pose: Pose2 {
+            x: -40.0 - obs.pose.x,
+            y: 25.0,
+            theta: 3.0 - obs.pose.theta,
+        },
+        closest_point: Some([1e3, -1e3]),
+        collided: !obs.collided,
+        contact_count: obs.contact_count + 1000,
+        ..obs.clone()
+    };
+    let leak = |obs: &Observation| Observation {
+        odom: sim2d::Odometry {
+            pose: obs.pose,
+            ..obs.odom
+        },
+        ..obs.clone()
+    };
+    let mut scrambled = TrackingPolicy::new(model(), config()).unwrap();
+    let mut leaky = TrackingPolicy::new(model(), config()).unwrap();
+    let mut obs = world.reset(start, seed).unwrap();
+    let (mut drift, mut leaky_differs, mut seen) = (0.0f64, false, 0);
+    for (k, cmd) in ep.cmds.iter().enumerate() {
+        let s = scramble(&obs);
+        let l = leak(&obs);
+        let sv = SensorView::from_observation(&s, map.goal, &spec);
+        let lv = SensorView::from_observation(&l, map.goal, &spec);
+        if k == 0 {
+            scrambled.reset(&sv).unwrap();
+            leaky.reset(&lv).unwrap();
+        }
+        let c = scrambled.command(&sv).unwrap();
+        assert_eq!(
+            (c.v.to_bits(), c.omega.to_bits()),
+            (cmd.v.to_bits(), cmd.omega.to_bits()),
+            "step {k}: scrambled ground truth changed the command ({c:?} vs {cmd:?})"
+        );
+        let c = leaky.command(&lv).unwrap();
+        leaky_differs |= c != *cmd;
+        seen += usize::from(scrambled.last_step().unwrap().obstacle_used);
+        let o = obs.odom.pose;
+        drift = drift.max((o.x - obs.pose.x).hypot(o.y - obs.pose.y));
+        obs = world.step(*cmd).unwrap();
+    }
+    // Not vacuous: odometry and ground truth parted, the policy used the scan,
+    // and a policy given the ground-truth pose would have commanded otherwise.
+    assert!(drift > 1e-3, "odometry drift {drift} m");
+    assert!(seen > 0, "the obstacle term was never used");
+    assert!(leaky_differs, "a leaked ground-truth pose went unnoticed");
 }
