@@ -2,8 +2,8 @@
 //! starts, determinism, a moving obstacle, and bad input.
 
 use control::ControlError;
-use control::demonstrator::{Demonstrator, DemonstratorConfig};
 use control::controller::{Localisation, MapAwareController, RobotSpec, SensorView};
+use control::demonstrator::{Demonstrator, DemonstratorConfig};
 use control::episode::{Episode, EpisodeLimits, Outcome, run_episode};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

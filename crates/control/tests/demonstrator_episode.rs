@@ -2,8 +2,8 @@
 //! do not stop the run, time-outs, clearance, bad commands, and recording.
 
 use control::ControlError;
-use control::demonstrator::{Demonstrator, DemonstratorConfig};
 use control::controller::{Access, Controller, SensorController, SensorView};
+use control::demonstrator::{Demonstrator, DemonstratorConfig};
 use control::episode::{EpisodeLimits, Outcome, run_episode};
 use sim2d::map::Map;
 use sim2d::record::Recorder;

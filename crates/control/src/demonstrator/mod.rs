@@ -17,9 +17,9 @@ pub mod grid;
 pub mod path;
 pub mod planner;
 
+use sim2d::Twist;
 use sim2d::map::{Map, Obstacle};
 use sim2d::world::WorldConfig;
-use sim2d::Twist;
 
 use self::follower::{FollowerConfig, FollowerState, follow};
 use self::grid::{GridConfig, OccupancyGrid};
