@@ -30,7 +30,7 @@ pub struct Controller {
 
 #[pymethods]
 impl Controller {
-    /// The controller's short name ("demonstrator", "gmr", ...).
+    /// The controller's short name ("demonstrator", "paper", ...).
     #[getter]
     fn name(&self) -> PyResult<String> {
         Ok(lock(&self.inner, "controller")?.name().to_string())

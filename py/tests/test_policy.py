@@ -32,7 +32,7 @@ def test_policy_reaches_the_goal(task1_model):
     assert all(v["k"] == 6 for v in table.values())
     world = World.from_map("task1")
     policy = TrackingPolicy(path, goal=world.goal, world=world)
-    assert policy.name == "gmr" and policy.map_name == "task1"
+    assert policy.name == "paper" and policy.map_name == "task1"
     np.testing.assert_array_equal(policy.goal, world.goal)
     assert policy.mean_duration > 0
     ep = run_episode(world, policy, 60.0, seed=100)

@@ -51,7 +51,7 @@ fn demo_train_track_on_task1() {
     );
 
     let opts = Options {
-        n: 10,
+        n: Some(10),
         ..Options::new(&model, "task1")
     };
     let mut steps = 0;
@@ -81,14 +81,33 @@ fn demo_train_track_on_task1() {
             "min_clearance_m",
             "path_length_m",
             "time_s",
+            "success_ci95",
         ] {
             assert!(c.get(f).is_some(), "field {f} missing in {c}");
         }
         assert_eq!(c["runs"], 10);
+        let ci = c["success_ci95"].as_array().unwrap();
+        let (lo, hi) = (ci[0].as_f64().unwrap(), ci[1].as_f64().unwrap());
+        let p = c["success_rate"].as_f64().unwrap();
+        assert!(
+            lo <= p && p <= hi && lo >= 0.0 && hi <= 1.0,
+            "{ci:?} vs {p}"
+        );
         assert_eq!(c["run_list"].as_array().unwrap().len(), 10);
     }
+    // Noise and slip on by default, recorded with the cases' radii.
+    assert_eq!(v["suite"]["sensor_noise"]["model"], "kinect_quadratic");
+    assert!(v["suite"]["odom_slip_sigma"].as_f64().unwrap() > 0.0);
+    assert_eq!(v["suite"]["runs"], 10);
+    let params = v["suite"]["cases"].as_array().unwrap();
+    assert!(
+        params
+            .iter()
+            .any(|p| p["case"] == "goal_moved_1.0" && p["goal_shift_m"] == 1.0)
+    );
+    assert_eq!(ctrls[0]["controller"], "paper");
     let tracking = v["tracking"].as_array().unwrap();
-    assert_eq!(tracking[0]["controller"], "gmr");
+    assert_eq!(tracking[0]["controller"], "paper");
     for f in ["path_rmse_m", "dtw_v", "dtw_omega", "corr_v", "corr_omega"] {
         assert!(tracking[0].get(f).is_some(), "tracking field {f} missing");
     }
@@ -96,7 +115,7 @@ fn demo_train_track_on_task1() {
 
     // MCAP per policy run.
     for k in 0..10 {
-        let f = track_dir.join(format!("in_region/gmr_{k:03}.mcap"));
+        let f = track_dir.join(format!("in_region/paper_{k:03}.mcap"));
         assert!(
             std::fs::metadata(&f)
                 .map(|m| m.len() > 1000)
@@ -116,7 +135,7 @@ fn demo_train_track_on_task1() {
         .report
         .case(Case::InRegion)
         .unwrap()
-        .stats("gmr")
+        .stats("paper")
         .unwrap();
     let dem = out
         .report

@@ -181,7 +181,7 @@ pub enum Access<'a> {
 /// }
 /// ```
 pub trait Controller {
-    /// A short name for reports ("demonstrator", "gmr").
+    /// A short name for reports ("demonstrator", "paper").
     fn name(&self) -> &str;
     /// What the controller is driven by: the episode loop resets and
     /// commands it through this.

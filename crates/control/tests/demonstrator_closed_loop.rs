@@ -92,6 +92,21 @@ fn task2_hundred_random_starts_reach_the_goal_without_contact() {
     hundred_random_starts("task2");
 }
 
+/// The third map, which no parameter was tuned on: the demonstrator reaches
+/// its goal from its start region (30 starts keep the test short; the suite
+/// measures 200).
+#[test]
+fn corridor_random_starts_reach_the_goal_without_contact() {
+    let map = Map::builtin("corridor").unwrap();
+    let eps = random_starts(&map, 30);
+    check_all_reached(&map, &eps);
+    // Through the S-bend: below the right box's free end, above the left one's.
+    for ep in &eps {
+        assert!(ep.poses.iter().any(|p| p.x > 5.2 && p.x < 5.7 && p.y < 1.6));
+        assert!(ep.poses.iter().any(|p| p.x > 2.4 && p.x < 2.9 && p.y > 3.3));
+    }
+}
+
 #[test]
 fn demonstrations_are_smooth_and_within_the_robot_limits() {
     let map = Map::builtin("task1").unwrap();

@@ -37,7 +37,7 @@ fn setups_are_reproducible_and_seeds_distinct() {
 
 #[test]
 fn each_case_changes_what_it_says() {
-    for name in ["task1", "task2"] {
+    for name in Map::BUILTIN {
         let map = Map::builtin(name).unwrap();
         let c = cfg(40);
         let r = map.start;
@@ -62,28 +62,36 @@ fn each_case_changes_what_it_says() {
             assert!(s.start.y >= r.y[0] - 0.5 && s.start.y <= r.y[1] + 0.5);
             assert!(map.distance_to_obstacles([s.start.x, s.start.y]) >= c.min_clearance_m);
 
-            let s = setup_run(&map, Case::GoalMoved, k, &c).unwrap();
-            let d = (s.map.goal[0] - map.goal[0]).hypot(s.map.goal[1] - map.goal[1]);
-            assert!(d <= 0.5 + 1e-12 && d > 0.0, "{name}: goal moved by {d}");
-            assert_eq!(s.map.obstacles, map.obstacles);
+            for (case, r) in [(Case::GoalMoved05, 0.5), (Case::GoalMoved10, 1.0)] {
+                let s = setup_run(&map, case, k, &c).unwrap();
+                let d = (s.map.goal[0] - map.goal[0]).hypot(s.map.goal[1] - map.goal[1]);
+                assert!(d <= r + 1e-12 && d > 0.0, "{name}: goal moved by {d}");
+                assert_eq!(s.map.obstacles, map.obstacles);
+            }
 
-            let s = setup_run(&map, Case::ObstacleMoved, k, &c).unwrap();
-            let changed: Vec<usize> = (0..map.obstacles.len())
-                .filter(|&i| s.map.obstacles[i] != map.obstacles[i])
-                .collect();
-            assert!(changed.len() <= 1, "{name}: more than one obstacle moved");
-            for i in changed {
-                let (Shape::Box(a), Shape::Box(b)) =
-                    (&map.obstacles[i].shape, &s.map.obstacles[i].shape)
-                else {
-                    panic!("paper maps have boxes")
-                };
-                // Edges away from the walls move by the same vector, of length <= 0.2.
-                for j in 0..4 {
-                    assert!((a[j] - b[j]).abs() <= 0.2 + 1e-12);
-                }
-                for b in b {
-                    assert!(*b >= 0.0 && *b <= map.size[0].max(map.size[1]));
+            for (case, r) in [(Case::ObstacleMoved02, 0.2), (Case::ObstacleMoved04, 0.4)] {
+                let s = setup_run(&map, case, k, &c).unwrap();
+                let changed: Vec<usize> = (0..map.obstacles.len())
+                    .filter(|&i| s.map.obstacles[i] != map.obstacles[i])
+                    .collect();
+                assert!(changed.len() <= 1, "{name}: more than one obstacle moved");
+                for i in changed {
+                    match (&map.obstacles[i].shape, &s.map.obstacles[i].shape) {
+                        (Shape::Box(a), Shape::Box(b)) => {
+                            // Edges away from the walls move by the same vector, of length <= r.
+                            for j in 0..4 {
+                                assert!((a[j] - b[j]).abs() <= r + 1e-12);
+                            }
+                            for b in b {
+                                assert!(*b >= 0.0 && *b <= map.size[0].max(map.size[1]));
+                            }
+                        }
+                        (Shape::Circle(a), Shape::Circle(b)) => {
+                            let d = (a[0] - b[0]).hypot(a[1] - b[1]);
+                            assert!(d <= r + 1e-12 && a[2] == b[2], "{name}: {a:?} → {b:?}");
+                        }
+                        other => panic!("{name}: unexpected shapes {other:?}"),
+                    }
                 }
             }
 
@@ -113,12 +121,12 @@ fn bad_suite_config_is_refused() {
     .to_string();
     assert!(err.contains("SuiteConfig.runs"), "{err}");
     let bad = SuiteConfig {
-        goal_shift_m: f64::NAN,
+        odom_slip_sigma: f64::NAN,
         ..cfg(1)
     };
     let err = run_case(
         &map,
-        Case::GoalMoved,
+        Case::GoalMoved05,
         &bad,
         &make,
         &WorldConfig::default(),
@@ -127,7 +135,114 @@ fn bad_suite_config_is_refused() {
     )
     .unwrap_err()
     .to_string();
-    assert!(err.contains("goal_shift_m"), "{err}");
+    assert!(err.contains("odom_slip_sigma"), "{err}");
+}
+
+/// The case names are the issues' spellings, and `from_name` inverts `name`.
+#[test]
+fn case_names_carry_the_radius() {
+    let names: Vec<&str> = Case::ALL.iter().map(|c| c.name()).collect();
+    assert_eq!(
+        names,
+        [
+            "in_region",
+            "beyond_region",
+            "goal_moved_0.5",
+            "goal_moved_1.0",
+            "obstacle_moved_0.2",
+            "obstacle_moved_0.4",
+            "moving_obstacle"
+        ]
+    );
+    for c in Case::ALL {
+        assert_eq!(Case::from_name(c.name()), Some(c));
+        assert_eq!(serde_json::to_value(c).unwrap(), c.name());
+        // The radius in the name is the radius drawn from.
+        if let Some(r) = c.goal_shift_m().or(c.obstacle_shift_m()) {
+            assert!(c.name().ends_with(&format!("_{r:.1}")), "{}", c.name());
+        }
+    }
+}
+
+/// The five cases the suite had before the far radii keep their run seeds
+/// (pinned: SplitMix64 of (seed, case index 0–4, k) as before), so with the
+/// noise off their runs are the earlier ones.
+#[test]
+fn the_earlier_cases_keep_their_run_seeds() {
+    let pinned = [
+        (
+            Case::InRegion,
+            16_178_484_376_802_897_029_u64,
+            9_970_556_543_843_833_644_u64,
+        ),
+        (
+            Case::BeyondRegion,
+            11_234_454_164_906_749_704,
+            14_104_689_926_950_118_620,
+        ),
+        (
+            Case::GoalMoved05,
+            2_011_027_284_797_746_806,
+            1_878_395_130_706_920_939,
+        ),
+        (
+            Case::ObstacleMoved02,
+            3_430_495_354_295_402_984,
+            14_416_019_924_602_531_548,
+        ),
+        (
+            Case::MovingObstacle,
+            3_765_821_938_774_549_236,
+            7_109_806_894_300_360_742,
+        ),
+    ];
+    for (case, s00, s73) in pinned {
+        assert_eq!(run_seed(0, case, 0), s00, "{case:?}");
+        assert_eq!(run_seed(7, case, 3), s73, "{case:?}");
+    }
+}
+
+/// Noise and slip are on by default and recorded; `noise_free` gives exactly
+/// the default (noise-free) world, so its runs equal the runs made with
+/// `WorldConfig::default()`, and the noisy runs differ from them.
+#[test]
+fn noise_is_on_by_default_and_noise_free_reproduces_the_exact_runs() {
+    let c = cfg(2);
+    assert!(c.sensor_noise.is_on() && c.odom_slip_sigma > 0.0);
+    let base = WorldConfig::default();
+    let noisy = c.world_config(&base);
+    assert!(noisy.sensor.noise && noisy.odom_slip == c.odom_slip_sigma);
+    let quiet = c.noise_free();
+    assert_eq!(quiet.world_config(&base), base);
+    let v = serde_json::to_value(c).unwrap();
+    assert_eq!(v["sensor_noise"]["model"], "kinect_quadratic");
+    assert_eq!(v["sensor_noise"]["coeff"], 1.5e-3);
+    assert_eq!(v["odom_slip_sigma"], c.odom_slip_sigma);
+
+    let map = Map::builtin("task1").unwrap();
+    let make = || -> control::Result<Box<dyn Controller>> {
+        Ok(Box::new(Demonstrator::new(DemonstratorConfig::default())?))
+    };
+    let run = |suite: &SuiteConfig, world: &WorldConfig| {
+        run_case(&map, Case::GoalMoved05, suite, &make, world, None, &|| {}).unwrap()
+    };
+    let exact = run(&quiet, &base);
+    let reproduced = run(&quiet, &quiet.world_config(&base));
+    let with_noise = run(&c, &noisy);
+    for k in 0..2 {
+        assert_eq!(exact[k].path, reproduced[k].path, "run {k}");
+        assert_eq!(exact[k].cmds, reproduced[k].cmds, "run {k}");
+        assert_eq!(exact[k].setup, with_noise[k].setup, "run {k}");
+        assert_ne!(
+            exact[k].path, with_noise[k].path,
+            "run {k}: the noise changed nothing"
+        );
+        assert!(
+            with_noise[k].success,
+            "run {k}: {:?}",
+            with_noise[k].outcome
+        );
+    }
 }
 
 #[test]
@@ -246,7 +361,7 @@ fn stats_count_outcomes_and_average_successes_only() {
 fn the_moving_obstacle_crosses_the_nominal_path() {
     use control::demonstrator::grid::OccupancyGrid;
     use control::demonstrator::planner::plan;
-    for name in ["task1", "task2"] {
+    for name in Map::BUILTIN {
         let map = Map::builtin(name).unwrap();
         let c = cfg(1);
         let m = control::eval::cases::crossing_obstacle(&map, &c, 0.25).unwrap();

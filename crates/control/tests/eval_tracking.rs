@@ -63,3 +63,44 @@ fn dtw_aligns_a_delayed_copy_exactly() {
     // A constant series has no correlation (None, not NaN).
     assert_eq!(compare_series(&[0.0; 10], &rec).unwrap().corr, None);
 }
+
+#[test]
+fn band_width_is_a_tenth_or_the_length_difference() {
+    use control::eval::tracking_experiment::band_width;
+    assert_eq!(band_width(200, 200), 20);
+    assert_eq!(band_width(201, 195), 21);
+    assert_eq!(band_width(100, 60), 40);
+    assert_eq!(band_width(1, 1), 1);
+}
+
+/// A copy delayed by 15 samples: unconstrained and banded DTW (band 22 ≥ 15)
+/// both undo the delay; on the same clock the correlation is lower. A copy
+/// delayed by far more than the band can be undone only by the unbanded warp.
+#[test]
+fn banded_and_same_clock_correlations_see_the_delay() {
+    let rec: Vec<f64> = (0..200).map(|i| (i as f64 * 0.05).sin()).collect();
+    let mut comp = vec![rec[0]; 15];
+    comp.extend_from_slice(&rec);
+    let c = compare_series(&comp, &rec).unwrap();
+    assert!((c.banded_corr.unwrap() - 1.0).abs() < 1e-12);
+    // Same clock: sin(0.05 i) against sin(0.05 (i − 15)) over 200 samples.
+    let same = c.same_clock_corr.unwrap();
+    assert!(same < 0.8 && same > 0.5, "same-clock corr {same}");
+    // The same series on both sides: every correlation is 1.
+    let c = compare_series(&rec, &rec).unwrap();
+    assert_eq!(c.same_clock_corr, c.banded_corr);
+    assert!((c.same_clock_corr.unwrap() - 1.0).abs() < 1e-12);
+    // A copy delayed by 60 samples of a 300-sample series (band 30 < 60 of
+    // shift but ≥ the length difference): the banded warp cannot undo it all.
+    let long: Vec<f64> = (0..300).map(|i| (i as f64 * 0.03).sin()).collect();
+    let mut late = vec![long[0]; 60];
+    late.extend_from_slice(&long[..240]);
+    let c = compare_series(&late, &long).unwrap();
+    assert!(c.corr.unwrap() > 0.99, "unbanded {:?}", c.corr);
+    assert!(
+        c.banded_corr.unwrap() < c.corr.unwrap() - 0.01,
+        "banded {:?} vs unbanded {:?}",
+        c.banded_corr,
+        c.corr
+    );
+}

@@ -154,8 +154,8 @@ fn eval_overview_is_written() {
         ..SuiteConfig::default()
     };
     let wc = sim2d::world::WorldConfig::default();
-    let a = run_case(&map, Case::GoalMoved, &cfg, &make, &wc, None, &|| {}).unwrap();
-    let b = run_case(&map, Case::ObstacleMoved, &cfg, &make, &wc, None, &|| {}).unwrap();
+    let a = run_case(&map, Case::GoalMoved05, &cfg, &make, &wc, None, &|| {}).unwrap();
+    let b = run_case(&map, Case::ObstacleMoved02, &cfg, &make, &wc, None, &|| {}).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let f = dir.path().join("overview.png");
     eval_overview(

@@ -1,4 +1,4 @@
-//! `track`: runs the learned GMR policy in closed loop from seeded unseen
+//! `track`: runs the learned policies (`--policy`) in closed loop from seeded unseen
 //! starts, side by side with the demonstrator, and writes an MCAP per policy
 //! run, `report.json`, the figures and a console summary
 //! (see `control::jobs::track`).
@@ -12,6 +12,7 @@ use std::process::ExitCode;
 use clap::Parser;
 use control::jobs::cli::{exit_code, with_bar};
 use control::jobs::track::{Options, run};
+use control::policy::PolicySelection;
 
 /// Run the GMR tracking policy (and the demonstrator) from seeded unseen
 /// starts; with --eval, the whole generalisation suite.
@@ -25,17 +26,18 @@ struct Args {
     /// The model bundle written by `train`.
     #[arg(long, default_value = "runs/task1/model.json")]
     model: PathBuf,
-    /// A builtin map name (task1, task2) or the path of a JSON map file.
+    /// A builtin map name (task1, task2, corridor) or the path of a JSON map file.
     #[arg(long, default_value = "task1")]
     map: String,
-    /// Runs per case and controller.
-    #[arg(long, default_value_t = 50, value_parser = clap::value_parser!(u32).range(1..=100_000))]
-    n: u32,
+    /// Runs per case and controller (default: 200 with --eval, 50 without).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    n: Option<u32>,
     /// Base seed of the runs (starts, moved goals/obstacles, world noise).
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Run the whole generalisation suite (in region, beyond it, goal moved,
-    /// obstacle moved, moving obstacle), not only the in-region case.
+    /// Run the whole generalisation suite (in_region, beyond_region,
+    /// goal_moved_0.5, goal_moved_1.0, obstacle_moved_0.2, obstacle_moved_0.4,
+    /// moving_obstacle), not only the in-region case.
     #[arg(long)]
     eval: bool,
     /// Output folder (default: the model's folder + /track).
@@ -53,6 +55,14 @@ struct Args {
     /// Also record the demonstrator's runs to MCAP.
     #[arg(long)]
     record_demonstrator: bool,
+    /// The learned policies to run beside the demonstrator: a policy's name
+    /// (paper) or all.
+    #[arg(long, default_value = "paper")]
+    policy: PolicySelection,
+    /// Turn off the Kinect range noise (σ = 1.5e-3·r²) and the odometry wheel
+    /// slip (σ = 0.05) that every case has by default: the exact noise-free runs.
+    #[arg(long)]
+    no_noise: bool,
 }
 
 fn main() -> ExitCode {
@@ -60,7 +70,7 @@ fn main() -> ExitCode {
     let opts = Options {
         model: args.model,
         map: args.map,
-        n: args.n as usize,
+        n: args.n.map(|n| n as usize),
         seed: args.seed,
         eval: args.eval,
         out: args.out,
@@ -68,6 +78,8 @@ fn main() -> ExitCode {
         figures: !args.no_figures,
         max_time: args.max_time,
         record_demonstrator: args.record_demonstrator,
+        policy: args.policy,
+        noise: !args.no_noise,
     };
     let result = with_bar(|progress| run(&opts, progress));
     if let Ok(out) = &result {

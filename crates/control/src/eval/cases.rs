@@ -11,11 +11,13 @@
 //!   [`SuiteConfig::grow_m`] (0.5 m) on each side, *outside* the original
 //!   region (so every start is really beyond it), clipped to the map; the
 //!   heading range is the region's.
-//! - [`Case::GoalMoved`]: start in the region; the goal moved to a point drawn
-//!   uniformly from the disc of radius [`SuiteConfig::goal_shift_m`] (0.5 m).
-//! - [`Case::ObstacleMoved`]: start in the region; one static obstacle (drawn
-//!   uniformly) translated by a vector drawn uniformly from the disc of radius
-//!   [`SuiteConfig::obstacle_shift_m`] (0.2 m). A box is clipped to the map, so
+//! - [`Case::GoalMoved05`], [`Case::GoalMoved10`] (`goal_moved_0.5`,
+//!   `goal_moved_1.0`): start in the region; the goal moved to a point drawn
+//!   uniformly from the disc of radius 0.5 m / 1.0 m round the map's goal.
+//! - [`Case::ObstacleMoved02`], [`Case::ObstacleMoved04`]
+//!   (`obstacle_moved_0.2`, `obstacle_moved_0.4`): start in the region; one
+//!   static obstacle (drawn uniformly) translated by a vector drawn uniformly
+//!   from the disc of radius 0.2 m / 0.4 m. A box is clipped to the map, so
 //!   one that hangs from a wall still hangs from it.
 //! - [`Case::MovingObstacle`]: start in the region, and one circular moving
 //!   obstacle added to the map (see [`crossing_obstacle`]): it shuttles across
@@ -28,6 +30,13 @@
 //! (rejection sampling, at most [`MAX_DRAWS`] draws): a start a planner would
 //! refuse says nothing about either controller.
 //!
+//! # Noise
+//! Every case runs with the Kinect's range noise (σ(r) = 1.5e-3·r²) and the
+//! odometry's wheel slip ([`DEFAULT_ODOM_SLIP_SIGMA`]) on by default
+//! ([`SuiteConfig::world_config`]); [`SuiteConfig::noise_free`] turns both off
+//! and then gives exactly the noise-free worlds (sim2d draws each noise from
+//! its own stream of the run's seed, so nothing else changes).
+//!
 //! Runs go through rayon and are collected in run order, so the results do
 //! not depend on the number of threads.
 
@@ -36,6 +45,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use sim2d::Pose2;
 use sim2d::map::{Map, MovingObstacle, Shape};
+use sim2d::world::WorldConfig;
 
 use crate::demonstrator::DemonstratorConfig;
 use crate::demonstrator::grid::OccupancyGrid;
@@ -46,29 +56,53 @@ use crate::error::{ControlError, Result, non_negative, positive};
 /// At most this many draws per start, goal or obstacle move before giving up.
 pub const MAX_DRAWS: usize = 10_000;
 
+/// Radius of the goal disc of [`Case::GoalMoved05`] (m).
+pub const GOAL_SHIFT_NEAR_M: f64 = 0.5;
+/// Radius of the goal disc of [`Case::GoalMoved10`] (m).
+pub const GOAL_SHIFT_FAR_M: f64 = 1.0;
+/// Radius of the obstacle shift of [`Case::ObstacleMoved02`] (m).
+pub const OBSTACLE_SHIFT_NEAR_M: f64 = 0.2;
+/// Radius of the obstacle shift of [`Case::ObstacleMoved04`] (m).
+pub const OBSTACLE_SHIFT_FAR_M: f64 = 0.4;
+
 /// One case of the suite.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
-#[serde(rename_all = "snake_case")]
+///
+/// A case that moves something carries its radius in its name (`goal_moved_0.5`:
+/// metres, one decimal, as [`Case::name`] spells it): the radius is part of
+/// the case, not a parameter, so a name in a report always means one radius.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Case {
     /// Starts inside the start region.
     InRegion,
     /// Starts in the grown region, outside the original one.
     BeyondRegion,
-    /// The goal moved.
-    GoalMoved,
-    /// A static obstacle moved.
-    ObstacleMoved,
+    /// The goal moved within [`GOAL_SHIFT_NEAR_M`].
+    GoalMoved05,
+    /// The goal moved within [`GOAL_SHIFT_FAR_M`].
+    GoalMoved10,
+    /// A static obstacle moved within [`OBSTACLE_SHIFT_NEAR_M`].
+    ObstacleMoved02,
+    /// A static obstacle moved within [`OBSTACLE_SHIFT_FAR_M`].
+    ObstacleMoved04,
     /// A moving obstacle crossing the path.
     MovingObstacle,
 }
 
+impl Serialize for Case {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
 impl Case {
     /// All the cases, in report order.
-    pub const ALL: [Case; 5] = [
+    pub const ALL: [Case; 7] = [
         Case::InRegion,
         Case::BeyondRegion,
-        Case::GoalMoved,
-        Case::ObstacleMoved,
+        Case::GoalMoved05,
+        Case::GoalMoved10,
+        Case::ObstacleMoved02,
+        Case::ObstacleMoved04,
         Case::MovingObstacle,
     ];
 
@@ -77,9 +111,34 @@ impl Case {
         match self {
             Case::InRegion => "in_region",
             Case::BeyondRegion => "beyond_region",
-            Case::GoalMoved => "goal_moved",
-            Case::ObstacleMoved => "obstacle_moved",
+            Case::GoalMoved05 => "goal_moved_0.5",
+            Case::GoalMoved10 => "goal_moved_1.0",
+            Case::ObstacleMoved02 => "obstacle_moved_0.2",
+            Case::ObstacleMoved04 => "obstacle_moved_0.4",
             Case::MovingObstacle => "moving_obstacle",
+        }
+    }
+
+    /// The case named `name` ([`Case::name`]), if any.
+    pub fn from_name(name: &str) -> Option<Case> {
+        Case::ALL.into_iter().find(|c| c.name() == name)
+    }
+
+    /// The goal disc's radius of a goal-moved case (m).
+    pub fn goal_shift_m(self) -> Option<f64> {
+        match self {
+            Case::GoalMoved05 => Some(GOAL_SHIFT_NEAR_M),
+            Case::GoalMoved10 => Some(GOAL_SHIFT_FAR_M),
+            _ => None,
+        }
+    }
+
+    /// The obstacle shift's radius of an obstacle-moved case (m).
+    pub fn obstacle_shift_m(self) -> Option<f64> {
+        match self {
+            Case::ObstacleMoved02 => Some(OBSTACLE_SHIFT_NEAR_M),
+            Case::ObstacleMoved04 => Some(OBSTACLE_SHIFT_FAR_M),
+            _ => None,
         }
     }
 
@@ -91,10 +150,14 @@ impl Case {
                 "starts in the start region grown by {} m each side, outside the original region",
                 cfg.grow_m
             ),
-            Case::GoalMoved => format!("goal moved by up to {} m", cfg.goal_shift_m),
-            Case::ObstacleMoved => {
-                format!("one obstacle moved by up to {} m", cfg.obstacle_shift_m)
-            }
+            Case::GoalMoved05 | Case::GoalMoved10 => format!(
+                "goal moved uniformly within a {} m disc",
+                self.goal_shift_m().unwrap_or(0.0)
+            ),
+            Case::ObstacleMoved02 | Case::ObstacleMoved04 => format!(
+                "one obstacle moved uniformly within a {} m disc",
+                self.obstacle_shift_m().unwrap_or(0.0)
+            ),
             Case::MovingObstacle => format!(
                 "a circular obstacle (radius {} m, {} m/s) shuttling across the path",
                 cfg.moving_radius_m, cfg.moving_speed_mps
@@ -102,24 +165,102 @@ impl Case {
         }
     }
 
-    fn index(self) -> u64 {
-        Case::ALL.iter().position(|&c| c == self).unwrap_or(0) as u64
+    /// The index that salts the case's run seeds. The five cases the suite
+    /// had before the far radii keep their indices (0–4), so their runs
+    /// (starts, moved goals and obstacles, world seeds) are the same as
+    /// before; the far cases take 5 and 6.
+    fn seed_index(self) -> u64 {
+        match self {
+            Case::InRegion => 0,
+            Case::BeyondRegion => 1,
+            Case::GoalMoved05 => 2,
+            Case::ObstacleMoved02 => 3,
+            Case::MovingObstacle => 4,
+            Case::GoalMoved10 => 5,
+            Case::ObstacleMoved04 => 6,
+        }
     }
 }
+
+/// The parameters of one case, for `report.json`'s `suite.cases`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CaseParams {
+    /// The case's name.
+    pub case: Case,
+    /// Goal disc radius (m), for a goal-moved case.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub goal_shift_m: Option<f64>,
+    /// Obstacle shift radius (m), for an obstacle-moved case.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub obstacle_shift_m: Option<f64>,
+    /// What the case changes.
+    pub description: String,
+}
+
+impl CaseParams {
+    /// The parameters of `case` under `cfg`.
+    pub fn new(case: Case, cfg: &SuiteConfig) -> Self {
+        Self {
+            case,
+            goal_shift_m: case.goal_shift_m(),
+            obstacle_shift_m: case.obstacle_shift_m(),
+            description: case.description(cfg),
+        }
+    }
+}
+
+/// The range-noise model of the scans in the suite, as `report.json` records it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SensorNoise {
+    /// `"kinect_quadratic"` (σ(r) = coeff · r², seeded per run) or `"none"`.
+    pub model: &'static str,
+    /// The coefficient k of σ(r) = k · r² (1/m; 0 when off).
+    pub coeff: f64,
+}
+
+impl SensorNoise {
+    /// sim2d's Kinect model: σ(r) = 1.5e-3 · r² ([`sim2d::sensor::KINECT_NOISE_COEFF`]).
+    pub const KINECT: SensorNoise = SensorNoise {
+        model: "kinect_quadratic",
+        coeff: sim2d::sensor::KINECT_NOISE_COEFF,
+    };
+    /// Exact ranges.
+    pub const NONE: SensorNoise = SensorNoise {
+        model: "none",
+        coeff: 0.0,
+    };
+
+    /// Whether the scans are noisy.
+    pub fn is_on(&self) -> bool {
+        self.coeff > 0.0
+    }
+}
+
+/// The default odometry slip σ of the suite: each wheel's measured speed is
+/// its true speed × (1 + σ·z), z ~ N(0, 1) per wheel and 100 Hz physics step
+/// (sim2d `odometry`). With σ = 0.05 at 0.2 m/s and the TurtleBot's 0.23 m
+/// wheel base, the odometry heading random-walks by ≈ 0.67·σ rad ≈ 1.9° over
+/// a 30 s run and the distance by < 0.5 cm: the order of a TurtleBot 2's
+/// wheel odometry on a hard floor over a few metres. A per-step white slip
+/// averages out fast, so σ well below this (e.g. 0.02, ≈ 0.8°) would hardly
+/// perturb a run at all.
+pub const DEFAULT_ODOM_SLIP_SIGMA: f64 = 0.05;
 
 /// Parameters of the suite.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct SuiteConfig {
     /// Base seed of every run.
     pub seed: u64,
-    /// Runs per case and controller (default 50).
+    /// Runs per case and controller (default 200: at n = 200 a 95 % Wilson
+    /// interval is about ±3 points near 95 %, METHOD §10).
     pub runs: usize,
     /// Growth of the start region on each side for [`Case::BeyondRegion`] (m).
     pub grow_m: f64,
-    /// Largest goal shift for [`Case::GoalMoved`] (m).
-    pub goal_shift_m: f64,
-    /// Largest obstacle shift for [`Case::ObstacleMoved`] (m).
-    pub obstacle_shift_m: f64,
+    /// The scans' range noise (default [`SensorNoise::KINECT`]; `--no-noise`: [`SensorNoise::NONE`]).
+    pub sensor_noise: SensorNoise,
+    /// The odometry's relative wheel-slip σ (default
+    /// [`DEFAULT_ODOM_SLIP_SIGMA`]; `--no-noise`: 0, exact odometry).
+    pub odom_slip_sigma: f64,
     /// Radius of the moving obstacle (m).
     pub moving_radius_m: f64,
     /// Speed of the moving obstacle (m/s).
@@ -138,10 +279,10 @@ impl Default for SuiteConfig {
         let inflation = DemonstratorConfig::default().grid.inflation_radius();
         Self {
             seed: 0,
-            runs: 50,
+            runs: 200,
             grow_m: 0.5,
-            goal_shift_m: 0.5,
-            obstacle_shift_m: 0.2,
+            sensor_noise: SensorNoise::KINECT,
+            odom_slip_sigma: DEFAULT_ODOM_SLIP_SIGMA,
             moving_radius_m: 0.15,
             moving_speed_mps: 0.2,
             moving_half_track_m: 1.2,
@@ -155,6 +296,32 @@ impl Default for SuiteConfig {
 }
 
 impl SuiteConfig {
+    /// The same suite without sensor noise and with exact odometry (`--no-noise`):
+    /// the worlds are then exactly those of `WorldConfig::default()`.
+    pub fn noise_free(self) -> Self {
+        Self {
+            sensor_noise: SensorNoise::NONE,
+            odom_slip_sigma: 0.0,
+            ..self
+        }
+    }
+
+    /// `base` with this suite's sensor noise and odometry slip (everything else kept).
+    pub fn world_config(&self, base: &WorldConfig) -> WorldConfig {
+        let mut w = *base;
+        w.sensor.noise = self.sensor_noise.is_on();
+        w.odom_slip = self.odom_slip_sigma;
+        w
+    }
+
+    /// The parameters of every case, for `report.json`.
+    pub fn case_params(&self) -> Vec<CaseParams> {
+        Case::ALL
+            .iter()
+            .map(|&c| CaseParams::new(c, self))
+            .collect()
+    }
+
     /// Checks every field.
     pub fn validate(&self) -> Result<()> {
         if self.runs == 0 {
@@ -164,8 +331,18 @@ impl SuiteConfig {
             });
         }
         non_negative("SuiteConfig.grow_m", self.grow_m)?;
-        non_negative("SuiteConfig.goal_shift_m", self.goal_shift_m)?;
-        non_negative("SuiteConfig.obstacle_shift_m", self.obstacle_shift_m)?;
+        non_negative("SuiteConfig.odom_slip_sigma", self.odom_slip_sigma)?;
+        non_negative("SuiteConfig.sensor_noise.coeff", self.sensor_noise.coeff)?;
+        if self.sensor_noise.is_on() && self.sensor_noise != SensorNoise::KINECT {
+            return Err(ControlError::InvalidArgument {
+                name: "SuiteConfig.sensor_noise",
+                reason: format!(
+                    "{:?}: sim2d models only the Kinect's σ(r) = {}·r²; use SensorNoise::KINECT or SensorNoise::NONE",
+                    self.sensor_noise,
+                    sim2d::sensor::KINECT_NOISE_COEFF
+                ),
+            });
+        }
         positive("SuiteConfig.moving_radius_m", self.moving_radius_m)?;
         positive("SuiteConfig.moving_speed_mps", self.moving_speed_mps)?;
         positive("SuiteConfig.moving_half_track_m", self.moving_half_track_m)?;
@@ -184,7 +361,7 @@ pub fn run_seed(seed: u64, case: Case, k: usize) -> u64 {
         z ^ (z >> 31)
     }
     const SALT: u64 = 0x7472_6163_6b00_0000; // "track"
-    mix(mix(seed ^ SALT) ^ mix((case.index() << 32) ^ k as u64))
+    mix(mix(seed ^ SALT) ^ mix((case.seed_index() << 32) ^ k as u64))
 }
 
 /// One prepared run: the map it runs on, its start and its world seed.
@@ -344,11 +521,12 @@ pub fn setup_run(base: &Map, case: Case, k: usize, cfg: &SuiteConfig) -> Result<
     let start = match case {
         Case::InRegion => start_in_region(&map, &mut rng, clearance)?,
         Case::BeyondRegion => start_beyond(&map, &mut rng, cfg.grow_m, clearance)?,
-        Case::GoalMoved => {
+        Case::GoalMoved05 | Case::GoalMoved10 => {
+            let shift = case.goal_shift_m().unwrap_or(0.0);
             let start = start_in_region(&map, &mut rng, clearance)?;
             let mut goal = None;
             for _ in 0..MAX_DRAWS {
-                let d = draw_disc(&mut rng, cfg.goal_shift_m);
+                let d = draw_disc(&mut rng, shift);
                 let g = [base.goal[0] + d[0], base.goal[1] + d[1]];
                 if free(&map, g, clearance) {
                     goal = Some(g);
@@ -358,7 +536,8 @@ pub fn setup_run(base: &Map, case: Case, k: usize, cfg: &SuiteConfig) -> Result<
             map.goal = goal.ok_or_else(|| too_many("goal"))?;
             start
         }
-        Case::ObstacleMoved => {
+        Case::ObstacleMoved02 | Case::ObstacleMoved04 => {
+            let shift = case.obstacle_shift_m().unwrap_or(0.0);
             if map.obstacles.is_empty() {
                 return Err(ControlError::InvalidArgument {
                     name: "map.obstacles",
@@ -372,7 +551,7 @@ pub fn setup_run(base: &Map, case: Case, k: usize, cfg: &SuiteConfig) -> Result<
             for _ in 0..MAX_DRAWS {
                 let i = (rng.random::<f64>() * map.obstacles.len() as f64) as usize;
                 let i = i.min(map.obstacles.len() - 1);
-                let d = draw_disc(&mut rng, cfg.obstacle_shift_m);
+                let d = draw_disc(&mut rng, shift);
                 let shape = moved_shape(&base.obstacles[i].shape, d, map.size);
                 let mut m = base.clone();
                 m.obstacles[i].shape = shape;

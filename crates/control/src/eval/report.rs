@@ -11,6 +11,7 @@ use serde::Serialize;
 
 use crate::episode::Outcome;
 use crate::error::{ControlError, Result};
+use crate::eval::cases::CaseParams;
 use crate::eval::tracking_experiment::TrackingMetrics;
 use crate::eval::{Case, RunResult, SuiteConfig};
 
@@ -22,7 +23,7 @@ pub const VERSION: u32 = 1;
 /// Statistics of one controller on one case.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ControllerStats {
-    /// The controller ("gmr", "demonstrator").
+    /// The controller ("paper", "demonstrator").
     pub controller: String,
     /// Number of runs.
     pub runs: usize,
@@ -30,6 +31,8 @@ pub struct ControllerStats {
     pub successes: usize,
     /// successes / runs.
     pub success_rate: f64,
+    /// The 95 % Wilson interval [lo, hi] of `success_rate` ([`wilson_ci95`]).
+    pub success_ci95: [f64; 2],
     /// Runs with at least one contact.
     pub collisions: usize,
     /// Contacts over all runs.
@@ -48,6 +51,27 @@ pub struct ControllerStats {
     pub time_s: Option<f64>,
     /// Mean distance from the goal at the end, over all runs (m).
     pub final_goal_distance_m: Option<f64>,
+}
+
+/// The 95 % Wilson score interval of `successes` out of `runs` (METHOD §10
+/// "Reporting"): (p̂ + z²/2n ± z·√(p̂(1−p̂)/n + z²/4n²)) / (1 + z²/n) with
+/// z = 1.96. Unlike p̂ ± z·√(p̂(1−p̂)/n) it stays inside [0, 1] and is not
+/// empty at p̂ = 0 or 1. No runs: [0, 1] (nothing is known).
+pub fn wilson_ci95(successes: usize, runs: usize) -> [f64; 2] {
+    if runs == 0 {
+        return [0.0, 1.0];
+    }
+    const Z: f64 = 1.96;
+    let n = runs as f64;
+    let p = successes.min(runs) as f64 / n;
+    let z2 = Z * Z;
+    let centre = p + z2 / (2.0 * n);
+    let half = Z * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
+    let d = 1.0 + z2 / n;
+    [
+        ((centre - half) / d).clamp(0.0, 1.0),
+        ((centre + half) / d).clamp(0.0, 1.0),
+    ]
 }
 
 fn mean(xs: impl Iterator<Item = f64>) -> Option<f64> {
@@ -74,6 +98,7 @@ impl ControllerStats {
             } else {
                 successes as f64 / runs.len() as f64
             },
+            success_ci95: wilson_ci95(successes, runs.len()),
             collisions: runs.iter().filter(|r| r.collisions > 0).count(),
             contacts: runs.iter().map(|r| r.collisions).sum(),
             timeouts: runs
@@ -203,6 +228,27 @@ impl CaseReport {
     }
 }
 
+/// `report.json`'s `suite` section: the suite's parameters (seed, runs,
+/// noise, slip, limits, …) and every case's own ones.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SuiteSection {
+    /// The suite's parameters.
+    #[serde(flatten)]
+    pub config: SuiteConfig,
+    /// Each case's parameters (radii), whether it ran or not.
+    pub cases: Vec<CaseParams>,
+}
+
+impl SuiteSection {
+    /// The section of `config`.
+    pub fn new(config: SuiteConfig) -> Self {
+        Self {
+            cases: config.case_params(),
+            config,
+        }
+    }
+}
+
 /// The whole `report.json`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Report {
@@ -216,8 +262,8 @@ pub struct Report {
     pub model: String,
     /// Whether the whole suite ran (`--eval`) or only the in-region case.
     pub eval: bool,
-    /// The suite's parameters (seed, runs, shifts, limits).
-    pub suite: SuiteConfig,
+    /// The suite's parameters (seed, runs, noise, slip, limits, the cases' radii).
+    pub suite: SuiteSection,
     /// The cases.
     pub cases: Vec<CaseReport>,
     /// The paper's tracking experiment, per controller.
@@ -254,11 +300,12 @@ impl Report {
             |x: Option<f64>, p: usize| x.map_or_else(|| "-".to_string(), |v| format!("{v:.p$}"));
         let mut s = String::new();
         s.push_str(&format!(
-            "{:<16} {:<13} {:>5} {:>8} {:>6} {:>6} {:>7} {:>10} {:>8} {:>7}\n",
+            "{:<18} {:<13} {:>5} {:>8} {:>15} {:>6} {:>6} {:>7} {:>10} {:>8} {:>7}\n",
             "case",
             "controller",
             "runs",
             "success",
+            "95 % CI",
             "coll.",
             "t-out",
             "refused",
@@ -270,11 +317,16 @@ impl Report {
             for r in &c.controllers {
                 let st = &r.stats;
                 s.push_str(&format!(
-                    "{:<16} {:<13} {:>5} {:>7.1}% {:>6} {:>6} {:>7} {:>10} {:>8} {:>7}\n",
+                    "{:<18} {:<13} {:>5} {:>7.1}% {:>15} {:>6} {:>6} {:>7} {:>10} {:>8} {:>7}\n",
                     c.case.name(),
                     st.controller,
                     st.runs,
                     100.0 * st.success_rate,
+                    format!(
+                        "[{:.1}, {:.1}]",
+                        100.0 * st.success_ci95[0],
+                        100.0 * st.success_ci95[1]
+                    ),
                     st.collisions,
                     st.timeouts,
                     st.refused,
@@ -286,31 +338,79 @@ impl Report {
         }
         if !self.tracking.is_empty() {
             s.push_str(&format!(
-                "\ntracking experiment (following {}):\n{:<13} {:>11} {:>11} {:>13} {:>8} {:>10} {:>7} {:>8}\n",
+                "\ntracking experiment, the model's own (the policy following its GMR mean; corr. of v, ω):\n{:<13} {:>11} {:>13} {:>15} {:>17} {:>15}\n",
+                "controller", "path RMSE m", "from x̂(0) m", "banded 10 %", "same clock", "unbanded DTW"
+            ));
+            let pair = |a: Option<f64>, b: Option<f64>| format!("{}/{}", f(a, 3), f(b, 3));
+            for t in self
+                .tracking
+                .iter()
+                .filter(|t| t.model_path_rmse_m.is_some())
+            {
+                s.push_str(&format!(
+                    "{:<13} {:>11} {:>13} {:>15} {:>17} {:>15}\n",
+                    t.controller,
+                    f(t.model_path_rmse_m, 4),
+                    f(t.model_path_rmse_from_mean_start_m, 4),
+                    pair(t.model_banded_corr_v, t.model_banded_corr_omega),
+                    pair(t.model_same_clock_corr_v, t.model_same_clock_corr_omega),
+                    pair(t.model_corr_v, t.model_corr_omega),
+                ));
+            }
+            s.push_str(&format!(
+                "\nreplay check (following {}'s own rows: a check of the controller, not of the model):\n{:<13} {:>11} {:>11} {:>8} {:>10} {:>15} {:>15} {:>15}\n",
                 self.tracking[0].demo,
                 "controller",
                 "path RMSE m",
                 "vs demo m",
-                "from x̂(0) m",
                 "dtw_v",
                 "dtw_omega",
-                "corr_v",
-                "corr_ω"
+                "unbanded DTW",
+                "banded 10 %",
+                "same clock"
             ));
             for t in &self.tracking {
                 s.push_str(&format!(
-                    "{:<13} {:>11.4} {:>11.4} {:>13} {:>8.4} {:>10.4} {:>7} {:>8}\n",
+                    "{:<13} {:>11.4} {:>11.4} {:>8.4} {:>10.4} {:>15} {:>15} {:>15}\n",
                     t.controller,
                     t.path_rmse_m,
                     t.demo_path_rmse_m,
-                    f(t.path_rmse_from_gmr_start_m, 4),
                     t.dtw_v,
                     t.dtw_omega,
-                    f(t.corr_v, 3),
-                    f(t.corr_omega, 3),
+                    pair(t.corr_v, t.corr_omega),
+                    pair(t.banded_corr_v, t.banded_corr_omega),
+                    pair(t.same_clock_corr_v, t.same_clock_corr_omega),
                 ));
             }
         }
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::wilson_ci95;
+
+    fn close(a: [f64; 2], b: [f64; 2]) {
+        assert!(
+            (a[0] - b[0]).abs() < 5e-5 && (a[1] - b[1]).abs() < 5e-5,
+            "{a:?} vs {b:?}"
+        );
+    }
+
+    /// Hand-computed from METHOD §10's formula with z = 1.96.
+    #[test]
+    fn wilson_matches_hand_computed_values() {
+        // 47/50: p̂ = 0.94, centre 0.978416/1.076832, half 0.0726156/1.076832.
+        close(wilson_ci95(47, 50), [0.8378, 0.9794]);
+        // 50/50: [n/(n + z²), 1].
+        close(wilson_ci95(50, 50), [0.92865, 1.0]);
+        // 0/50: [0, z²/(n + z²)].
+        close(wilson_ci95(0, 50), [0.0, 0.07135]);
+        // 190/200 = 95 %.
+        close(wilson_ci95(190, 200), [0.91040, 0.97262]);
+        // 200/200: the ≥ 98 % targets need about this many runs to be told apart.
+        close(wilson_ci95(200, 200), [0.98115, 1.0]);
+        assert_eq!(wilson_ci95(0, 0), [0.0, 1.0]);
     }
 }

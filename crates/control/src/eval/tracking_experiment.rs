@@ -23,7 +23,18 @@
 //!   optimal alignment, unconstrained band) divided by the alignment's length,
 //!   i.e. the mean absolute difference after alignment (m/s, rad/s).
 //! - `corr_v`, `corr_omega`: Pearson correlation of the aligned series
-//!   (`null` when a series is constant).
+//!   (`null` when a series is constant), unconstrained DTW as in the paper.
+//!   An unconstrained warp may map a long stretch of one series onto one
+//!   sample of the other, which flatters the correlation; so next to it:
+//! - `banded_corr_*`: the same after DTW within a Sakoe–Chiba band of
+//!   [`BAND_FRACTION`] (10 %) of the longer series (widened to the length
+//!   difference when that is larger, so an alignment always exists);
+//! - `same_clock_corr_*`: Pearson correlation sample by sample on the common
+//!   clock, no warping at all (over the shorter series' length).
+//! - The `model_*` fields are the model's own tracking (the policy following
+//!   its GMR mean x̂(t), not a demonstration's rows); the unprefixed ones are
+//!   the replay of the followed demonstration's own rows, a check of the
+//!   controller rather than of the model.
 //! - v is compared as computed u_x against the recorded commanded v, ω as the
 //!   issued ω against the recorded commanded ω. u_y is reported for the
 //!   figure (it stays near 0 for a differential drive's policy).
@@ -93,6 +104,18 @@ pub fn path_rmse(expected: &[[f64; 2]], actual: &[[f64; 2]]) -> Result<f64> {
     Ok((s / (expected.len() + actual.len()) as f64).sqrt())
 }
 
+/// The Sakoe–Chiba band of the banded correlations, as a fraction of the
+/// longer series' length.
+pub const BAND_FRACTION: f64 = 0.1;
+
+/// The band half-width (samples) for series of `n` and `m` samples:
+/// [`BAND_FRACTION`] of the longer one (rounded up), at least the length
+/// difference (narrower, no alignment from (0, 0) to (n−1, m−1) exists).
+pub fn band_width(n: usize, m: usize) -> usize {
+    let w = (BAND_FRACTION * n.max(m) as f64).ceil() as usize;
+    w.max(n.abs_diff(m))
+}
+
 /// Two series compared after DTW.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SeriesComparison {
@@ -100,20 +123,33 @@ pub struct SeriesComparison {
     pub dtw: f64,
     /// Pearson correlation after alignment (None when a series is constant).
     pub corr: Option<f64>,
+    /// Pearson correlation after DTW within the band of [`band_width`].
+    pub banded_corr: Option<f64>,
+    /// Pearson correlation on the common clock, over the shorter length.
+    pub same_clock_corr: Option<f64>,
     /// The alignment (i in the computed series, j in the recorded one).
     #[serde(skip)]
     pub path: Vec<(usize, usize)>,
 }
 
-/// Compares a computed series with a recorded one after DTW.
+/// Compares a computed series with a recorded one: after unconstrained DTW,
+/// after banded DTW and on the same clock (module docs).
 pub fn compare_series(computed: &[f64], recorded: &[f64]) -> Result<SeriesComparison> {
-    let r = dtw(computed, recorded, None).map_err(|e| ControlError::InvalidArgument {
+    let err = |e: gmm_core::GmmError| ControlError::InvalidArgument {
         name: "velocity series",
         reason: e.to_string(),
-    })?;
+    };
+    let r = dtw(computed, recorded, None).map_err(err)?;
+    let band = band_width(computed.len(), recorded.len());
+    let banded = dtw(computed, recorded, Some(band)).map_err(err)?;
+    // Band 0 on equal lengths is the diagonal: sample i against sample i.
+    let k = computed.len().min(recorded.len());
+    let same = dtw(&computed[..k], &recorded[..k], Some(0)).map_err(err)?;
     Ok(SeriesComparison {
         dtw: r.distance / r.path.len().max(1) as f64,
         corr: r.correlation.filter(|c| c.is_finite()),
+        banded_corr: banded.correlation.filter(|c| c.is_finite()),
+        same_clock_corr: same.correlation.filter(|c| c.is_finite()),
         path: r.path,
     })
 }
@@ -133,21 +169,30 @@ pub struct TrackingMetrics {
     pub controller: String,
     /// The demonstration followed (its file name).
     pub demo: String,
-    /// Symmetric path RMSE, expected vs actual (m).
+    /// The model's own tracking, from the GMR mean's own start (x̂(0),
+    /// θ̂(0)): symmetric path RMSE vs x̂(t) (m; set by the caller, `null` for
+    /// the demonstrator).
+    pub model_path_rmse_from_mean_start_m: Option<f64>,
+    /// The model's own tracking (the policy following its GMR mean x̂(t)
+    /// from the demonstration's start): symmetric path RMSE vs x̂(t) (m).
+    pub model_path_rmse_m: Option<f64>,
+    /// The model's own tracking: correlation of u_x and v_rec after banded DTW.
+    pub model_banded_corr_v: Option<f64>,
+    /// The model's own tracking: correlation of ω and ω_rec after banded DTW.
+    pub model_banded_corr_omega: Option<f64>,
+    /// The model's own tracking: correlation of u_x and v_rec on the same clock.
+    pub model_same_clock_corr_v: Option<f64>,
+    /// The model's own tracking: correlation of ω and ω_rec on the same clock.
+    pub model_same_clock_corr_omega: Option<f64>,
+    /// The model's own tracking: correlation of u_x and v_rec after unconstrained DTW.
+    pub model_corr_v: Option<f64>,
+    /// The model's own tracking: correlation of ω and ω_rec after unconstrained DTW.
+    pub model_corr_omega: Option<f64>,
+    /// The replay check (the policy following the demonstration's own rows):
+    /// symmetric path RMSE, expected vs actual (m).
     pub path_rmse_m: f64,
     /// Symmetric path RMSE, the followed demonstration's recorded path vs actual (m).
     pub demo_path_rmse_m: f64,
-    /// Symmetric path RMSE, expected vs actual, of a second run started at the
-    /// expected path's own start (x̂(0), θ̂(0)) instead of the demonstration's:
-    /// the tracking error without the start offset (m; set by the caller).
-    pub path_rmse_from_gmr_start_m: Option<f64>,
-    /// The GMR-mean variant (the policy tracking its own x̂(t) from the
-    /// demonstration's start): symmetric path RMSE vs x̂(t) (m; set by the caller).
-    pub gmr_mean_path_rmse_m: Option<f64>,
-    /// The GMR-mean variant: correlation of u_x and v_rec after DTW.
-    pub gmr_mean_corr_v: Option<f64>,
-    /// The GMR-mean variant: correlation of ω and ω_rec after DTW.
-    pub gmr_mean_corr_omega: Option<f64>,
     /// The same tracking with the obstacle term p_k − d̂_ro kept in the
     /// solve: symmetric path RMSE vs the desired path (m; set by the caller).
     pub with_obstacle_path_rmse_m: Option<f64>,
@@ -163,6 +208,14 @@ pub struct TrackingMetrics {
     pub corr_v: Option<f64>,
     /// Correlation of ω and ω_rec after DTW.
     pub corr_omega: Option<f64>,
+    /// Correlation of u_x and v_rec after banded DTW.
+    pub banded_corr_v: Option<f64>,
+    /// Correlation of ω and ω_rec after banded DTW.
+    pub banded_corr_omega: Option<f64>,
+    /// Correlation of u_x and v_rec on the same clock.
+    pub same_clock_corr_v: Option<f64>,
+    /// Correlation of ω and ω_rec on the same clock.
+    pub same_clock_corr_omega: Option<f64>,
     /// Largest |u_y| computed (m/s).
     pub max_abs_u_y: f64,
     /// Whether the goal was reached.
@@ -195,8 +248,8 @@ pub struct TrackingRun {
 impl TrackingRun {
     /// The metrics of one run of `controller` following `reference`:
     /// `expected` is the desired path, `actual` the driven one, `computed`
-    /// the (u_x, u_y, ω) after each command; the `*_from_gmr_start`,
-    /// `gmr_mean_*` and `with_obstacle_*` fields are left for the caller.
+    /// the (u_x, u_y, ω) after each command; the `model_*` and
+    /// `with_obstacle_*` fields are left for the caller.
     ///
     /// # Errors
     /// A path is empty or not finite, or a velocity series cannot be
@@ -222,11 +275,15 @@ impl TrackingRun {
             controller: controller.to_string(),
             demo: reference.name.clone(),
             path_rmse_m: rmse,
+            model_path_rmse_from_mean_start_m: None,
+            model_path_rmse_m: None,
+            model_banded_corr_v: None,
+            model_banded_corr_omega: None,
+            model_same_clock_corr_v: None,
+            model_same_clock_corr_omega: None,
+            model_corr_v: None,
+            model_corr_omega: None,
             demo_path_rmse_m: demo_rmse,
-            path_rmse_from_gmr_start_m: None,
-            gmr_mean_path_rmse_m: None,
-            gmr_mean_corr_v: None,
-            gmr_mean_corr_omega: None,
             with_obstacle_path_rmse_m: None,
             with_obstacle_corr_v: None,
             with_obstacle_corr_omega: None,
@@ -234,6 +291,10 @@ impl TrackingRun {
             dtw_omega: cw.dtw,
             corr_v: cv.corr,
             corr_omega: cw.corr,
+            banded_corr_v: cv.banded_corr,
+            banded_corr_omega: cw.banded_corr,
+            same_clock_corr_v: cv.same_clock_corr,
+            same_clock_corr_omega: cw.same_clock_corr,
             max_abs_u_y: computed.iter().map(|c| c[1].abs()).fold(0.0, f64::max),
             reached,
             collisions,

@@ -59,7 +59,8 @@ pub fn load_map(arg: &str) -> Result<Map, JobError> {
     };
     map.map_err(|e| {
         JobError::bad(format!(
-            "--map {arg}: {e} (use a builtin name, task1 or task2, or the path of a JSON map)"
+            "--map {arg}: {e} (use a builtin name ({}) or the path of a JSON map)",
+            Map::BUILTIN.join(", ")
         ))
     })
 }

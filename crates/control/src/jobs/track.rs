@@ -26,7 +26,7 @@ use gmm_core::gmr::Gmr;
 use crate::demonstrator::{Demonstrator, DemonstratorConfig};
 use crate::episode::Controller;
 use crate::error::ControlError;
-use crate::eval::report::{CaseReport, FORMAT, Report, VERSION};
+use crate::eval::report::{CaseReport, FORMAT, Report, SuiteSection, VERSION};
 use crate::eval::tracking_experiment::{DemoReference, TrackingRun, run_tracking};
 use crate::eval::{Case, RecordTo, RunResult, SuiteConfig, run_case};
 use crate::jobs::cli::load_map;
@@ -34,6 +34,7 @@ use crate::jobs::staging::{Staged, StagingError};
 use crate::jobs::{Event, JobError, Progress};
 use crate::learn::dataset::{Dataset, Variable, build_dataset, read_runs};
 use crate::learn::policy_model::PolicyModel;
+use crate::policy::kind::{PolicyKind, PolicySelection};
 use crate::policy::reference::RecordedReference;
 use crate::policy::tracking::{PolicyConfig, TrackingPolicy};
 
@@ -47,8 +48,9 @@ pub struct Options {
     pub model: PathBuf,
     /// A builtin map name or a map file.
     pub map: String,
-    /// Runs per case and controller.
-    pub n: usize,
+    /// Runs per case and controller; `None`: [`DEFAULT_EVAL_RUNS`] with
+    /// `eval`, [`DEFAULT_MAIN_RUNS`] without.
+    pub n: Option<usize>,
     /// Base seed.
     pub seed: u64,
     /// Run the whole suite (else only the in-region case).
@@ -64,6 +66,27 @@ pub struct Options {
     pub max_time: f64,
     /// Also record the demonstrator's runs to MCAP.
     pub record_demonstrator: bool,
+    /// The learned policies to run (`--policy`).
+    pub policy: PolicySelection,
+    /// Sensor noise and odometry slip on (the default); `false` (`--no-noise`)
+    /// gives the exact noise-free runs.
+    pub noise: bool,
+}
+
+/// Runs per case and controller of `track --eval` (`SuiteConfig::default().runs`).
+pub const DEFAULT_EVAL_RUNS: usize = 200;
+/// Runs of the in-region case of the plain `track` (the main job: kept fast).
+pub const DEFAULT_MAIN_RUNS: usize = 50;
+
+impl Options {
+    /// The runs per case and controller these options ask for.
+    pub fn runs(&self) -> usize {
+        self.n.unwrap_or(if self.eval {
+            DEFAULT_EVAL_RUNS
+        } else {
+            DEFAULT_MAIN_RUNS
+        })
+    }
 }
 
 impl Options {
@@ -72,7 +95,7 @@ impl Options {
         Self {
             model: model.into(),
             map: map.to_string(),
-            n: 50,
+            n: None,
             seed: 0,
             eval: false,
             out: None,
@@ -80,6 +103,8 @@ impl Options {
             figures: true,
             max_time: 60.0,
             record_demonstrator: false,
+            policy: PolicySelection::default(),
+            noise: true,
         }
     }
 }
@@ -175,8 +200,9 @@ pub fn expected_path(policy: &mut TrackingPolicy) -> Result<Vec<[f64; 2]>, Contr
 /// The tracking experiment (METHOD §9) for the policy and the demonstrator:
 /// the desired trajectory is the followed demonstration's own preprocessed
 /// one (`desired`, x̂, θ̂, d̂_rg, d̂_ro of its rows), weighted by the model's
-/// GMR covariances, from the demonstration's start. The policy tracking its
-/// GMR mean instead is reported as the `gmr_mean_*` fields.
+/// GMR covariances, from the demonstration's start: a replay check of the
+/// controller. The model's own tracking (the policy following its GMR mean)
+/// is reported as the `model_*` fields.
 fn tracking(
     map: &Map,
     model: &PolicyModel,
@@ -243,9 +269,14 @@ fn tracking(
     out.metrics.with_obstacle_path_rmse_m = Some(obs_run.metrics.path_rmse_m);
     out.metrics.with_obstacle_corr_v = obs_run.metrics.corr_v;
     out.metrics.with_obstacle_corr_omega = obs_run.metrics.corr_omega;
-    out.metrics.gmr_mean_path_rmse_m = Some(gmr.metrics.path_rmse_m);
-    out.metrics.gmr_mean_corr_v = gmr.metrics.corr_v;
-    out.metrics.gmr_mean_corr_omega = gmr.metrics.corr_omega;
+    let m = &gmr.metrics;
+    out.metrics.model_path_rmse_m = Some(m.path_rmse_m);
+    out.metrics.model_corr_v = m.corr_v;
+    out.metrics.model_corr_omega = m.corr_omega;
+    out.metrics.model_banded_corr_v = m.banded_corr_v;
+    out.metrics.model_banded_corr_omega = m.banded_corr_omega;
+    out.metrics.model_same_clock_corr_v = m.same_clock_corr_v;
+    out.metrics.model_same_clock_corr_omega = m.same_clock_corr_omega;
     // The same from the expected path's own start: the tracking error alone.
     let theta0 = Gmr::new(&model.variable(Variable::Theta).gmm, &[0], &[1])?
         .predict(&[0.0])?
@@ -266,7 +297,7 @@ fn tracking(
         limits,
         probe,
     )?;
-    out.metrics.path_rmse_from_gmr_start_m = Some(from_start.metrics.path_rmse_m);
+    out.metrics.model_path_rmse_from_mean_start_m = Some(from_start.metrics.path_rmse_m);
     let mut demo = Demonstrator::new(DemonstratorConfig::for_world(world_config))?;
     let dem = run_tracking(
         &mut world,
@@ -330,7 +361,12 @@ fn draw_figures(
         figures::velocities(&p, &format!("{} {}", map.name, gmr.metrics.demo), gmr)?;
         out.push(p);
     }
-    for ctrl in ["gmr", "demonstrator"] {
+    let names: Vec<&str> = PolicyKind::ALL
+        .iter()
+        .map(|k| k.name())
+        .chain(["demonstrator"])
+        .collect();
+    for ctrl in names {
         let per_case: Vec<(String, Vec<RunResult>)> = cases
             .iter()
             .filter_map(|(case, per)| {
@@ -381,7 +417,8 @@ fn draw_figures(
 /// folder. [`JobError::Failed`]: a run or a figure failed; the previous
 /// outputs are then intact.
 pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobError> {
-    if opts.n == 0 {
+    let n = opts.runs();
+    if n == 0 {
         return Err(bad("--n 0: ask for at least 1 run"));
     }
     if !(opts.max_time.is_finite() && opts.max_time > 0.0) {
@@ -392,6 +429,8 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
     }
     let map = load_map(&opts.map)?;
     let model = load_model(&opts.model, &map)?;
+    // The tracking experiment is the paper's, noise-free; the suite's worlds
+    // add its noise and slip.
     let world_config = WorldConfig::default();
     World::new(&map, world_config).map_err(|e| bad(format!("--map {}: {e}", opts.map)))?;
     let runs_folder = runs_dir(&opts.model);
@@ -405,31 +444,33 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
         .unwrap_or_else(|| runs_folder.join("figures"));
     let mut notes = Vec::new();
 
-    let suite = SuiteConfig {
+    let mut suite = SuiteConfig {
         seed: opts.seed,
-        runs: opts.n,
+        runs: n,
         limits: crate::episode::EpisodeLimits {
             max_time_s: opts.max_time,
             ..SuiteConfig::default().limits
         },
         ..SuiteConfig::default()
     };
+    if !opts.noise {
+        suite = suite.noise_free();
+    }
+    let suite_world = suite.world_config(&world_config);
     let cases: Vec<Case> = if opts.eval {
         Case::ALL.to_vec()
     } else {
         vec![Case::InRegion]
     };
     let staged = Staged::new(&out_dir).map_err(staging_err)?;
-    let pconf = PolicyConfig::for_world(&world_config);
-    let make_policy = || -> crate::error::Result<Box<dyn Controller>> {
-        Ok(Box::new(TrackingPolicy::new(model.clone(), pconf)?))
-    };
-    let dconf = DemonstratorConfig::for_world(&world_config);
+    let pconf = PolicyConfig::for_world(&suite_world);
+    let kinds = opts.policy.kinds();
+    let dconf = DemonstratorConfig::for_world(&suite_world);
     let make_demo =
         || -> crate::error::Result<Box<dyn Controller>> { Ok(Box::new(Demonstrator::new(dconf)?)) };
     progress.event(Event::Begin {
         label: "track".into(),
-        total: (cases.len() * opts.n * 2) as u64,
+        total: (cases.len() * n * (kinds.len() + 1)) as u64,
         unit: "runs",
     });
     // The runs of a case report from rayon's threads.
@@ -447,29 +488,16 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
     let mut results: Vec<CaseRuns> = Vec::new();
     for &case in &cases {
         report_event(Event::Doing(case.name().to_string()));
-        let gmr = run_case(
-            &map,
-            case,
-            &suite,
-            &make_policy,
-            &world_config,
-            Some(&rec),
-            &tick,
-        )?;
+        let mut per = Vec::new();
+        for &kind in &kinds {
+            let make = || kind.make(&model, pconf);
+            let runs = run_case(&map, case, &suite, &make, &suite_world, Some(&rec), &tick)?;
+            per.push((kind.name().to_string(), runs));
+        }
         let dem_rec = opts.record_demonstrator.then_some(&rec);
-        let dem = run_case(
-            &map,
-            case,
-            &suite,
-            &make_demo,
-            &world_config,
-            dem_rec,
-            &tick,
-        )?;
-        results.push((
-            case,
-            vec![("gmr".to_string(), gmr), ("demonstrator".to_string(), dem)],
-        ));
+        let dem = run_case(&map, case, &suite, &make_demo, &suite_world, dem_rec, &tick)?;
+        per.push(("demonstrator".to_string(), dem));
+        results.push((case, per));
     }
 
     // The tracking experiment and figures 6-10 need the demonstrations.
@@ -506,7 +534,7 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
         map: map.name.clone(),
         model: opts.model.display().to_string(),
         eval: opts.eval,
-        suite,
+        suite: SuiteSection::new(suite),
         cases: results
             .iter()
             .map(|(case, per)| CaseReport::new(*case, &suite, per))

@@ -430,7 +430,7 @@ impl TrackingPolicy {
 
 impl Controller for TrackingPolicy {
     fn name(&self) -> &str {
-        "gmr"
+        "paper"
     }
 
     fn access(&mut self) -> Access<'_> {

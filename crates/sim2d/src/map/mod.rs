@@ -155,10 +155,11 @@ pub struct Map {
 
 const TASK1_JSON: &str = include_str!("../../../../maps/task1.json");
 const TASK2_JSON: &str = include_str!("../../../../maps/task2.json");
+const CORRIDOR_JSON: &str = include_str!("../../../../maps/corridor.json");
 
 impl Map {
     /// Names accepted by [`Map::builtin`].
-    pub const BUILTIN: [&'static str; 2] = ["task1", "task2"];
+    pub const BUILTIN: [&'static str; 3] = ["task1", "task2", "corridor"];
 
     /// Parses and validates a map from JSON text; `source_name` (a path or
     /// a name) is quoted in error messages.
@@ -183,11 +184,14 @@ impl Map {
     }
 
     /// One of the maps shipped with the crate (`"task1"`, `"task2"`, the
-    /// paper's two maps).
+    /// paper's two maps; `"corridor"`, an S-bend between two offset boxes and
+    /// a circle, start on the right and goal on the left, that no parameter
+    /// was tuned on).
     pub fn builtin(name: &str) -> Result<Map> {
         let text = match name {
             "task1" => TASK1_JSON,
             "task2" => TASK2_JSON,
+            "corridor" => CORRIDOR_JSON,
             _ => {
                 return Err(SimError::InvalidArgument {
                     name: "name",
