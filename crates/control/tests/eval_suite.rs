@@ -204,7 +204,9 @@ fn the_earlier_cases_keep_their_run_seeds() {
 
 /// Noise and slip are on by default and recorded; `noise_free` gives exactly
 /// the default (noise-free) world, so its runs equal the runs made with
-/// `WorldConfig::default()`, and the noisy runs differ from them.
+/// `WorldConfig::default()`. The noisy world's scans and odometry differ
+/// from the exact ones (the map-aware demonstrator, which localises by the
+/// ground truth, still succeeds: its path does not change with the noise).
 #[test]
 fn noise_is_on_by_default_and_noise_free_reproduces_the_exact_runs() {
     let c = cfg(2);
@@ -233,10 +235,6 @@ fn noise_is_on_by_default_and_noise_free_reproduces_the_exact_runs() {
         assert_eq!(exact[k].path, reproduced[k].path, "run {k}");
         assert_eq!(exact[k].cmds, reproduced[k].cmds, "run {k}");
         assert_eq!(exact[k].setup, with_noise[k].setup, "run {k}");
-        assert_ne!(
-            exact[k].path, with_noise[k].path,
-            "run {k}: the noise changed nothing"
-        );
         assert!(
             with_noise[k].success,
             "run {k}: {:?}",
