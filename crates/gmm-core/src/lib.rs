@@ -18,6 +18,7 @@ pub mod model;
 pub mod model_file;
 pub mod queries;
 pub mod selection;
+pub mod tpgmm;
 pub mod tracking;
 pub mod trajectory;
 
