@@ -587,8 +587,7 @@ fn e_step(f: &Factors, data: &Projected, mut resp: Option<&mut Vec<f64>>) -> f64
         lp.copy_from_slice(&f.log_const);
         for (j, x) in data.x.iter().enumerate() {
             let row = &x[r * d..(r + 1) * d];
-            for i in 0..k {
-                let (m, l) = (&f.means[j][i], &f.chol[j][i]);
+            for ((lpi, m), l) in lp.iter_mut().zip(&f.means[j]).zip(&f.chol[j]) {
                 // Forward substitution L z = x − μ; ‖z‖² is the squared
                 // Mahalanobis distance.
                 let mut q = 0.0;
@@ -600,7 +599,7 @@ fn e_step(f: &Factors, data: &Projected, mut resp: Option<&mut Vec<f64>>) -> f64
                     z[a] = s / l[a * d + a];
                     q += z[a] * z[a];
                 }
-                lp[i] -= 0.5 * q;
+                *lpi -= 0.5 * q;
             }
         }
         let max = lp.iter().copied().fold(f64::NEG_INFINITY, f64::max);
