@@ -685,3 +685,120 @@ fn one_start_and_one_goal_leave_the_frames_tied() {
         "t=0: product mean {miss} m from the start"
     );
 }
+
+// ---------------------------------------------------------------- oracle
+
+fn vec_of(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array()
+        .expect("array")
+        .iter()
+        .map(|x| x.as_f64().expect("number"))
+        .collect()
+}
+
+fn mat_of(v: &serde_json::Value) -> DMatrix<f64> {
+    let rows: Vec<Vec<f64>> = v.as_array().expect("rows").iter().map(vec_of).collect();
+    DMatrix::from_fn(rows.len(), rows[0].len(), |r, c| rows[r][c])
+}
+
+fn frames_of_json(v: &serde_json::Value) -> Vec<Frame> {
+    v.as_array()
+        .expect("frames")
+        .iter()
+        .map(|f| {
+            Frame::new(
+                1,
+                mat_of(&f["rotation"]),
+                DVector::from_vec(vec_of(&f["origin"])),
+            )
+            .unwrap()
+        })
+        .collect()
+}
+
+fn assert_close(
+    got: impl IntoIterator<Item = f64>,
+    want: impl IntoIterator<Item = f64>,
+    what: &str,
+) {
+    let (got, want): (Vec<f64>, Vec<f64>) = (got.into_iter().collect(), want.into_iter().collect());
+    assert_eq!(got.len(), want.len(), "{what}: length");
+    for (a, b) in got.iter().zip(&want) {
+        assert!(close(*a, *b, 1e-9), "{what}: {a} vs {b}");
+    }
+}
+
+/// Tensor EM and TP-GMR against the independent numpy reference of
+/// `fixtures/gen_tpgmm_fixtures.py` (three frames: start pose, goal,
+/// obstacle translation; 15 iterations from the time slices): every
+/// bound, the fitted parameters and the retrieval in a new situation
+/// agree to 1e-9 relative.
+#[test]
+fn tensor_em_and_tp_gmr_match_the_numpy_reference() {
+    let fx: serde_json::Value =
+        serde_json::from_str(include_str!("../fixtures/tpgmm_fixtures.json")).unwrap();
+    let demos: Vec<DMatrix<f64>> = fx["demos"].as_array().unwrap().iter().map(mat_of).collect();
+    let frames: Vec<Vec<Frame>> = fx["frames"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(frames_of_json)
+        .collect();
+    let k = fx["n_components"].as_u64().unwrap() as usize;
+    let fit = TpGmmParams::new(k, 1)
+        .reg_covar(fx["reg_covar"].as_f64().unwrap())
+        .tol(0.0)
+        .max_iter(fx["max_iter"].as_u64().unwrap() as usize)
+        .fit(&demos, &frames)
+        .unwrap();
+    assert_close(
+        fit.log_likelihood_trace().iter().copied(),
+        vec_of(&fx["trace"]),
+        "trace",
+    );
+    let m = fit.model();
+    assert_eq!(m.n_frames(), 3);
+    assert_close(
+        m.weights().iter().copied(),
+        vec_of(&fx["weights"]),
+        "weights",
+    );
+    for j in 0..3 {
+        let g = m.frame_model(j).unwrap();
+        for c in 0..k {
+            let what = format!("frame {j} component {c}");
+            assert_close(
+                g.means()[c].iter().copied(),
+                vec_of(&fx["means"][j][c]),
+                &what,
+            );
+            let want = mat_of(&fx["covariances"][j][c]);
+            assert_close(
+                g.covariances()[c].iter().copied(),
+                want.iter().copied(),
+                &what,
+            );
+        }
+    }
+    let new = frames_of_json(&fx["new_frames"]);
+    for q in fx["queries"].as_array().unwrap() {
+        let t = q["t"].as_f64().unwrap();
+        let p = m.predict(&[t], &new).unwrap();
+        let what = format!("t = {t}");
+        assert_close(p.mean.iter().copied(), vec_of(&q["mean"]), &what);
+        assert_close(
+            p.cov.iter().copied(),
+            mat_of(&q["cov"]).iter().copied(),
+            &what,
+        );
+        for j in 0..3 {
+            assert_close(
+                p.frame_means[j].iter().copied(),
+                vec_of(&q["frame_means"][j]),
+                &what,
+            );
+            let want = mat_of(&q["frame_covs"][j]);
+            assert_close(p.frame_covs[j].iter().copied(), want.iter().copied(), &what);
+        }
+    }
+}
