@@ -565,6 +565,12 @@ const NEW: [([f64; 2], [f64; 2]); 4] = [
     ([0.7, 0.6], [3.5, 1.2]),
 ];
 
+/// Issue 10's "second test": goals varied in a 0.75 m disc, new goals
+/// 0.94–1.0 m from the nominal one (outside every training goal). The goal
+/// frame is ~1100× tighter than the start frame at t = 1 (λ_max 1.7e-4 vs
+/// 0.19 m²) and the product lands within 1 cm of the new goal; at t = 0 the
+/// start frame is ~1000× tighter and the product within 0.4 cm of the new
+/// start. The thresholds (100×, 5 cm) leave an order of magnitude.
 #[test]
 fn varied_goals_goal_frame_wins_at_the_end_and_start_frame_at_the_start() {
     let (demos, frames) = demo_set(8, 21, goal_in_disc);

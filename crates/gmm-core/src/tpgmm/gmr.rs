@@ -28,7 +28,7 @@ pub struct TpPrediction {
 }
 
 impl TpGmm {
-    /// Retrieval at the inputs `x_in` (length n_in, e.g. [t]) in the
+    /// Retrieval at the inputs `x_in` (length n_in, e.g. `[t]`) in the
     /// situation given by `frames` (one per model frame, in the training
     /// order): GMR in each frame, each result mapped to the world, and
     /// their product.

@@ -24,29 +24,32 @@
 //! ```
 //! use gmm_core::tpgmm::{Frame, TpGmmParams};
 //! use nalgebra::DMatrix;
-//! // Four demonstrations [t, x, y] from different starts to different
-//! // goals, each a straight line travelled with a smooth time law.
-//! let ends = [((0.0, 0.0), (2.0, 1.0)), ((0.3, -0.2), (2.4, 0.7)),
-//!             ((-0.2, 0.4), (1.8, 1.5)), ((0.1, 0.3), (2.2, 1.2))];
+//! // Four demonstrations [t, x, y] from different start poses to
+//! // different goals, each a straight line travelled with a smooth time
+//! // law; the robot's start heading is off the line by `turn`.
+//! let demos_at = [((0.0, 0.0), (2.0, 1.0), 0.3), ((0.3, -0.2), (2.4, 0.7), -0.4),
+//!                 ((-0.2, 0.4), (1.8, 1.5), 0.1), ((0.1, 0.3), (2.2, 1.2), -0.2)];
 //! let mut demos = Vec::new();
 //! let mut frames = Vec::new();
-//! for &((sx, sy), (gx, gy)) in &ends {
+//! for &((sx, sy), (gx, gy), turn) in &demos_at {
 //!     demos.push(DMatrix::from_fn(50, 3, |i, j| {
 //!         let t = i as f64 / 49.0;
 //!         let s = t * t * (3.0 - 2.0 * t);
 //!         [t, sx + s * (gx - sx), sy + s * (gy - sy)][j]
 //!     }));
-//!     let heading = (gy - sy).atan2(gx - sx);
+//!     let heading = (gy - sy).atan2(gx - sx) + turn;
 //!     frames.push(vec![
 //!         Frame::pose(1, [sx, sy], heading)?,
 //!         Frame::goal(1, [sx, sy], [gx, gy])?,
 //!     ]);
 //! }
 //! let model = TpGmmParams::new(3, 1).fit(&demos, &frames)?.into_model();
-//! // A new start and goal: at the end of the motion the goal frame wins.
+//! // A new start and goal: at the end of the motion the goal frame, in
+//! // which every demonstration ends at the origin, wins.
 //! let new = [Frame::pose(1, [0.5, 0.5], 0.3)?, Frame::goal(1, [0.5, 0.5], [3.0, 1.0])?];
 //! let p = model.predict(&[1.0], &new)?;
 //! assert!((p.mean[0] - 3.0).abs() < 0.05 && (p.mean[1] - 1.0).abs() < 0.05);
+//! assert!(p.frame_covs[1].trace() < 0.01 * p.frame_covs[0].trace());
 //! # Ok::<(), gmm_core::GmmError>(())
 //! ```
 //!
