@@ -102,8 +102,10 @@ fn largest_eig(s: &DMatrix<f64>) -> f64 {
     s.clone().symmetric_eigenvalues().max()
 }
 
+/// `a` equals `b` to `tol` relative (absolute below 1e-6, for entries that
+/// are zero in exact arithmetic).
 fn close(a: f64, b: f64, tol: f64) -> bool {
-    (a - b).abs() <= tol * b.abs().max(1.0)
+    (a - b).abs() <= tol * b.abs().max(1e-6)
 }
 
 // ---------------------------------------------------------------- (1)
