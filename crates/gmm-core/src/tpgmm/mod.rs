@@ -110,6 +110,8 @@ pub struct Frame {
     rotation: DMatrix<f64>,
     /// R⁻¹, computed once.
     inverse: DMatrix<f64>,
+    /// Rᵀ, kept so that R Σ Rᵀ needs no allocation per query.
+    transpose: DMatrix<f64>,
     /// o (m).
     origin: DVector<f64>,
 }
@@ -167,6 +169,7 @@ impl Frame {
         }
         Ok(Self {
             n_in,
+            transpose: rotation.transpose(),
             rotation,
             inverse,
             origin,
@@ -335,12 +338,37 @@ impl Frame {
                 got: format!("{} and {}x{}", mean.len(), cov.nrows(), cov.ncols()),
             });
         }
-        let mu = &self.rotation * mean + &self.origin;
-        let s = &self.rotation * cov * self.rotation.transpose();
+        let mut mu = DVector::zeros(m);
+        let mut s = DMatrix::zeros(m, m);
+        let mut tmp = DMatrix::zeros(m, m);
+        self.gaussian_to_world_into(mean, cov, &mut mu, &mut s, &mut tmp);
+        Ok((mu, s))
+    }
+
+    /// [`Frame::gaussian_to_world`] into preallocated buffers of the right
+    /// sizes (`tmp` is m×m scratch), without allocating or checking.
+    pub(crate) fn gaussian_to_world_into(
+        &self,
+        mean: &DVector<f64>,
+        cov: &DMatrix<f64>,
+        mu: &mut DVector<f64>,
+        s: &mut DMatrix<f64>,
+        tmp: &mut DMatrix<f64>,
+    ) {
+        mu.copy_from(&self.origin);
+        mu.gemv(1.0, &self.rotation, mean, 1.0);
+        tmp.gemm(1.0, &self.rotation, cov, 0.0);
+        s.gemm(1.0, tmp, &self.transpose, 0.0);
         // R Σ Rᵀ is symmetric in exact arithmetic; make it so in f64 so
         // the Cholesky factorisations downstream see a symmetric matrix.
-        let s = (&s + s.transpose()) * 0.5;
-        Ok((mu, s))
+        let m = s.nrows();
+        for a in 0..m {
+            for b in (a + 1)..m {
+                let v = 0.5 * (s[(a, b)] + s[(b, a)]);
+                s[(a, b)] = v;
+                s[(b, a)] = v;
+            }
+        }
     }
 }
 
