@@ -492,6 +492,12 @@ fn tensor_em_refuses_bad_input_with_a_message_that_says_what_to_do() {
         err_of(frames[0][0].project(&DMatrix::zeros(3, 4))),
         GmmError::ShapeMismatch { .. }
     ));
+    let mut bad = DMatrix::zeros(3, 3);
+    bad[(2, 1)] = f64::NAN;
+    assert!(matches!(
+        err_of(frames[0][0].to_world(&bad)),
+        GmmError::NonFinite { row: 2, col: 1, .. }
+    ));
 
     // Queries.
     let model = p.fit(&demos, &frames).unwrap().into_model();

@@ -267,6 +267,7 @@ impl Frame {
         b
     }
 
+    /// Checks the width of `data` and that every value is finite.
     fn check_width(&self, data: &DMatrix<f64>, what: &str) -> Result<()> {
         if data.ncols() != self.n_features() {
             return Err(GmmError::ShapeMismatch {
@@ -280,19 +281,31 @@ impl Frame {
                 got: format!("{} columns", data.ncols()),
             });
         }
+        for c in 0..data.ncols() {
+            for r in 0..data.nrows() {
+                let value = data[(r, c)];
+                if !value.is_finite() {
+                    return Err(GmmError::NonFinite {
+                        row: r,
+                        col: c,
+                        value,
+                    });
+                }
+            }
+        }
         Ok(())
     }
 
     /// Each row ξ of `data` (N×D, world coordinates) seen from the frame:
     /// X = A⁻¹(ξ − b), i.e. the inputs unchanged and R⁻¹(ξ_s − o) for the
-    /// spatial part.
+    /// spatial part. Errors on a width other than D or a non-finite value.
     pub fn project(&self, data: &DMatrix<f64>) -> Result<DMatrix<f64>> {
         self.check_width(data, "data")?;
         Ok(self.map_rows(data, &self.inverse, true))
     }
 
     /// The inverse of [`Frame::project`]: each row X of `local` (N×D,
-    /// frame coordinates) in the world, ξ = A X + b.
+    /// frame coordinates) in the world, ξ = A X + b. Errors as `project`.
     pub fn to_world(&self, local: &DMatrix<f64>) -> Result<DMatrix<f64>> {
         self.check_width(local, "local data")?;
         Ok(self.map_rows(local, &self.rotation, false))
@@ -323,6 +336,7 @@ impl Frame {
 
     /// A Gaussian over the spatial columns, given in the frame (mean
     /// length m, covariance m×m), in the world: (R μ + o, R Σ Rᵀ).
+    /// Errors on other sizes or a non-finite value.
     pub fn gaussian_to_world(
         &self,
         mean: &DVector<f64>,
@@ -336,6 +350,14 @@ impl Frame {
                     "a mean of {m} and a {m}x{m} covariance (the frame's spatial size)"
                 ),
                 got: format!("{} and {}x{}", mean.len(), cov.nrows(), cov.ncols()),
+            });
+        }
+        if let Some(v) = mean.iter().chain(cov.iter()).find(|v| !v.is_finite()) {
+            return Err(GmmError::InvalidParameter {
+                name: "mean",
+                reason: format!(
+                    "the Gaussian mapped to the world contains {v}; give finite values"
+                ),
             });
         }
         let mut mu = DVector::zeros(m);
