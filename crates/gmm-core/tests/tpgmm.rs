@@ -176,6 +176,16 @@ fn projection_then_frame_map_is_the_identity() {
     let local = frames[1].project(&p).unwrap();
     let want = DMatrix::from_row_slice(2, 3, &[0.25, -5.0, 0.0, 0.5, 1.0, 0.0]);
     assert!((local - want).amax() < 1e-12);
+    // A Gaussian in that frame, in the world: R = [0.6 −0.8; 0.8 0.6],
+    // R diag(4, 1) Rᵀ = [2.08 1.44; 1.44 2.92].
+    let (m, s) = frames[1]
+        .gaussian_to_world(
+            &DVector::from_vec(vec![1.0, 0.0]),
+            &DMatrix::from_diagonal(&DVector::from_vec(vec![4.0, 1.0])),
+        )
+        .unwrap();
+    assert!((m - DVector::from_vec(vec![3.6, 4.8])).amax() < 1e-12);
+    assert!((s - DMatrix::from_row_slice(2, 2, &[2.08, 1.44, 1.44, 2.92])).amax() < 1e-12);
 }
 
 /// Stacked demonstrations of the varied-goal set, as one data matrix.
