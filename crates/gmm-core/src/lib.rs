@@ -2,7 +2,8 @@
 //!
 //! The math of gmrnav (see `METHOD.md` §5–8 of the design): EM for Gaussian
 //! mixtures, choosing the number of components, Gaussian mixture regression
-//! (GMR), the covariance-weighted tracking solve, dynamic time warping and
+//! (GMR), task-parameterised mixtures (TP-GMM), the covariance-weighted
+//! tracking solve, dynamic time warping and
 //! trajectory preprocessing. Built on nalgebra only: no IO beyond the model
 //! file, no Python.
 //!
@@ -16,6 +17,8 @@
 //!   queries and GMR's batch of means share.
 //! - `checks` (crate-private): every input check of shape and
 //!   finiteness, so that one mistake gives one error everywhere.
+//! - [`tpgmm`]: the task-parameterised GMM (frames, tensor EM, the product
+//!   of the frames' GMR Gaussians), its own types beside [`GaussianMixture`].
 //!
 //! [`GaussianMixture`] is one type with its `impl` blocks by topic:
 //! - [`model`]: construction ([`GaussianMixture::from_params`], which
