@@ -12,5 +12,6 @@ pub use data::{
 };
 #[cfg(feature = "figures")]
 pub use draw::{
-    demonstrations, eval_overview, outcome_colour, tracking_paths, variable_figure, velocities,
+    Colour, Figure, Interval, Mark, OBSTACLE, Panel, Series, demonstrations, eval_overview,
+    outcome_colour, tracking_paths, variable_figure, velocities,
 };
