@@ -117,16 +117,29 @@ pub struct Colour {
 }
 
 impl Colour {
-    /// The pixel this colour leaves when drawn once on the white
-    /// background, with the bitmap backend's blending (opacity rounded down
-    /// to 1/256, the background moved towards the colour by that fraction).
-    pub fn over_white(&self) -> [u8; 3] {
+    /// The pixel this colour leaves when drawn once over the pixel `under`,
+    /// with the bitmap backend's blending: opacity rounded down to 1/256,
+    /// each channel moved from `under` towards the colour by that fraction
+    /// (rounded towards `under`); opaque from 255/256 on.
+    pub fn over(&self, under: [u8; 3]) -> [u8; 3] {
         if self.alpha >= 1.0 - 1.0 / 256.0 {
             return self.rgb;
         }
         let a = (self.alpha.max(0.0) * 256.0).floor() as u64;
-        self.rgb
-            .map(|c| 255 - ((u64::from(255 - c) * a / 256) as u8))
+        let mut out = under;
+        for (o, &n) in out.iter_mut().zip(&self.rgb) {
+            if n > *o {
+                *o += (u64::from(n - *o) * a / 256) as u8;
+            } else {
+                *o -= (u64::from(*o - n) * a / 256) as u8;
+            }
+        }
+        out
+    }
+
+    /// The pixel this colour leaves when drawn once on the white background.
+    pub fn over_white(&self) -> [u8; 3] {
+        self.over([255; 3])
     }
 
     fn from_plotters(c: &impl Color) -> Self {
@@ -970,12 +983,14 @@ mod tests {
     #[test]
     fn colours_blend_like_the_backend() {
         let c = Colour::from_plotters(&RGBColor(30, 120, 200).mix(0.3));
-        let mut buf = vec![255u8; 3];
-        let root = BitMapBackend::with_buffer(&mut buf, (1, 1)).into_drawing_area();
-        root.draw_pixel((0, 0), &c.plotters()).unwrap();
-        drop(root);
-        assert_eq!(c.over_white(), [buf[0], buf[1], buf[2]]);
-        assert_ne!(c.over_white(), c.rgb);
+        for under in [[255u8; 3], [10, 130, 250]] {
+            let mut buf = under.to_vec();
+            let root = BitMapBackend::with_buffer(&mut buf, (1, 1)).into_drawing_area();
+            root.draw_pixel((0, 0), &c.plotters()).unwrap();
+            drop(root);
+            assert_eq!(c.over(under), [buf[0], buf[1], buf[2]], "over {under:?}");
+            assert_ne!(c.over(under), c.rgb);
+        }
         assert_eq!(OBSTACLE.over_white(), OBSTACLE.rgb);
     }
 }
