@@ -163,7 +163,8 @@ fn assert_map_panel(img: &image::RgbImage, panel: &Panel, map: &Map) {
         .flat_map(|dy| (-4i32..=4).map(move |dx| (dx, dy)))
         .filter(|(dx, dy)| dx * dx + dy * dy <= 16)
         .filter(|(dx, dy)| {
-            img.get_pixel((gx + dx) as u32, (gy + dy) as u32).0 == goal.colour.over_white()
+            let (x, y) = ((gx + dx) as u32, (gy + dy) as u32);
+            x < img.width() && y < img.height() && img.get_pixel(x, y).0 == goal.colour.over_white()
         })
         .count();
     assert!(
@@ -432,6 +433,86 @@ fn map_and_variable_figures_are_written() {
         .unwrap_err()
         .to_string();
     assert!(err.contains("columns"), "{err}");
+}
+
+#[test]
+fn variable_figures_have_a_row_per_component() {
+    // Two components over (t, x, y).
+    let gmm = GaussianMixture::from_params(
+        DVector::from_vec(vec![0.5, 0.5]),
+        vec![
+            DVector::from_vec(vec![2.0, 0.0, 1.0]),
+            DVector::from_vec(vec![7.0, 3.0, -1.0]),
+        ],
+        vec![
+            DMatrix::from_row_slice(3, 3, &[2.0, 0.5, 0.0, 0.5, 1.0, 0.1, 0.0, 0.1, 0.5]),
+            DMatrix::from_row_slice(3, 3, &[1.5, 0.0, -0.3, 0.0, 0.8, 0.0, -0.3, 0.0, 1.0]),
+        ],
+        CovarianceType::Full,
+    )
+    .unwrap();
+    let n = 120;
+    let data = DMatrix::from_fn(n, 3, |i, j| {
+        let t = 9.0 * i as f64 / (n - 1) as f64;
+        match j {
+            0 => t,
+            1 => 0.4 * t - 1.0,
+            _ => 1.0 - 0.3 * t,
+        }
+    });
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("fig07.png");
+    let comps = ["x (m)", "y (m)"];
+    let fig = variable_figure(&f, "x", &comps, &data, &gmm).unwrap();
+    assert_eq!(fig.size_px, (1100, 680));
+    assert_eq!(fig.panels.len(), 2 * comps.len());
+    let img = image_of(&fig);
+    for (row, comp) in comps.iter().enumerate() {
+        let (ell, gmr) = (&fig.panels[2 * row], &fig.panels[2 * row + 1]);
+        let ellipses = component_ellipses(&gmm, row + 1).unwrap();
+        for panel in [ell, gmr] {
+            assert_eq!(
+                (panel.x_label.as_str(), panel.y_label.as_str()),
+                ("t (s)", *comp)
+            );
+            assert!(panel.title.ends_with(comp), "{}", panel.title);
+            // From t = 0 (the data's start) or the first ellipse's left end
+            // to the data's end or the last ellipse's right end.
+            let left = ellipses[0].iter().map(|p| p[0]).fold(0.0, f64::min);
+            let right = ellipses[1].iter().map(|p| p[0]).fold(9.0, f64::max);
+            assert!(left < 0.0 && right > 9.0, "{left}, {right}");
+            assert_eq!(panel.x_range, Interval::new(left, right));
+            assert_ranges_hold_the_data(panel);
+            assert_eq!(series(panel, "data").n_points, n);
+        }
+        assert_eq!(ell.series_labelled("ellipse").count(), gmm.n_components());
+        for (k, e) in ellipses.iter().enumerate() {
+            let s = series(ell, &format!("ellipse {k}"));
+            assert_eq!(s.n_points, e.len());
+            // The top of each ellipse is drawn in its colour.
+            let top = e.iter().fold(e[0], |a, p| if p[1] > a[1] { *p } else { a });
+            assert_colour(
+                &img,
+                ell,
+                (top[0], top[1]),
+                s.colour.over_white(),
+                true,
+                &s.label,
+            );
+        }
+        let ts = linspace(0.0, 9.0, 200);
+        let band = gmr_band(&gmm, row + 1, &ts).unwrap();
+        assert_eq!(series(gmr, "GMR mean").n_points, band.len());
+        assert_eq!(series(gmr, "GMR ±2σ band").n_points, 2 * band.len());
+        assert_eq!(series(gmr, "GMR mean").y_extent, {
+            let lo = band.iter().map(|b| b.mean).fold(f64::INFINITY, f64::min);
+            let hi = band
+                .iter()
+                .map(|b| b.mean)
+                .fold(f64::NEG_INFINITY, f64::max);
+            Some(Interval::new(lo, hi))
+        });
+    }
 }
 
 #[test]

@@ -584,7 +584,8 @@ pub fn demonstrations(path: &Path, map: &Map, paths: &[Vec<[f64; 2]>]) -> Result
 /// per component: the data ("data") with the GMM's 2σ ellipses ("ellipse
 /// {k}", one per component of `gmm`), and the data with the GMR ±2σ band
 /// ("GMR ±2σ band", upper edge then lower edge) and mean ("GMR mean") on
-/// 200 evenly spaced t over [0, max t].
+/// 200 evenly spaced t over [0, max t]. The t axis spans the data and the
+/// ellipses, the other the data, the ellipses and the band.
 pub fn variable_figure(
     path: &Path,
     name: &str,
@@ -626,10 +627,15 @@ pub fn variable_figure(
         let ellipses = component_ellipses(gmm, dim)?;
         let mut lo = col.min();
         let mut hi = col.max();
+        // The t axis spans the data and the whole ellipses (a component
+        // near the start reaches below t = 0), so none is cut off.
+        let (mut t_lo, mut t_hi) = (data.column(0).min().min(0.0), t_max);
         for e in &ellipses {
             for p in e {
                 lo = lo.min(p[1]);
                 hi = hi.max(p[1]);
+                t_lo = t_lo.min(p[0]);
+                t_hi = t_hi.max(p[0]);
             }
         }
         for b in &band {
@@ -638,7 +644,7 @@ pub fn variable_figure(
         }
         let pad = 0.05 * (hi - lo).max(1e-6);
         let y_range = Interval::new(lo - pad, hi + pad);
-        let x_range = Interval::new(0.0, t_max.max(1e-6));
+        let x_range = Interval::new(t_lo, t_hi.max(t_lo + 1e-6));
         let points: Vec<(f64, f64)> = (0..data.nrows())
             .map(|i| (data[(i, 0)], data[(i, dim)]))
             .collect();
