@@ -531,6 +531,20 @@ fn save(root: &DrawingArea<BitMapBackend<'_>, Shift>, path: &Path) -> Result<()>
     root.present().map_err(draw_err(path))
 }
 
+/// A white `size` image drawn on by `draw` and written to `path`; what
+/// `draw` returns (the panels it drew).
+fn render<T>(
+    path: &Path,
+    size: (u32, u32),
+    draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<T>,
+) -> Result<T> {
+    let root = BitMapBackend::new(path, size).into_drawing_area();
+    root.fill(&WHITE).map_err(draw_err(path))?;
+    let out = draw(&root)?;
+    save(&root, path)?;
+    Ok(out)
+}
+
 fn create_parent(path: &Path) -> Result<()> {
     register_font()?;
     if let Some(p) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
@@ -551,31 +565,31 @@ fn px(map: &Map, scale: f64) -> (u32, u32) {
 pub fn demonstrations(path: &Path, map: &Map, paths: &[Vec<[f64; 2]>]) -> Result<Figure> {
     create_parent(path)?;
     let size_px = px(map, 120.0);
-    let root = BitMapBackend::new(path, size_px).into_drawing_area();
-    root.fill(&WHITE).map_err(draw_err(path))?;
-    let title = format!("{}: {} demonstrations", map.name, paths.len());
-    let panel = (|| {
-        let (mut chart, mut panel) = map_chart(&root, map, title)?;
-        for (i, p) in paths.iter().enumerate() {
-            let colour = Colour::from_plotters(&Palette99::pick(i).mix(0.9));
-            add(
-                &mut chart,
-                &mut panel,
-                format!("demonstration {i}"),
-                Mark::Line { width_px: 2 },
-                colour,
-                thick_path(p),
-            )?;
-        }
-        Ok(panel)
-    })()
-    .map_err(draw_err(path))?;
-    save(&root, path)?;
+    let panels = render(path, size_px, |root| {
+        let title = format!("{}: {} demonstrations", map.name, paths.len());
+        let panel = (|| {
+            let (mut chart, mut panel) = map_chart(root, map, title)?;
+            for (i, p) in paths.iter().enumerate() {
+                let colour = Colour::from_plotters(&Palette99::pick(i).mix(0.9));
+                add(
+                    &mut chart,
+                    &mut panel,
+                    format!("demonstration {i}"),
+                    Mark::Line { width_px: 2 },
+                    colour,
+                    thick_path(p),
+                )?;
+            }
+            Ok(panel)
+        })()
+        .map_err(draw_err(path))?;
+        Ok(vec![panel])
+    })?;
     Ok(Figure {
         path: path.to_path_buf(),
         size_px,
         title: None,
-        panels: vec![panel],
+        panels,
     })
 }
 
@@ -607,106 +621,106 @@ pub fn variable_figure(
     create_parent(path)?;
     let rows = components.len();
     let size_px = (1100, 340 * rows as u32);
-    let root = BitMapBackend::new(path, size_px).into_drawing_area();
-    root.fill(&WHITE).map_err(draw_err(path))?;
-    let areas = root.split_evenly((rows, 2));
-    let t_max = data.column(0).max();
-    let ts = linspace(0.0, t_max, 200);
-    let frame = Frame {
-        caption: 15,
-        x_labels: 30,
-        y_labels: 50,
-        fine_grid: true,
-    };
-    let grey = Colour::from_plotters(&RGBColor(90, 90, 90).mix(0.35));
-    let mut panels = Vec::with_capacity(2 * rows);
-    for (d, comp) in components.iter().enumerate() {
-        let dim = d + 1;
-        let col = data.column(dim);
-        let band = gmr_band(gmm, dim, &ts)?;
-        let ellipses = component_ellipses(gmm, dim)?;
-        let mut lo = col.min();
-        let mut hi = col.max();
-        // The t axis spans the data and the whole ellipses (a component
-        // near the start reaches below t = 0), so none is cut off.
-        let (mut t_lo, mut t_hi) = (data.column(0).min().min(0.0), t_max);
-        for e in &ellipses {
-            for p in e {
-                lo = lo.min(p[1]);
-                hi = hi.max(p[1]);
-                t_lo = t_lo.min(p[0]);
-                t_hi = t_hi.max(p[0]);
+    let panels = render(path, size_px, |root| {
+        let areas = root.split_evenly((rows, 2));
+        let t_max = data.column(0).max();
+        let ts = linspace(0.0, t_max, 200);
+        let frame = Frame {
+            caption: 15,
+            x_labels: 30,
+            y_labels: 50,
+            fine_grid: true,
+        };
+        let grey = Colour::from_plotters(&RGBColor(90, 90, 90).mix(0.35));
+        let mut panels = Vec::with_capacity(2 * rows);
+        for (d, comp) in components.iter().enumerate() {
+            let dim = d + 1;
+            let col = data.column(dim);
+            let band = gmr_band(gmm, dim, &ts)?;
+            let ellipses = component_ellipses(gmm, dim)?;
+            let mut lo = col.min();
+            let mut hi = col.max();
+            // The t axis spans the data and the whole ellipses (a component
+            // near the start reaches below t = 0), so none is cut off.
+            let (mut t_lo, mut t_hi) = (data.column(0).min().min(0.0), t_max);
+            for e in &ellipses {
+                for p in e {
+                    lo = lo.min(p[1]);
+                    hi = hi.max(p[1]);
+                    t_lo = t_lo.min(p[0]);
+                    t_hi = t_hi.max(p[0]);
+                }
             }
-        }
-        for b in &band {
-            lo = lo.min(b.mean - 2.0 * b.sd);
-            hi = hi.max(b.mean + 2.0 * b.sd);
-        }
-        let pad = 0.05 * (hi - lo).max(1e-6);
-        let y_range = Interval::new(lo - pad, hi + pad);
-        let x_range = Interval::new(t_lo, t_hi.max(t_lo + 1e-6));
-        let points: Vec<(f64, f64)> = (0..data.nrows())
-            .map(|i| (data[(i, 0)], data[(i, dim)]))
-            .collect();
-        for (j, area) in areas[2 * d..2 * d + 2].iter().enumerate() {
-            let title = if j == 0 {
-                format!(
-                    "{name}: GMM (K = {}), 2σ ellipses — {comp}",
-                    gmm.n_components()
-                )
-            } else {
-                format!("{name}: GMR mean ± 2σ — {comp}")
-            };
-            let mut panel = Panel::new(title, "t (s)", comp, x_range, y_range);
-            (|| {
-                let mut chart = chart_on(area, &mut panel, &frame)?;
-                add(
-                    &mut chart,
-                    &mut panel,
-                    "data",
-                    Mark::Dots { radius_px: 1 },
-                    grey,
-                    points.clone(),
-                )?;
-                if j == 0 {
-                    for (k, e) in ellipses.iter().enumerate() {
+            for b in &band {
+                lo = lo.min(b.mean - 2.0 * b.sd);
+                hi = hi.max(b.mean + 2.0 * b.sd);
+            }
+            let pad = 0.05 * (hi - lo).max(1e-6);
+            let y_range = Interval::new(lo - pad, hi + pad);
+            let x_range = Interval::new(t_lo, t_hi.max(t_lo + 1e-6));
+            let points: Vec<(f64, f64)> = (0..data.nrows())
+                .map(|i| (data[(i, 0)], data[(i, dim)]))
+                .collect();
+            for (j, area) in areas[2 * d..2 * d + 2].iter().enumerate() {
+                let title = if j == 0 {
+                    format!(
+                        "{name}: GMM (K = {}), 2σ ellipses — {comp}",
+                        gmm.n_components()
+                    )
+                } else {
+                    format!("{name}: GMR mean ± 2σ — {comp}")
+                };
+                let mut panel = Panel::new(title, "t (s)", comp, x_range, y_range);
+                (|| {
+                    let mut chart = chart_on(area, &mut panel, &frame)?;
+                    add(
+                        &mut chart,
+                        &mut panel,
+                        "data",
+                        Mark::Dots { radius_px: 1 },
+                        grey,
+                        points.clone(),
+                    )?;
+                    if j == 0 {
+                        for (k, e) in ellipses.iter().enumerate() {
+                            add(
+                                &mut chart,
+                                &mut panel,
+                                format!("ellipse {k}"),
+                                Mark::Line { width_px: 2 },
+                                Colour::from_plotters(&Palette99::pick(k)),
+                                e.iter().map(|p| (p[0], p[1])).collect(),
+                            )?;
+                        }
+                    } else {
+                        let mut poly: Vec<(f64, f64)> =
+                            band.iter().map(|b| (b.t, b.mean + 2.0 * b.sd)).collect();
+                        poly.extend(band.iter().rev().map(|b| (b.t, b.mean - 2.0 * b.sd)));
                         add(
                             &mut chart,
                             &mut panel,
-                            format!("ellipse {k}"),
+                            "GMR ±2σ band",
+                            Mark::Area,
+                            Colour::from_plotters(&RGBColor(30, 120, 200).mix(0.3)),
+                            poly,
+                        )?;
+                        add(
+                            &mut chart,
+                            &mut panel,
+                            "GMR mean",
                             Mark::Line { width_px: 2 },
-                            Colour::from_plotters(&Palette99::pick(k)),
-                            e.iter().map(|p| (p[0], p[1])).collect(),
+                            Colour::from_plotters(&RGBColor(20, 60, 160)),
+                            band.iter().map(|b| (b.t, b.mean)).collect(),
                         )?;
                     }
-                } else {
-                    let mut poly: Vec<(f64, f64)> =
-                        band.iter().map(|b| (b.t, b.mean + 2.0 * b.sd)).collect();
-                    poly.extend(band.iter().rev().map(|b| (b.t, b.mean - 2.0 * b.sd)));
-                    add(
-                        &mut chart,
-                        &mut panel,
-                        "GMR ±2σ band",
-                        Mark::Area,
-                        Colour::from_plotters(&RGBColor(30, 120, 200).mix(0.3)),
-                        poly,
-                    )?;
-                    add(
-                        &mut chart,
-                        &mut panel,
-                        "GMR mean",
-                        Mark::Line { width_px: 2 },
-                        Colour::from_plotters(&RGBColor(20, 60, 160)),
-                        band.iter().map(|b| (b.t, b.mean)).collect(),
-                    )?;
-                }
-                Ok(())
-            })()
-            .map_err(draw_err(path))?;
-            panels.push(panel);
+                    Ok(())
+                })()
+                .map_err(draw_err(path))?;
+                panels.push(panel);
+            }
         }
-    }
-    save(&root, path)?;
+        Ok(panels)
+    })?;
     Ok(Figure {
         path: path.to_path_buf(),
         size_px,
@@ -721,45 +735,45 @@ pub fn variable_figure(
 pub fn tracking_paths(path: &Path, map: &Map, run: &TrackingRun) -> Result<Figure> {
     create_parent(path)?;
     let size_px = px(map, 120.0);
-    let root = BitMapBackend::new(path, size_px).into_drawing_area();
-    root.fill(&WHITE).map_err(draw_err(path))?;
-    let title = format!(
-        "{}: tracking {} — path RMSE {:.3} m",
-        map.name, run.metrics.demo, run.metrics.path_rmse_m
-    );
-    let panel = (|| {
-        let (mut chart, mut panel) = map_chart(&root, map, title)?;
-        add_legend_line(
-            &mut chart,
-            &mut panel,
-            "expected (desired trajectory)",
-            3,
-            Colour::from_plotters(&RGBColor(20, 60, 160)),
-            thick_path(&run.expected),
-        )?;
-        add_legend_line(
-            &mut chart,
-            &mut panel,
-            "actual",
-            2,
-            Colour::from_plotters(&RGBColor(230, 120, 20)),
-            thick_path(&run.actual),
-        )?;
-        chart
-            .configure_series_labels()
-            .label_font((FAMILY, 13))
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()?;
-        Ok(panel)
-    })()
-    .map_err(draw_err(path))?;
-    save(&root, path)?;
+    let panels = render(path, size_px, |root| {
+        let title = format!(
+            "{}: tracking {} — path RMSE {:.3} m",
+            map.name, run.metrics.demo, run.metrics.path_rmse_m
+        );
+        let panel = (|| {
+            let (mut chart, mut panel) = map_chart(root, map, title)?;
+            add_legend_line(
+                &mut chart,
+                &mut panel,
+                "expected (desired trajectory)",
+                3,
+                Colour::from_plotters(&RGBColor(20, 60, 160)),
+                thick_path(&run.expected),
+            )?;
+            add_legend_line(
+                &mut chart,
+                &mut panel,
+                "actual",
+                2,
+                Colour::from_plotters(&RGBColor(230, 120, 20)),
+                thick_path(&run.actual),
+            )?;
+            chart
+                .configure_series_labels()
+                .label_font((FAMILY, 13))
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()?;
+            Ok(panel)
+        })()
+        .map_err(draw_err(path))?;
+        Ok(vec![panel])
+    })?;
     Ok(Figure {
         path: path.to_path_buf(),
         size_px,
         title: None,
-        panels: vec![panel],
+        panels,
     })
 }
 
@@ -771,75 +785,77 @@ pub fn velocities(path: &Path, title: &str, run: &TrackingRun) -> Result<Figure>
     create_parent(path)?;
     let series = velocity_series(run);
     let size_px = (900, 780);
-    let root = BitMapBackend::new(path, size_px).into_drawing_area();
-    root.fill(&WHITE).map_err(draw_err(path))?;
-    let areas = root.split_evenly((3, 1));
-    let names = [
-        ("u_x vs recorded v (m/s)", "u_x, v (m/s)"),
-        ("u_y (m/s)", "u_y (m/s)"),
-        ("ω vs recorded ω (rad/s)", "ω (rad/s)"),
-    ];
-    let corr = [run.metrics.corr_v, None, run.metrics.corr_omega];
-    let frame = Frame {
-        caption: 15,
-        x_labels: 28,
-        y_labels: 50,
-        fine_grid: true,
-    };
-    let mut panels = Vec::with_capacity(3);
-    for ((area, s), ((name, y_label), c)) in areas.iter().zip(&series).zip(names.iter().zip(corr)) {
-        let (mut lo, mut hi) = (-0.1f64, 0.1f64);
-        for p in s {
-            lo = lo.min(p[0]).min(p[1]);
-            hi = hi.max(p[0]).max(p[1]);
-        }
-        let pad = 0.05 * (hi - lo);
-        let caption = match c {
-            Some(c) => format!("{title}: {name}, correlation after DTW {c:.3}"),
-            None => format!("{title}: {name}"),
+    let panels = render(path, size_px, |root| {
+        let areas = root.split_evenly((3, 1));
+        let names = [
+            ("u_x vs recorded v (m/s)", "u_x, v (m/s)"),
+            ("u_y (m/s)", "u_y (m/s)"),
+            ("ω vs recorded ω (rad/s)", "ω (rad/s)"),
+        ];
+        let corr = [run.metrics.corr_v, None, run.metrics.corr_omega];
+        let frame = Frame {
+            caption: 15,
+            x_labels: 28,
+            y_labels: 50,
+            fine_grid: true,
         };
-        let mut panel = Panel::new(
-            caption,
-            "DTW alignment step",
-            y_label,
-            Interval::new(0.0, (s.len().max(2) - 1) as f64),
-            Interval::new(lo - pad, hi + pad),
-        );
-        (|| {
-            let mut chart = chart_on(area, &mut panel, &frame)?;
-            add_legend_line(
-                &mut chart,
-                &mut panel,
-                "computed (policy)",
-                2,
-                Colour::from_plotters(&RGBColor(20, 60, 160)),
-                s.iter()
-                    .enumerate()
-                    .map(|(i, p)| (i as f64, p[0]))
-                    .collect(),
-            )?;
-            add_legend_line(
-                &mut chart,
-                &mut panel,
-                "recorded (demonstration)",
-                2,
-                Colour::from_plotters(&RGBColor(230, 120, 20)),
-                s.iter()
-                    .enumerate()
-                    .map(|(i, p)| (i as f64, p[1]))
-                    .collect(),
-            )?;
-            chart
-                .configure_series_labels()
-                .label_font((FAMILY, 12))
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()
-        })()
-        .map_err(draw_err(path))?;
-        panels.push(panel);
-    }
-    save(&root, path)?;
+        let mut panels = Vec::with_capacity(3);
+        for ((area, s), ((name, y_label), c)) in
+            areas.iter().zip(&series).zip(names.iter().zip(corr))
+        {
+            let (mut lo, mut hi) = (-0.1f64, 0.1f64);
+            for p in s {
+                lo = lo.min(p[0]).min(p[1]);
+                hi = hi.max(p[0]).max(p[1]);
+            }
+            let pad = 0.05 * (hi - lo);
+            let caption = match c {
+                Some(c) => format!("{title}: {name}, correlation after DTW {c:.3}"),
+                None => format!("{title}: {name}"),
+            };
+            let mut panel = Panel::new(
+                caption,
+                "DTW alignment step",
+                y_label,
+                Interval::new(0.0, (s.len().max(2) - 1) as f64),
+                Interval::new(lo - pad, hi + pad),
+            );
+            (|| {
+                let mut chart = chart_on(area, &mut panel, &frame)?;
+                add_legend_line(
+                    &mut chart,
+                    &mut panel,
+                    "computed (policy)",
+                    2,
+                    Colour::from_plotters(&RGBColor(20, 60, 160)),
+                    s.iter()
+                        .enumerate()
+                        .map(|(i, p)| (i as f64, p[0]))
+                        .collect(),
+                )?;
+                add_legend_line(
+                    &mut chart,
+                    &mut panel,
+                    "recorded (demonstration)",
+                    2,
+                    Colour::from_plotters(&RGBColor(230, 120, 20)),
+                    s.iter()
+                        .enumerate()
+                        .map(|(i, p)| (i as f64, p[1]))
+                        .collect(),
+                )?;
+                chart
+                    .configure_series_labels()
+                    .label_font((FAMILY, 12))
+                    .background_style(WHITE.mix(0.8))
+                    .border_style(BLACK)
+                    .draw()
+            })()
+            .map_err(draw_err(path))?;
+            panels.push(panel);
+        }
+        Ok(panels)
+    })?;
     Ok(Figure {
         path: path.to_path_buf(),
         size_px,
@@ -881,69 +897,69 @@ pub fn eval_overview(
     let rows = cases.len().div_ceil(cols);
     let (w, h) = px(map0, 75.0);
     let size_px = (w * cols as u32, h * rows as u32 + 40);
-    let root = BitMapBackend::new(path, size_px).into_drawing_area();
-    root.fill(&WHITE).map_err(draw_err(path))?;
-    let root = root.titled(title, (FAMILY, 16)).map_err(draw_err(path))?;
-    let areas = root.split_evenly((rows, cols));
-    let mut panels = Vec::with_capacity(cases.len());
-    for ((name, runs), area) in cases.iter().zip(areas.iter()) {
-        let Some(r0) = runs.first() else { continue };
-        let ok = runs.iter().filter(|r| r.success).count();
-        let caption = format!("{name}: {ok}/{} succeeded", runs.len());
-        let panel = (|| {
-            let (mut chart, mut panel) = map_chart(area, &r0.setup.map, caption)?;
-            for (i, r) in runs.iter().enumerate() {
-                let moved = r.setup.map.obstacles.iter().zip(&r0.setup.map.obstacles);
-                for (j, (o, base)) in moved.enumerate() {
-                    if o != base {
-                        let mut outline = map_outline(&o.shape);
-                        outline.push(outline[0]);
+    let panels = render(path, size_px, |root| {
+        let root = root.titled(title, (FAMILY, 16)).map_err(draw_err(path))?;
+        let areas = root.split_evenly((rows, cols));
+        let mut panels = Vec::with_capacity(cases.len());
+        for ((name, runs), area) in cases.iter().zip(areas.iter()) {
+            let Some(r0) = runs.first() else { continue };
+            let ok = runs.iter().filter(|r| r.success).count();
+            let caption = format!("{name}: {ok}/{} succeeded", runs.len());
+            let panel = (|| {
+                let (mut chart, mut panel) = map_chart(area, &r0.setup.map, caption)?;
+                for (i, r) in runs.iter().enumerate() {
+                    let moved = r.setup.map.obstacles.iter().zip(&r0.setup.map.obstacles);
+                    for (j, (o, base)) in moved.enumerate() {
+                        if o != base {
+                            let mut outline = map_outline(&o.shape);
+                            outline.push(outline[0]);
+                            add(
+                                &mut chart,
+                                &mut panel,
+                                format!("run {i} moved obstacle {j}"),
+                                Mark::Line { width_px: 1 },
+                                Colour::from_plotters(&RGBColor(60, 60, 60).mix(0.4)),
+                                outline,
+                            )?;
+                        }
+                    }
+                    if r.setup.map.goal != r0.setup.map.goal {
+                        let g = r.setup.map.goal;
                         add(
                             &mut chart,
                             &mut panel,
-                            format!("run {i} moved obstacle {j}"),
-                            Mark::Line { width_px: 1 },
-                            Colour::from_plotters(&RGBColor(60, 60, 60).mix(0.4)),
-                            outline,
+                            format!("run {i} goal"),
+                            Mark::Dots { radius_px: 3 },
+                            Colour::from_plotters(&RGBColor(220, 40, 40).mix(0.6)),
+                            vec![(g[0], g[1])],
                         )?;
                     }
-                }
-                if r.setup.map.goal != r0.setup.map.goal {
-                    let g = r.setup.map.goal;
+                    let colour = outcome_colour(r);
                     add(
                         &mut chart,
                         &mut panel,
-                        format!("run {i} goal"),
-                        Mark::Dots { radius_px: 3 },
-                        Colour::from_plotters(&RGBColor(220, 40, 40).mix(0.6)),
-                        vec![(g[0], g[1])],
+                        format!("run {i} path"),
+                        Mark::Line { width_px: 1 },
+                        Colour::from_plotters(&colour.mix(0.7)),
+                        r.path.iter().map(|p| (p[0], p[1])).collect(),
+                    )?;
+                    let s = r.setup.start;
+                    add(
+                        &mut chart,
+                        &mut panel,
+                        format!("run {i} start"),
+                        Mark::Dots { radius_px: 2 },
+                        Colour::from_plotters(&colour),
+                        vec![(s.x, s.y)],
                     )?;
                 }
-                let colour = outcome_colour(r);
-                add(
-                    &mut chart,
-                    &mut panel,
-                    format!("run {i} path"),
-                    Mark::Line { width_px: 1 },
-                    Colour::from_plotters(&colour.mix(0.7)),
-                    r.path.iter().map(|p| (p[0], p[1])).collect(),
-                )?;
-                let s = r.setup.start;
-                add(
-                    &mut chart,
-                    &mut panel,
-                    format!("run {i} start"),
-                    Mark::Dots { radius_px: 2 },
-                    Colour::from_plotters(&colour),
-                    vec![(s.x, s.y)],
-                )?;
-            }
-            Ok(panel)
-        })()
-        .map_err(draw_err(path))?;
-        panels.push(panel);
-    }
-    save(&root, path)?;
+                Ok(panel)
+            })()
+            .map_err(draw_err(path))?;
+            panels.push(panel);
+        }
+        Ok(panels)
+    })?;
     Ok(Figure {
         path: path.to_path_buf(),
         size_px,
