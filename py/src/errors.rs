@@ -75,6 +75,7 @@ pub fn control(e: ControlError) -> PyErr {
         ControlError::Gmm(g) => gmm(g),
         ControlError::Dataset { .. } => InvalidInputError::new_err(msg),
         ControlError::Model { .. } => ModelFileError::new_err(msg),
+        ControlError::File(_) => FileError::new_err(msg),
     }
 }
 

@@ -52,6 +52,9 @@ pub enum ControlError {
     /// An error from the simulator.
     #[error(transparent)]
     Sim(#[from] sim2d::SimError),
+    /// A file could not be written or read (the path and the system's reason).
+    #[error(transparent)]
+    File(#[from] base::file::FileError),
     /// An error from the mixture-model math (EM, selection, GMR, the tracking solve).
     #[error(transparent)]
     Gmm(#[from] gmm_core::GmmError),

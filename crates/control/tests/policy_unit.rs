@@ -4,6 +4,7 @@
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
+use base::angle::wrap_angle;
 use control::episode::Controller;
 use control::learn::dataset::{PreprocessConfig, Variable};
 use control::learn::policy_model::{PolicyModel, TrainRecord, VariableModel};
@@ -12,7 +13,6 @@ use control::policy::tracking::{
     fuse_heading,
 };
 use gmm_core::gmr::Gmr;
-use gmm_core::tracking::wrap_angle;
 use gmm_core::{CovarianceType, GaussianMixture};
 use nalgebra::{DMatrix, DVector, Matrix2, Vector2};
 use sim2d::map::Map;

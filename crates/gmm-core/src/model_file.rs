@@ -15,9 +15,9 @@
 //! definite), and names what is wrong. Saving is atomic: a temporary file
 //! in the same folder, renamed over the target.
 
-use std::io::Write;
 use std::path::Path;
 
+use base::file::{Header, write_atomic};
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
@@ -27,7 +27,7 @@ use crate::model::{CovarianceType, GaussianMixture};
 /// The `format` tag of a model file.
 pub const FORMAT: &str = "gmrnav-gmm";
 /// The file version this code writes and reads.
-pub const VERSION: u64 = 1;
+pub const VERSION: u32 = 1;
 
 /// A model with free-form user metadata (e.g. the variable names, the
 /// demonstrations it was fitted on).
@@ -39,28 +39,6 @@ pub struct ModelFile {
     pub metadata: serde_json::Value,
 }
 
-/// The `format` and `version` a versioned gmrnav JSON file declares at
-/// its top level, and how to tell the user when a file declares others.
-///
-/// Shared by every versioned file of the workspace (this model file, the
-/// control crate's policy bundle) so that they reject foreign or newer
-/// files with the same wording.
-#[derive(Debug, Clone, Copy)]
-pub struct Header<'a> {
-    /// The expected `format` tag.
-    pub format: &'a str,
-    /// The one `version` this build reads.
-    pub version: u64,
-    /// What such a file is, in messages: e.g. `"a gmrnav GMM file"`.
-    pub kind: &'a str,
-    /// Said right after a wrong `format` tag (may be empty), e.g.
-    /// `" (a bare GMM file? use the `train` output)"`.
-    pub wrong_format_hint: &'a str,
-    /// Said right after an unsupported `version` (may be empty), e.g.
-    /// `"; retrain with this build"`.
-    pub version_hint: &'a str,
-}
-
 /// The header of a gmm-core model file.
 const MODEL_HEADER: Header<'static> = Header {
     format: FORMAT,
@@ -70,73 +48,11 @@ const MODEL_HEADER: Header<'static> = Header {
     version_hint: "",
 };
 
-impl Header<'_> {
-    /// Checks the `format` and `version` fields of a parsed file.
-    ///
-    /// # Errors
-    /// The reason, for the caller to wrap in its own error with the file's
-    /// name: a missing or other `format` tag, or a missing or unsupported
-    /// `version`.
-    pub fn check(&self, doc: &serde_json::Value) -> std::result::Result<(), String> {
-        let (format, version, kind) = (self.format, self.version, self.kind);
-        match doc.get("format").and_then(|f| f.as_str()) {
-            Some(f) if f == format => {}
-            Some(other) => {
-                return Err(format!(
-                    "format is \"{other}\", expected \"{format}\": not {kind}{}",
-                    self.wrong_format_hint
-                ));
-            }
-            None => {
-                return Err(format!(
-                    "no \"format\" string: not {kind} (expected \"{format}\")"
-                ));
-            }
-        }
-        match doc.get("version").and_then(|v| v.as_u64()) {
-            Some(v) if v == version => Ok(()),
-            Some(other) => Err(format!(
-                "version {other} is not supported (this build reads version {version}){}",
-                self.version_hint
-            )),
-            None => Err("no integer \"version\" field".into()),
-        }
-    }
-}
-
-/// Writes `bytes` to `path` atomically: into a temporary file in the same
-/// folder, flushed to disk, then renamed over `path`, so a crash or a full
-/// disk never leaves a half-written file where a good one was. The
-/// temporary file is removed when anything fails.
-///
-/// # Errors
-/// The reason, for the caller to wrap in its own error with the file's
-/// name: the path has no file name, or the write, flush or rename failed.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::result::Result<(), String> {
-    let name = path.file_name().ok_or("the path has no file name")?;
-    // Hidden and tagged with the process id, so concurrent writers of the
-    // same target never share a temporary file.
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(name);
-    tmp_name.push(format!(".tmp{}", std::process::id()));
-    let tmp = path.with_file_name(tmp_name);
-    let write = || -> std::io::Result<()> {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    };
-    write().map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        format!("cannot write: {e}")
-    })
-}
-
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Doc {
     format: String,
-    version: u64,
+    version: u32,
     covariance_type: CovarianceType,
     n_components: usize,
     n_features: usize,
@@ -195,7 +111,7 @@ impl ModelFile {
         }
         MODEL_HEADER
             .check(&v)
-            .map_err(|reason| err(source, reason))?;
+            .map_err(|reason| err(source, reason.to_string()))?;
         let doc: Doc = serde_json::from_value(v).map_err(|e| err(source, e.to_string()))?;
         let (k, d) = (doc.n_components, doc.n_features);
         if doc.weights.len() != k {
@@ -258,7 +174,7 @@ impl ModelFile {
     /// rename), so a crash never leaves a half-written model behind.
     pub fn save(&self, path: &Path) -> Result<()> {
         write_atomic(path, format!("{}\n", self.to_json()).as_bytes())
-            .map_err(|reason| err(&path.display().to_string(), reason))
+            .map_err(|e| err(&path.display().to_string(), e.reason()))
     }
 
     /// Reads and validates a model file.
@@ -297,66 +213,5 @@ impl GaussianMixture {
     /// Loads and validates a model file.
     pub fn load(path: &Path) -> Result<Self> {
         Ok(ModelFile::load(path)?.model)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use serde_json::json;
-
-    #[test]
-    fn header_check_names_the_mismatch_with_the_callers_hints() {
-        let h = Header {
-            format: "fmt",
-            version: 3,
-            kind: "a thing",
-            wrong_format_hint: " (use X)",
-            version_hint: "; redo it",
-        };
-        assert_eq!(h.check(&json!({"format": "fmt", "version": 3})), Ok(()));
-        let e = h
-            .check(&json!({"format": "other", "version": 3}))
-            .unwrap_err();
-        assert_eq!(
-            e,
-            "format is \"other\", expected \"fmt\": not a thing (use X)"
-        );
-        let e = h.check(&json!({"version": 3})).unwrap_err();
-        assert_eq!(e, "no \"format\" string: not a thing (expected \"fmt\")");
-        let e = h
-            .check(&json!({"format": "fmt", "version": 4}))
-            .unwrap_err();
-        assert_eq!(
-            e,
-            "version 4 is not supported (this build reads version 3); redo it"
-        );
-        let e = h
-            .check(&json!({"format": "fmt", "version": "3"}))
-            .unwrap_err();
-        assert_eq!(e, "no integer \"version\" field");
-    }
-
-    #[test]
-    fn write_atomic_replaces_the_file_and_leaves_nothing_else() {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("f.json");
-        write_atomic(&path, b"one").unwrap();
-        write_atomic(&path, b"two").unwrap();
-        assert_eq!(std::fs::read(&path).unwrap(), b"two");
-        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
-    }
-
-    #[test]
-    fn write_atomic_failures_say_why() {
-        assert_eq!(
-            write_atomic(Path::new("/"), b"x").unwrap_err(),
-            "the path has no file name"
-        );
-        let dir = tempfile::tempdir().unwrap();
-        let missing = dir.path().join("no_such_folder").join("f.json");
-        let e = write_atomic(&missing, b"x").unwrap_err();
-        assert!(e.starts_with("cannot write: "), "{e}");
-        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
     }
 }

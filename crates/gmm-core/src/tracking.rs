@@ -26,8 +26,7 @@
 //! # Ok::<(), gmm_core::GmmError>(())
 //! ```
 
-use std::f64::consts::PI;
-
+use base::angle::wrap_angle;
 use nalgebra::{DMatrix, DVector, Matrix2, Vector2};
 
 use crate::error::{GmmError, Result};
@@ -395,12 +394,6 @@ pub fn weight_from_covariance(covariance: &Matrix2<f64>) -> Result<Matrix2<f64>>
     Ok(chol.inverse())
 }
 
-/// Wraps an angle to (−π, π].
-pub fn wrap_angle(a: f64) -> f64 {
-    let w = (a + PI).rem_euclid(2.0 * PI) - PI;
-    if w == -PI { PI } else { w }
-}
-
 fn check_weight2(name: &'static str, w: &Matrix2<f64>) -> Result<()> {
     check_finite(name, w.as_slice())?;
     let scale = w.amax();
@@ -483,15 +476,7 @@ fn check_symmetric(name: &'static str, m: &DMatrix<f64>) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn wrap_angle_is_in_half_open_interval() {
-        assert_eq!(wrap_angle(PI), PI);
-        assert_eq!(wrap_angle(-PI), PI);
-        assert!((wrap_angle(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-15);
-        assert!((wrap_angle(-7.0) - (-7.0 + 2.0 * PI)).abs() < 1e-15);
-        assert_eq!(wrap_angle(0.25), 0.25);
-    }
+    use std::f64::consts::PI;
 
     #[test]
     fn equal_weights_average_the_targets() {

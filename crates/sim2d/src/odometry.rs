@@ -8,6 +8,7 @@
 //! scheme (exact arcs for constant twist over a step), plus any sideways
 //! sliding along walls, which wheels cannot measure.
 
+use base::angle::wrap_angle;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
@@ -57,14 +58,6 @@ impl OdometryIntegrator {
         self.odom.pose = pose;
         self.odom.twist = tw;
     }
-}
-
-/// Wraps an angle into (-π, π], as the ground-truth heading is.
-pub fn wrap_angle(a: f64) -> f64 {
-    use std::f64::consts::{PI, TAU};
-    let w = a - TAU * ((a + PI) / TAU).floor();
-    // floor puts exactly -π at -π; the ROS convention keeps +π instead.
-    if w <= -PI { w + TAU } else { w }
 }
 
 /// Exact pose after moving with constant body twist `tw` for `dt`

@@ -256,15 +256,12 @@ fn missing(i: usize, field: &str) -> String {
 
 fn assemble(raw: RawFile) -> std::result::Result<RecordedRun, String> {
     let run_meta = raw.meta(schema::META_RUN)?;
-    let format = meta_value(run_meta, schema::META_RUN, "format")?;
-    let version = meta_value(run_meta, schema::META_RUN, "version")?;
-    if format != schema::FORMAT || version != schema::FORMAT_VERSION {
-        return Err(format!(
-            "format {format:?} version {version:?}; this reader reads {:?} version {}",
-            schema::FORMAT,
-            schema::FORMAT_VERSION
-        ));
-    }
+    schema::HEADER
+        .check_fields(
+            run_meta.get("format").map(String::as_str),
+            run_meta.get("version").and_then(|v| v.parse().ok()),
+        )
+        .map_err(|e| format!("metadata {}: {e}", schema::META_RUN))?;
     let map_name = meta_value(run_meta, schema::META_RUN, "map_name")?.to_string();
     let map: Map = serde_json::from_str(meta_value(run_meta, schema::META_RUN, "map_json")?)
         .map_err(|e| format!("metadata {}.map_json is not a map: {e}", schema::META_RUN))?;

@@ -14,6 +14,7 @@
 //! map, the configuration, the reset pose, the seed and the commands: never
 //! on earlier runs.
 
+use base::angle::wrap_angle;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rapier2d_f64::prelude::*;
@@ -21,7 +22,7 @@ use rapier2d_f64::prelude::*;
 use crate::error::{Result, SimError};
 use crate::map::{Map, Shape, is_convex, polygon_area, triangulate};
 use crate::moving::PathFollower;
-use crate::odometry::{OdometryIntegrator, wrap_angle};
+use crate::odometry::OdometryIntegrator;
 use crate::robot::{self, CommandLimiter, RobotConfig};
 use crate::sensor::{ScanResult, SensorConfig, beam_directions, cast_scan};
 use crate::types::{Observation, Pose2, Twist};

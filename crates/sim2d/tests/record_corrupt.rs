@@ -139,7 +139,7 @@ fn an_mcap_without_the_expected_channels_is_an_error() {
     let future = other_mcap(|w| gmrnav_metadata_version(w, "2"));
     let reason = recording_error(&future, "format version 2");
     assert!(
-        reason.contains("version \"2\"") && reason.contains("reads"),
+        reason.contains("version 2 is not supported (this build reads version 1)"),
         "{reason}"
     );
 }

@@ -103,13 +103,8 @@ struct Index {
 /// The seed of run `k` of base seed `seed` (SplitMix64 of both), so the runs of
 /// different base seeds do not overlap.
 fn run_seed(seed: u64, k: u32) -> u64 {
-    fn mix(mut z: u64) -> u64 {
-        z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    mix(seed ^ mix(u64::from(k)))
+    use base::seed::splitmix64;
+    splitmix64(seed ^ splitmix64(u64::from(k)))
 }
 
 /// Prints a message above the progress bar, or to stderr when the bar is hidden

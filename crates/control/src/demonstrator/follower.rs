@@ -190,17 +190,6 @@ pub struct FollowerState {
     pub free_distance: f64,
 }
 
-/// Wraps an angle to (−π, π].
-pub fn wrap_angle(a: f64) -> f64 {
-    let w =
-        (a + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI;
-    if w <= -std::f64::consts::PI {
-        w + 2.0 * std::f64::consts::PI
-    } else {
-        w
-    }
-}
-
 /// Distance the robot's centre can travel along the arc of curvature `kappa`
 /// before its disc (radius `r`) touches the point `(x, y)` in the robot frame;
 /// `None` if the point is not in the swept corridor within `horizon`.
@@ -595,11 +584,5 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(e.contains("lookahead"), "{e}");
-    }
-
-    #[test]
-    fn wrap_angle_range() {
-        assert!((wrap_angle(3.0 * std::f64::consts::PI) - std::f64::consts::PI).abs() < 1e-12);
-        assert!((wrap_angle(-0.5) + 0.5).abs() < 1e-12);
     }
 }

@@ -289,8 +289,8 @@ fn edt_1d(f: &[f64], d: &mut [f64], v: &mut [usize], z: &mut [f64]) {
 
 #[cfg(test)]
 mod tests {
-    use crate::demonstrator::geometry::static_distance;
     use super::*;
+    use crate::demonstrator::geometry::static_distance;
     use sim2d::map::{Obstacle, Shape, StartRegion};
 
     fn map_with(obstacles: Vec<Shape>) -> Map {

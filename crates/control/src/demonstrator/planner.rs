@@ -468,9 +468,9 @@ pub fn plan(
 
 #[cfg(test)]
 mod tests {
+    use super::*;
     use crate::demonstrator::geometry::static_distance;
     use crate::demonstrator::grid::GridConfig;
-    use super::*;
     use sim2d::map::{Map, Obstacle, Shape, StartRegion};
 
     /// The paper's task 1 geometry (METHOD §3), built here so the test does

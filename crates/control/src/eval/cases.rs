@@ -34,8 +34,8 @@
 use rand::{Rng, RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
-use sim2d::map::{Map, MovingObstacle, Shape};
 use sim2d::Pose2;
+use sim2d::map::{Map, MovingObstacle, Shape};
 
 use crate::demonstrator::DemonstratorConfig;
 use crate::demonstrator::grid::OccupancyGrid;
@@ -177,14 +177,9 @@ impl SuiteConfig {
 /// The seed of run `k` of `case` (SplitMix64 of the three): distinct from the
 /// `demo` binary's run seeds (a different salt), so the starts are unseen.
 pub fn run_seed(seed: u64, case: Case, k: usize) -> u64 {
-    fn mix(mut z: u64) -> u64 {
-        z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
+    use base::seed::splitmix64;
     const SALT: u64 = 0x7472_6163_6b00_0000; // "track"
-    mix(mix(seed ^ SALT) ^ mix((case.index() << 32) ^ k as u64))
+    splitmix64(splitmix64(seed ^ SALT) ^ splitmix64((case.index() << 32) ^ k as u64))
 }
 
 /// One prepared run: the map it runs on, its start and its world seed.

@@ -240,12 +240,9 @@ impl Report {
             })
     }
 
-    /// Writes the report to `path`.
+    /// Writes the report to `path` atomically (a crash never leaves half a report).
     pub fn write(&self, path: &Path) -> Result<()> {
-        std::fs::write(path, self.to_json()?).map_err(|e| ControlError::InvalidArgument {
-            name: "output folder",
-            reason: format!("cannot write {}: {e}", path.display()),
-        })
+        Ok(base::file::write_atomic(path, self.to_json()?.as_bytes())?)
     }
 
     /// The console summary: one row per case and controller, then the tracking experiment.

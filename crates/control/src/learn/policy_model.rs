@@ -22,8 +22,8 @@
 
 use std::path::Path;
 
+use base::file::{Header, write_atomic};
 use gmm_core::GaussianMixture;
-use gmm_core::model_file::{Header, write_atomic};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use sim2d::Map;
@@ -35,7 +35,7 @@ use crate::learn::training::{TrainConfig, VariableFit};
 /// The `format` tag.
 pub const FORMAT: &str = "gmrnav-policy";
 /// The version this code writes and reads.
-pub const VERSION: u64 = 1;
+pub const VERSION: u32 = 1;
 
 /// How a policy bundle's header is checked, and what a mismatch says.
 const HEADER: Header<'static> = Header {
@@ -147,7 +147,7 @@ struct VarDoc {
 #[serde(deny_unknown_fields)]
 struct Doc {
     format: String,
-    version: u64,
+    version: u32,
     map_name: String,
     map_digest: String,
     goal: [f64; 2],
@@ -282,7 +282,7 @@ impl PolicyModel {
         })?;
         HEADER
             .check(&v)
-            .map_err(|reason| model_err(source, reason))?;
+            .map_err(|reason| model_err(source, reason.to_string()))?;
         let doc: Doc = serde_json::from_value(v).map_err(|e| model_err(source, e.to_string()))?;
         let pos = |name: &str, x: f64| -> Result<()> {
             if x.is_finite() && x > 0.0 {
@@ -384,7 +384,7 @@ impl PolicyModel {
     /// Writes the bundle atomically.
     pub fn save(&self, path: &Path) -> Result<()> {
         write_atomic(path, format!("{}\n", self.to_json()).as_bytes())
-            .map_err(|reason| model_err(&path.display().to_string(), reason))
+            .map_err(|e| model_err(&path.display().to_string(), e.reason()))
     }
 
     /// Reads and validates a bundle.

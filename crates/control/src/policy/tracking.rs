@@ -35,10 +35,9 @@
 //!
 //! The policy only uses what the robot measures: odometry and the scan.
 
+use base::angle::wrap_angle;
 use gmm_core::gmr::{Gmr, GmrPrediction};
-use gmm_core::tracking::{
-    TrackingSolve, TrackingState, TrackingTargets, weight_from_covariance, wrap_angle,
-};
+use gmm_core::tracking::{TrackingSolve, TrackingState, TrackingTargets, weight_from_covariance};
 use nalgebra::Matrix2;
 use sim2d::map::Map;
 use sim2d::world::WorldConfig;

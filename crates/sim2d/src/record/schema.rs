@@ -37,8 +37,19 @@ pub const META_USER: &str = "gmrnav.user";
 pub const META_SUMMARY: &str = "gmrnav.summary";
 /// Value of the `format` key of [`META_RUN`].
 pub const FORMAT: &str = "gmrnav-run";
-/// Value of the `version` key of [`META_RUN`].
-pub const FORMAT_VERSION: &str = "1";
+/// Value of the `version` key of [`META_RUN`] (written as a decimal string,
+/// as every MCAP metadata value is a string).
+pub const FORMAT_VERSION: u32 = 1;
+
+/// How the `format` and `version` of [`META_RUN`] are checked, with the
+/// wording of every versioned gmrnav file.
+pub(crate) const HEADER: base::file::Header<'static> = base::file::Header {
+    format: FORMAT,
+    version: FORMAT_VERSION,
+    kind: "a gmrnav run recording",
+    wrong_format_hint: "",
+    version_hint: "; record it again with this build",
+};
 
 /// Schema name, encoding and data for a Foxglove message type.
 pub(crate) fn foxglove_schema<T: Encode>() -> (String, String, Vec<u8>) {

@@ -39,7 +39,7 @@ fn constant_twist_traces_the_analytic_arc_within_limits() {
         let (gx, gy) = (obs.pose.x - start.x, obs.pose.y - start.y);
         let err = (gx - r.x).hypot(gy - r.y);
         assert!(err < 0.01, "t = {t}: off the reference arc by {err} m");
-        let dth = sim2d::odometry::wrap_angle(obs.pose.theta - r.theta);
+        let dth = base::angle::wrap_angle(obs.pose.theta - r.theta);
         assert!(dth.abs() < 0.01, "t = {t}: heading off by {dth}");
         // Acceleration limits hold between control steps.
         let tw = obs.odom.twist;
@@ -104,7 +104,7 @@ fn odometry_follows_ground_truth_without_slip_and_drifts_with_it() {
     // Not bit-equal: Rapier's solver integrates rotation linearised
     // (renormalised cos/sin), the odometry exactly; over 10 s that is µm.
     assert!(dp < 1e-4, "odometry drifted {dp} m without slip");
-    let dth = sim2d::odometry::wrap_angle(clean.odom.pose.theta - clean.pose.theta);
+    let dth = base::angle::wrap_angle(clean.odom.pose.theta - clean.pose.theta);
     assert!(dth.abs() < 1e-5, "heading drifted {dth}");
     let slip_a = run(0.05, 1);
     let slip_b = run(0.05, 1);
