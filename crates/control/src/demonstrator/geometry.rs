@@ -1,80 +1,10 @@
-//! Exact planar geometry of the map's static shapes: point distances and
-//! shape-versus-cell overlap, used to rasterise the occupancy grid and to
-//! check it.
+//! Shape-versus-cell overlap, used to rasterise the occupancy grid. The
+//! point distances (to a segment, a shape, the walls, the nearest static
+//! geometry) and the point-in-polygon test are sim2d's
+//! ([`Shape::distance`], [`sim2d::Map::distance_to_obstacles`],
+//! [`point_in_polygon`]).
 
-use sim2d::map::{Map, Shape};
-
-/// Distance from `p` to the segment `a`–`b`.
-pub fn segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
-    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    let len2 = dx * dx + dy * dy;
-    let t = if len2 > 0.0 {
-        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let (qx, qy) = (a[0] + t * dx, a[1] + t * dy);
-    (p[0] - qx).hypot(p[1] - qy)
-}
-
-/// Whether `p` is strictly inside the simple polygon `poly` (even-odd rule).
-pub fn point_in_polygon(p: [f64; 2], poly: &[[f64; 2]]) -> bool {
-    let mut inside = false;
-    let n = poly.len();
-    for i in 0..n {
-        let a = poly[i];
-        let b = poly[(i + 1) % n];
-        if (a[1] > p[1]) != (b[1] > p[1]) {
-            let x = a[0] + (p[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0]);
-            if p[0] < x {
-                inside = !inside;
-            }
-        }
-    }
-    inside
-}
-
-/// Distance from `p` to a shape: 0 inside it, the Euclidean distance to its
-/// boundary outside.
-pub fn shape_distance(shape: &Shape, p: [f64; 2]) -> f64 {
-    match shape {
-        Shape::Box([x0, y0, x1, y1]) => {
-            let dx = (x0 - p[0]).max(p[0] - x1).max(0.0);
-            let dy = (y0 - p[1]).max(p[1] - y1).max(0.0);
-            dx.hypot(dy)
-        }
-        Shape::Circle([cx, cy, r]) => ((p[0] - cx).hypot(p[1] - cy) - r).max(0.0),
-        Shape::Polygon(poly) => {
-            if poly.is_empty() {
-                return f64::INFINITY;
-            }
-            if point_in_polygon(p, poly) {
-                return 0.0;
-            }
-            let n = poly.len();
-            (0..n)
-                .map(|i| segment_distance(p, poly[i], poly[(i + 1) % n]))
-                .fold(f64::INFINITY, f64::min)
-        }
-    }
-}
-
-/// Distance from `p` (inside the map) to the border walls, which are the
-/// outside of the rectangle `[0, w] × [0, h]`; 0 outside the map.
-pub fn border_distance(size: [f64; 2], p: [f64; 2]) -> f64 {
-    p[0].min(size[0] - p[0])
-        .min(p[1])
-        .min(size[1] - p[1])
-        .max(0.0)
-}
-
-/// Distance from `p` to the nearest static geometry: obstacles and border walls.
-pub fn static_distance(map: &Map, p: [f64; 2]) -> f64 {
-    map.obstacles
-        .iter()
-        .map(|o| shape_distance(&o.shape, p))
-        .fold(border_distance(map.size, p), f64::min)
-}
+use sim2d::map::{Shape, point_in_polygon};
 
 /// Whether segment `a`–`b` meets the open rectangle `r = [xmin, ymin, xmax, ymax]`
 /// (Liang–Barsky clipping).
@@ -133,20 +63,20 @@ mod tests {
     #[test]
     fn box_distance_outside_inside_and_corner() {
         let s = Shape::Box([1.0, 1.0, 2.0, 3.0]);
-        assert_eq!(shape_distance(&s, [1.5, 2.0]), 0.0);
-        assert!((shape_distance(&s, [0.5, 2.0]) - 0.5).abs() < 1e-12);
-        assert!((shape_distance(&s, [3.0, 4.0]) - 2f64.sqrt()).abs() < 1e-12);
+        assert_eq!(s.distance([1.5, 2.0]), 0.0);
+        assert!((s.distance([0.5, 2.0]) - 0.5).abs() < 1e-12);
+        assert!((s.distance([3.0, 4.0]) - 2f64.sqrt()).abs() < 1e-12);
     }
 
     #[test]
     fn circle_and_polygon_distance() {
         let c = Shape::Circle([0.0, 0.0, 1.0]);
-        assert!((shape_distance(&c, [3.0, 0.0]) - 2.0).abs() < 1e-12);
-        assert_eq!(shape_distance(&c, [0.2, 0.2]), 0.0);
+        assert!((c.distance([3.0, 0.0]) - 2.0).abs() < 1e-12);
+        assert_eq!(c.distance([0.2, 0.2]), 0.0);
         let tri = Shape::Polygon(vec![[0.0, 0.0], [2.0, 0.0], [0.0, 2.0]]);
-        assert_eq!(shape_distance(&tri, [0.5, 0.5]), 0.0);
-        assert!((shape_distance(&tri, [2.0, 2.0]) - 2f64.sqrt()).abs() < 1e-12);
-        assert!((shape_distance(&tri, [1.0, -1.0]) - 1.0).abs() < 1e-12);
+        assert_eq!(tri.distance([0.5, 0.5]), 0.0);
+        assert!((tri.distance([2.0, 2.0]) - 2f64.sqrt()).abs() < 1e-12);
+        assert!((tri.distance([1.0, -1.0]) - 1.0).abs() < 1e-12);
     }
 
     #[test]
@@ -167,8 +97,24 @@ mod tests {
     }
 
     #[test]
-    fn border_distance_is_to_the_nearest_wall() {
-        assert!((border_distance([7.5, 5.0], [1.0, 4.5]) - 0.5).abs() < 1e-12);
-        assert_eq!(border_distance([7.5, 5.0], [-1.0, 2.0]), 0.0);
+    fn wall_distance_is_to_the_nearest_wall() {
+        let map = sim2d::Map {
+            name: "walls".into(),
+            size: [7.5, 5.0],
+            obstacles: Vec::new(),
+            start: sim2d::map::StartRegion {
+                x: [1.0, 2.0],
+                y: [1.0, 2.0],
+                theta: [0.0, 0.0],
+            },
+            goal: [6.0, 4.0],
+            moving: Vec::new(),
+        };
+        assert!((map.distance_to_walls([1.0, 4.5]) - 0.5).abs() < 1e-12);
+        assert_eq!(map.distance_to_walls([-1.0, 2.0]), 0.0);
+        assert_eq!(
+            map.distance_to_obstacles([1.0, 4.5]),
+            map.distance_to_walls([1.0, 4.5])
+        );
     }
 }

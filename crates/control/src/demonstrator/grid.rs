@@ -22,7 +22,7 @@
 
 use sim2d::map::Map;
 
-use super::geometry::{border_distance, shape_overlaps_rect};
+use super::geometry::shape_overlaps_rect;
 use crate::error::{ControlError, Result, non_negative, positive};
 
 /// Parameters of the occupancy grid.
@@ -125,7 +125,7 @@ impl OccupancyGrid {
                 }
                 let centre = [(ix as f64 + 0.5) * r, (iy as f64 + 0.5) * r];
                 let raster = (sq[i].sqrt() * r - half_diag).max(0.0);
-                clearance[i] = raster.min(border_distance(map.size, centre));
+                clearance[i] = raster.min(map.distance_to_walls(centre));
             }
         }
         Ok(Self {
@@ -290,7 +290,6 @@ fn edt_1d(f: &[f64], d: &mut [f64], v: &mut [usize], z: &mut [f64]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::demonstrator::geometry::static_distance;
     use sim2d::map::{Obstacle, Shape, StartRegion};
 
     fn map_with(obstacles: Vec<Shape>) -> Map {
@@ -359,7 +358,7 @@ mod tests {
         let slack = cfg.resolution * 2f64.sqrt();
         for iy in 0..g.height() {
             for ix in 0..g.width() {
-                let truth = static_distance(&map, g.centre(ix, iy));
+                let truth = map.distance_to_obstacles(g.centre(ix, iy));
                 let c = g.clearance(ix, iy);
                 assert!(c <= truth + 1e-12, "({ix},{iy}) {c} > {truth}");
                 assert!(c >= truth - slack - 1e-12, "({ix},{iy}) {c} << {truth}");

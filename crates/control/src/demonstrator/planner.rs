@@ -469,7 +469,6 @@ pub fn plan(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::demonstrator::geometry::static_distance;
     use crate::demonstrator::grid::GridConfig;
     use sim2d::map::{Map, Obstacle, Shape, StartRegion};
 
@@ -510,7 +509,7 @@ mod tests {
         let min = path
             .points()
             .iter()
-            .map(|&p| static_distance(&map, p))
+            .map(|&p| map.distance_to_obstacles(p))
             .fold(f64::INFINITY, f64::min);
         // The cell sampling may put a point up to half a cell diagonal inside the band.
         assert!(min >= gc.inflation_radius() - 0.036, "min clearance {min}");
@@ -519,8 +518,7 @@ mod tests {
         for w in pts.windows(3) {
             let a = (w[1][1] - w[0][1]).atan2(w[1][0] - w[0][0]);
             let b = (w[2][1] - w[1][1]).atan2(w[2][0] - w[1][0]);
-            let turn = (b - a + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
-                - std::f64::consts::PI;
+            let turn = base::angle::wrap_angle(b - a);
             assert!(turn.abs() < 20f64.to_radians(), "turn {turn} at {:?}", w[1]);
         }
         // Not much longer than the shortest route through the gap's inflated corner.
@@ -559,14 +557,14 @@ mod tests {
                     proptest::prop_assert_eq!(path.end(), [g.0, g.1]);
                     let floor = gc
                         .inflation_radius()
-                        .min(static_distance(&map, [s.0, s.1]))
-                        .min(static_distance(&map, [g.0, g.1]));
+                        .min(map.distance_to_obstacles([s.0, s.1]))
+                        .min(map.distance_to_obstacles([g.0, g.1]));
                     // Cell sampling slack: half a cell diagonal on the A* part, and
                     // up to three on a walk out of the band (the cell clearance is a
                     // lower bound that may sit two half-diagonals below the truth).
                     let slack = if floor < gc.inflation_radius() { 0.107 } else { 0.036 };
                     for &p in path.points() {
-                        let d = static_distance(&map, p);
+                        let d = map.distance_to_obstacles(p);
                         proptest::prop_assert!(d >= floor - slack, "{:?} at {}", p, d);
                     }
                 }
@@ -591,9 +589,11 @@ mod tests {
         assert_eq!(path.start(), start);
         assert_eq!(path.end(), goal);
         // Never closer to anything than the endpoints themselves (up to the cell slack).
-        let floor = static_distance(&map, start).min(static_distance(&map, goal));
+        let floor = map
+            .distance_to_obstacles(start)
+            .min(map.distance_to_obstacles(goal));
         for &p in path.points() {
-            assert!(static_distance(&map, p) >= floor - 0.036, "{p:?}");
+            assert!(map.distance_to_obstacles(p) >= floor - 0.036, "{p:?}");
         }
         // Still an error inside an obstacle, or without the option.
         let e = plan(&grid, [3.8, 3.0], map.goal, &cfg)

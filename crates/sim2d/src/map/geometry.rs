@@ -13,7 +13,9 @@ pub fn polygon_area(pts: &[[f64; 2]]) -> f64 {
     0.5 * twice
 }
 
-fn point_segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+/// Euclidean distance from `p` to the segment `a`–`b` (to `a` when the
+/// segment is a point).
+pub fn point_segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     let (abx, aby) = (b[0] - a[0], b[1] - a[1]);
     let len2 = abx * abx + aby * aby;
     let t = if len2 > 0.0 {
@@ -24,9 +26,10 @@ fn point_segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     (p[0] - (a[0] + t * abx)).hypot(p[1] - (a[1] + t * aby))
 }
 
-/// Even-odd rule; points on the boundary may land either way, which does
-/// not matter to the caller because their distance to an edge is 0.
-fn point_in_polygon(p: [f64; 2], pts: &[[f64; 2]]) -> bool {
+/// Whether `p` is inside the simple polygon `pts` (even-odd rule). Points
+/// on the boundary may land either way: callers that care also measure the
+/// distance to the edges, which is 0 there.
+pub fn point_in_polygon(p: [f64; 2], pts: &[[f64; 2]]) -> bool {
     let n = pts.len();
     let mut inside = false;
     let mut j = n - 1;

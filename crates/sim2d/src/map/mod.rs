@@ -18,7 +18,8 @@ use crate::error::{Result, SimError};
 use crate::types::Pose2;
 
 pub use geometry::{
-    is_convex, point_polygon_distance, polygon_area, self_intersection, triangulate,
+    is_convex, point_in_polygon, point_polygon_distance, point_segment_distance, polygon_area,
+    self_intersection, triangulate,
 };
 
 /// The robot radius maps are validated against when no robot is given
@@ -245,16 +246,21 @@ impl Map {
     /// border wall (0 inside an obstacle or outside the map). Moving
     /// obstacles are not included.
     pub fn distance_to_obstacles(&self, p: [f64; 2]) -> f64 {
-        let [w, h] = self.size;
-        let inside = p[0] >= 0.0 && p[0] <= w && p[1] >= 0.0 && p[1] <= h;
-        let walls = if inside {
-            p[0].min(w - p[0]).min(p[1]).min(h - p[1])
-        } else {
-            0.0
-        };
         self.obstacles
             .iter()
             .map(|o| o.shape.distance(p))
-            .fold(walls, f64::min)
+            .fold(self.distance_to_walls(p), f64::min)
+    }
+
+    /// Distance from `p` to the nearest border wall, the outside of
+    /// `[0, w] × [0, h]` (0 outside the map).
+    pub fn distance_to_walls(&self, p: [f64; 2]) -> f64 {
+        let [w, h] = self.size;
+        let inside = p[0] >= 0.0 && p[0] <= w && p[1] >= 0.0 && p[1] <= h;
+        if inside {
+            p[0].min(w - p[0]).min(p[1]).min(h - p[1])
+        } else {
+            0.0
+        }
     }
 }
