@@ -78,7 +78,7 @@ fn standing_still_times_out_with_exact_clearance() {
     assert!(ep.path_length_m < 1e-9);
     // 1 m below the top wall, minus the radius.
     assert!(
-        (ep.min_clearance_m - (1.0 - 0.177)).abs() < 1e-9,
+        (ep.min_clearance_m - (1.0 - sim2d::robot::RobotConfig::default().radius)).abs() < 1e-9,
         "{}",
         ep.min_clearance_m
     );

@@ -29,7 +29,7 @@ pub struct RobotConfig {
 impl Default for RobotConfig {
     fn default() -> Self {
         RobotConfig {
-            radius: 0.177,
+            radius: crate::map::DEFAULT_ROBOT_RADIUS,
             wheel_separation: 0.230,
             wheel_radius: 0.035,
             max_v: 0.7,

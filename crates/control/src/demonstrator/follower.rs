@@ -37,15 +37,15 @@ use crate::error::{ControlError, Result, non_negative, positive};
 /// Parameters of the follower.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FollowerConfig {
-    /// Robot's speed limit (m/s); default 0.7.
+    /// Robot's speed limit (m/s); default sim2d's `RobotConfig::default()` (0.7).
     pub max_v: f64,
-    /// Robot's yaw-rate limit (rad/s); default π.
+    /// Robot's yaw-rate limit (rad/s); default sim2d's `RobotConfig::default()` (π).
     pub max_omega: f64,
-    /// Robot's linear acceleration limit (m/s²); default 1.0.
+    /// Robot's linear acceleration limit (m/s²); default sim2d's `RobotConfig::default()` (1.0).
     pub max_accel: f64,
-    /// Robot's angular acceleration limit (rad/s²); default 3.0.
+    /// Robot's angular acceleration limit (rad/s²); default sim2d's `RobotConfig::default()` (3.0).
     pub max_alpha: f64,
-    /// Robot body radius (m); default 0.177.
+    /// Robot body radius (m); default sim2d's `RobotConfig::default()` (0.177).
     pub robot_radius: f64,
     /// Sensor position on the body `[forward, left]` (m); default `[0, 0]`.
     pub sensor_offset: [f64; 2],
@@ -82,12 +82,15 @@ pub struct FollowerConfig {
 
 impl Default for FollowerConfig {
     fn default() -> Self {
+        // The robot's own limits, so that a follower built with defaults
+        // drives the default simulated robot.
+        let robot = sim2d::robot::RobotConfig::default();
         Self {
-            max_v: 0.7,
-            max_omega: std::f64::consts::PI,
-            max_accel: 1.0,
-            max_alpha: 3.0,
-            robot_radius: 0.177,
+            max_v: robot.max_v,
+            max_omega: robot.max_omega,
+            max_accel: robot.max_accel,
+            max_alpha: robot.max_alpha,
+            robot_radius: robot.radius,
             sensor_offset: [0.0, 0.0],
             cruise_v: 0.5,
             lookahead: 0.4,

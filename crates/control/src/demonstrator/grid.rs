@@ -30,7 +30,8 @@ use crate::error::{ControlError, Result, non_negative, positive};
 pub struct GridConfig {
     /// Cell size (m); default 0.05.
     pub resolution: f64,
-    /// Robot body radius (m); default 0.177 (TurtleBot 2).
+    /// Robot body radius (m); default sim2d's `RobotConfig::default()` radius
+    /// (0.177, TurtleBot 2).
     pub robot_radius: f64,
     /// Extra clearance beyond the radius that the planner keeps (m); default 0.10.
     pub margin: f64,
@@ -42,7 +43,7 @@ impl Default for GridConfig {
     fn default() -> Self {
         Self {
             resolution: 0.05,
-            robot_radius: 0.177,
+            robot_radius: sim2d::robot::RobotConfig::default().radius,
             margin: 0.10,
             cost_decay: 0.30,
         }
