@@ -33,7 +33,7 @@ mod tests {
 
     #[test]
     fn leaves_an_angle_in_range_unchanged() {
-        for a in [0.0, 0.25, -0.5, 1e-17, -1e-300, 3.0, -3.14159] {
+        for a in [0.0, 0.25, -0.5, 1e-17, -1e-300, 3.0, -3.1] {
             assert_eq!(wrap_angle(a).to_bits(), a.to_bits(), "{a}");
         }
     }

@@ -314,11 +314,6 @@ impl Recorder {
         &self.partial
     }
 
-    /// Frames written so far.
-    pub fn frames_written(&self) -> usize {
-        self.frames as usize
-    }
-
     /// Writes one frame. The frame is validated first (finite values, time
     /// order, one goal, no NaN range); an invalid frame writes nothing.
     pub fn write(&mut self, frame: &Frame) -> Result<()> {

@@ -536,16 +536,6 @@ impl World {
         &self.obs
     }
 
-    /// The twist the base is tracking after rate limiting.
-    pub fn limited_command(&self) -> Twist {
-        self.limiter.current()
-    }
-
-    /// Physics step length (s).
-    pub fn physics_dt(&self) -> f64 {
-        self.dt
-    }
-
     /// Ground-truth nearest point of any wall or obstacle (moving ones
     /// included) to the robot centre, in the world frame, and whether the
     /// centre is inside that shape. Unlike the sensor's closest point this

@@ -34,6 +34,19 @@ use sim2d::{LaserScan, Pose2, Twist};
 use super::path::Path;
 use crate::error::{ControlError, Result, non_negative, positive};
 
+/// How far behind its current progress (m of arc length) the robot is looked
+/// for on the path: a little, so that odometry noise or a stop-and-back-off
+/// can be followed, while the progress itself never decreases.
+const PROJECTION_BEHIND_M: f64 = 0.1;
+/// How far ahead of its current progress (m of arc length) the robot is
+/// looked for: far enough for one control step at any speed, short enough
+/// that a path passing near itself never makes the projection jump ahead.
+const PROJECTION_AHEAD_M: f64 = 1.0;
+/// Fraction of the angular acceleration limit a turn in place plans to brake
+/// with (|ω| ≤ √(2·fraction·α·|error|)): less than 1, to leave the yaw-rate
+/// limit some slack for its discrete steps when the turn ends.
+const YAW_BRAKE_FRACTION: f64 = 0.8;
+
 /// Parameters of the follower.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FollowerConfig {
@@ -309,7 +322,11 @@ pub fn follow(
         state.mode = Mode::TurnInPlace;
     }
 
-    let (s, _) = path.project([pose.x, pose.y], state.progress - 0.1, state.progress + 1.0);
+    let (s, _) = path.project(
+        [pose.x, pose.y],
+        state.progress - PROJECTION_BEHIND_M,
+        state.progress + PROJECTION_AHEAD_M,
+    );
     state.progress = state.progress.max(s);
     let target = path.point_at(state.progress + config.lookahead);
     let (c, sn) = (pose.theta.cos(), pose.theta.sin());
@@ -326,7 +343,7 @@ pub fn follow(
     if state.mode == Mode::TurnInPlace {
         // Brake the yaw rate in time: |ω| ≤ sqrt(2·α·|error|).
         let w = (config.turn_gain * heading_error.abs())
-            .min((2.0 * config.max_alpha * 0.8 * heading_error.abs()).sqrt())
+            .min((2.0 * config.max_alpha * YAW_BRAKE_FRACTION * heading_error.abs()).sqrt())
             .min(config.max_omega);
         state.free_distance = free_distance(config, scan, 0.0);
         let cmd = Twist {

@@ -53,11 +53,6 @@ impl Path {
         &self.points
     }
 
-    /// Cumulative arc length at each vertex (starts at 0).
-    pub fn arc_lengths(&self) -> &[f64] {
-        &self.s
-    }
-
     /// Total length (m).
     pub fn length(&self) -> f64 {
         self.s[self.s.len() - 1]

@@ -262,6 +262,23 @@ fn shape_inside(shape: &Shape, size: [f64; 2]) -> bool {
     x0 >= 0.0 && y0 >= 0.0 && x1 <= size[0] && y1 <= size[1] && x1 > x0 && y1 > y0
 }
 
+/// Clearance (m) the crossing obstacle keeps from the static geometry beyond
+/// its own radius, so that it never grazes a wall or an obstacle on its track.
+const CROSSING_KEEP_M: f64 = 0.05;
+/// Half the arc-length baseline (m) over which the plan's tangent is measured
+/// at a candidate crossing point: long enough to smooth the plan's 5 cm legs.
+const CROSSING_TANGENT_HALF_BASE_M: f64 = 0.1;
+/// Step (m) of the walk out along the normal that finds each end of the track.
+const CROSSING_REACH_STEP_M: f64 = 0.01;
+/// The first candidate crossing point, as a fraction of the plan's length:
+/// past half way, so the robot has left the start region when it meets the
+/// obstacle.
+const CROSSING_FIRST_FRACTION: f64 = 0.55;
+/// Spacing of the candidate crossing points (fraction of the plan's length).
+const CROSSING_FRACTION_STEP: f64 = 0.05;
+/// Candidates after the first (55 % … 85 % with the two constants above).
+const CROSSING_MORE_CANDIDATES: u32 = 6;
+
 /// The moving obstacle of [`Case::MovingObstacle`] on `map`: a circle of
 /// `cfg.moving_radius_m` shuttling at `cfg.moving_speed_mps` along a straight
 /// track across the demonstrator's plan from the centre of the start region to
@@ -276,20 +293,20 @@ pub fn crossing_obstacle(map: &Map, cfg: &SuiteConfig, phase: f64) -> Result<Mov
     let grid = OccupancyGrid::from_map(map, &dconf.grid)?;
     let c = map.start_centre();
     let path = plan(&grid, [c.x, c.y], map.goal, &dconf.planner)?;
-    let keep = cfg.moving_radius_m + 0.05;
+    let keep = cfg.moving_radius_m + CROSSING_KEEP_M;
     // The track through the point at fraction `f` of the plan, perpendicular to it.
     let track_at = |f: f64| {
         let s = f * path.length();
         let p = path.point_at(s);
-        let a = path.point_at((s - 0.1).max(0.0));
-        let b = path.point_at((s + 0.1).min(path.length()));
+        let a = path.point_at((s - CROSSING_TANGENT_HALF_BASE_M).max(0.0));
+        let b = path.point_at((s + CROSSING_TANGENT_HALF_BASE_M).min(path.length()));
         let (tx, ty) = (b[0] - a[0], b[1] - a[1]);
         let norm = tx.hypot(ty).max(1e-12);
         let n = [-ty / norm, tx / norm];
         let reach = |sign: f64| {
             // Walk out along the normal until the circle would come too close to the geometry.
             let mut d = 0.0;
-            let step = 0.01;
+            let step = CROSSING_REACH_STEP_M;
             while d + step <= cfg.moving_half_track_m {
                 let q = [
                     p[0] + sign * (d + step) * n[0],
@@ -307,9 +324,9 @@ pub fn crossing_obstacle(map: &Map, cfg: &SuiteConfig, phase: f64) -> Result<Mov
     let len = |(e0, e1): ([f64; 2], [f64; 2])| (e1[0] - e0[0]).hypot(e1[1] - e0[1]);
     // Where the free space across the path is widest (first maximum), so the
     // obstacle crosses the path rather than plugging a gap.
-    let mut best = track_at(0.55);
-    for i in 1..=6 {
-        let t = track_at(0.55 + 0.05 * i as f64);
+    let mut best = track_at(CROSSING_FIRST_FRACTION);
+    for i in 1..=CROSSING_MORE_CANDIDATES {
+        let t = track_at(CROSSING_FIRST_FRACTION + CROSSING_FRACTION_STEP * f64::from(i));
         if len(t) > len(best) + 1e-9 {
             best = t;
         }

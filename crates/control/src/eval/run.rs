@@ -109,11 +109,8 @@ pub fn run_one(
             ep
         }
         Err(e @ (ControlError::Blocked { .. } | ControlError::NoPath { .. })) => {
-            if let Some(r) = recorder {
-                let partial = r.partial_path().to_path_buf();
-                drop(r);
-                let _ = std::fs::remove_file(partial);
-            }
+            // Dropping an unfinished recorder removes its partial file.
+            drop(recorder);
             let start_clearance = setup
                 .map
                 .distance_to_obstacles([setup.start.x, setup.start.y])

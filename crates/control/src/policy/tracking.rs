@@ -49,6 +49,11 @@ use crate::learn::dataset::Variable;
 use crate::learn::policy_model::PolicyModel;
 use crate::policy::reference::Reference;
 
+/// Spacing of the samples of the mean curve x̂(·) that the `Nearest` time
+/// index searches, in control steps: finer than a step, so that the time
+/// index found advances smoothly from one step to the next.
+const CURVE_SPACING_STEPS: f64 = 0.25;
+
 /// How the policy's time τ advances (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum TimeIndexing {
@@ -294,7 +299,7 @@ impl TrackingPolicy {
             gmr[2].new_prediction(),
             gmr[3].new_prediction(),
         ];
-        let n = (model.mean_duration / (0.25 * config.dt)).ceil() as usize + 1;
+        let n = (model.mean_duration / (CURVE_SPACING_STEPS * config.dt)).ceil() as usize + 1;
         let mut curve = Vec::with_capacity(n + 1);
         let mut p = gmr[0].new_prediction();
         for i in 0..=n {
@@ -326,7 +331,7 @@ impl TrackingPolicy {
     /// differential-drive conversion, stop) is unchanged.
     pub fn with_reference(mut self, reference: std::sync::Arc<dyn Reference>) -> Self {
         let d = reference.duration();
-        let n = (d / (0.25 * self.config.dt)).ceil() as usize + 1;
+        let n = (d / (CURVE_SPACING_STEPS * self.config.dt)).ceil() as usize + 1;
         self.curve = (0..=n)
             .map(|i| {
                 let t = d * i as f64 / n as f64;
