@@ -18,7 +18,9 @@
 use std::path::Path;
 use std::sync::OnceLock;
 
+use base::file::FileError;
 use gmm_core::GaussianMixture;
+use image::ImageEncoder;
 use nalgebra::DMatrix;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -139,14 +141,25 @@ fn draw_map(chart: &mut MapChart<'_, '_>, map: &Map) -> std::result::Result<(), 
     Ok(())
 }
 
-fn save(root: &DrawingArea<BitMapBackend<'_>, Shift>, path: &Path) -> Result<()> {
-    root.present().map_err(draw_err(path))
+/// Encodes the RGB pixels `rgb` of a `size` figure as PNG and writes them to
+/// `path` atomically: a full disk or a missing permission is then a
+/// [`ControlError::File`] naming the path, not a drawing error.
+fn write_png(path: &Path, size: (u32, u32), rgb: &[u8]) -> Result<()> {
+    let mut png = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut png)
+        .write_image(rgb, size.0, size.1, image::ColorType::Rgb8)
+        .map_err(|e| fig_err(&path.display().to_string(), e))?;
+    Ok(base::file::write_atomic(path, &png)?)
 }
 
 fn create_parent(path: &Path) -> Result<()> {
     register_font()?;
     if let Some(p) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(p).map_err(|e| fig_err(&p.display().to_string(), e))?;
+        std::fs::create_dir_all(p).map_err(|source| FileError::Io {
+            path: p.to_path_buf(),
+            action: "create the folder",
+            source,
+        })?;
     }
     Ok(())
 }
@@ -161,21 +174,26 @@ fn px(map: &Map, scale: f64) -> (u32, u32) {
 /// Fig. 6: the demonstrations' paths on the map.
 pub fn demonstrations(path: &Path, map: &Map, paths: &[Vec<[f64; 2]>]) -> Result<()> {
     create_parent(path)?;
-    let root = BitMapBackend::new(path, px(map, 120.0)).into_drawing_area();
-    root.fill(&WHITE).map_err(draw_err(path))?;
-    let mut chart = map_chart(
-        &root,
-        map,
-        &format!("{}: {} demonstrations", map.name, paths.len()),
-    )
-    .map_err(draw_err(path))?;
-    for (i, p) in paths.iter().enumerate() {
-        let colour = Palette99::pick(i).mix(0.9);
-        chart
-            .draw_series(LineSeries::new(thick_path(p), colour.stroke_width(2)))
-            .map_err(draw_err(path))?;
+    let size = px(map, 120.0);
+    let mut buf = vec![0; size.0 as usize * size.1 as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, size).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err(path))?;
+        let mut chart = map_chart(
+            &root,
+            map,
+            &format!("{}: {} demonstrations", map.name, paths.len()),
+        )
+        .map_err(draw_err(path))?;
+        for (i, p) in paths.iter().enumerate() {
+            let colour = Palette99::pick(i).mix(0.9);
+            chart
+                .draw_series(LineSeries::new(thick_path(p), colour.stroke_width(2)))
+                .map_err(draw_err(path))?;
+        }
+        root.present().map_err(draw_err(path))?;
     }
-    save(&root, path)
+    write_png(path, size, &buf)
 }
 
 /// Figs. 7–10: for the variable `name` (data columns: t, then its
@@ -201,129 +219,139 @@ pub fn variable_figure(
     }
     create_parent(path)?;
     let rows = components.len();
-    let root = BitMapBackend::new(path, (1100, 340 * rows as u32)).into_drawing_area();
-    root.fill(&WHITE).map_err(draw_err(path))?;
-    let panels = root.split_evenly((rows, 2));
-    let t_max = data.column(0).max();
-    let ts = linspace(0.0, t_max, 200);
-    for (d, comp) in components.iter().enumerate() {
-        let dim = d + 1;
-        let col = data.column(dim);
-        let band = gmr_band(gmm, dim, &ts)?;
-        let ellipses = component_ellipses(gmm, dim)?;
-        let mut lo = col.min();
-        let mut hi = col.max();
-        for e in &ellipses {
-            for p in e {
-                lo = lo.min(p[1]);
-                hi = hi.max(p[1]);
+    let size = (1100, 340 * rows as u32);
+    let mut buf = vec![0; size.0 as usize * size.1 as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, size).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err(path))?;
+        let panels = root.split_evenly((rows, 2));
+        let t_max = data.column(0).max();
+        let ts = linspace(0.0, t_max, 200);
+        for (d, comp) in components.iter().enumerate() {
+            let dim = d + 1;
+            let col = data.column(dim);
+            let band = gmr_band(gmm, dim, &ts)?;
+            let ellipses = component_ellipses(gmm, dim)?;
+            let mut lo = col.min();
+            let mut hi = col.max();
+            for e in &ellipses {
+                for p in e {
+                    lo = lo.min(p[1]);
+                    hi = hi.max(p[1]);
+                }
             }
-        }
-        for b in &band {
-            lo = lo.min(b.mean - 2.0 * b.sd);
-            hi = hi.max(b.mean + 2.0 * b.sd);
-        }
-        let pad = 0.05 * (hi - lo).max(1e-6);
-        let (lo, hi) = (lo - pad, hi + pad);
-        for (j, panel) in panels[2 * d..2 * d + 2].iter().enumerate() {
-            let title = if j == 0 {
-                format!(
-                    "{name}: GMM (K = {}), 2σ ellipses — {comp}",
-                    gmm.n_components()
-                )
-            } else {
-                format!("{name}: GMR mean ± 2σ — {comp}")
-            };
-            let mut chart = ChartBuilder::on(panel)
-                .caption(title, (FAMILY, 15))
-                .margin(8)
-                .x_label_area_size(30)
-                .y_label_area_size(50)
-                .build_cartesian_2d(0.0..t_max.max(1e-6), lo..hi)
-                .map_err(draw_err(path))?;
-            chart
-                .configure_mesh()
-                .x_desc("t (s)")
-                .y_desc(*comp)
-                .label_style((FAMILY, 12))
-                .draw()
-                .map_err(draw_err(path))?;
-            chart
-                .draw_series((0..data.nrows()).map(|i| {
-                    Circle::new(
-                        (data[(i, 0)], data[(i, dim)]),
-                        1,
-                        RGBColor(90, 90, 90).mix(0.35).filled(),
+            for b in &band {
+                lo = lo.min(b.mean - 2.0 * b.sd);
+                hi = hi.max(b.mean + 2.0 * b.sd);
+            }
+            let pad = 0.05 * (hi - lo).max(1e-6);
+            let (lo, hi) = (lo - pad, hi + pad);
+            for (j, panel) in panels[2 * d..2 * d + 2].iter().enumerate() {
+                let title = if j == 0 {
+                    format!(
+                        "{name}: GMM (K = {}), 2σ ellipses — {comp}",
+                        gmm.n_components()
                     )
-                }))
-                .map_err(draw_err(path))?;
-            if j == 0 {
-                for (k, e) in ellipses.iter().enumerate() {
+                } else {
+                    format!("{name}: GMR mean ± 2σ — {comp}")
+                };
+                let mut chart = ChartBuilder::on(panel)
+                    .caption(title, (FAMILY, 15))
+                    .margin(8)
+                    .x_label_area_size(30)
+                    .y_label_area_size(50)
+                    .build_cartesian_2d(0.0..t_max.max(1e-6), lo..hi)
+                    .map_err(draw_err(path))?;
+                chart
+                    .configure_mesh()
+                    .x_desc("t (s)")
+                    .y_desc(*comp)
+                    .label_style((FAMILY, 12))
+                    .draw()
+                    .map_err(draw_err(path))?;
+                chart
+                    .draw_series((0..data.nrows()).map(|i| {
+                        Circle::new(
+                            (data[(i, 0)], data[(i, dim)]),
+                            1,
+                            RGBColor(90, 90, 90).mix(0.35).filled(),
+                        )
+                    }))
+                    .map_err(draw_err(path))?;
+                if j == 0 {
+                    for (k, e) in ellipses.iter().enumerate() {
+                        chart
+                            .draw_series(LineSeries::new(
+                                e.iter().map(|p| (p[0], p[1])),
+                                Palette99::pick(k).stroke_width(2),
+                            ))
+                            .map_err(draw_err(path))?;
+                    }
+                } else {
+                    let mut poly: Vec<(f64, f64)> =
+                        band.iter().map(|b| (b.t, b.mean + 2.0 * b.sd)).collect();
+                    poly.extend(band.iter().rev().map(|b| (b.t, b.mean - 2.0 * b.sd)));
+                    chart
+                        .draw_series(std::iter::once(Polygon::new(
+                            poly,
+                            RGBColor(30, 120, 200).mix(0.3).filled(),
+                        )))
+                        .map_err(draw_err(path))?;
                     chart
                         .draw_series(LineSeries::new(
-                            e.iter().map(|p| (p[0], p[1])),
-                            Palette99::pick(k).stroke_width(2),
+                            band.iter().map(|b| (b.t, b.mean)),
+                            RGBColor(20, 60, 160).stroke_width(2),
                         ))
                         .map_err(draw_err(path))?;
                 }
-            } else {
-                let mut poly: Vec<(f64, f64)> =
-                    band.iter().map(|b| (b.t, b.mean + 2.0 * b.sd)).collect();
-                poly.extend(band.iter().rev().map(|b| (b.t, b.mean - 2.0 * b.sd)));
-                chart
-                    .draw_series(std::iter::once(Polygon::new(
-                        poly,
-                        RGBColor(30, 120, 200).mix(0.3).filled(),
-                    )))
-                    .map_err(draw_err(path))?;
-                chart
-                    .draw_series(LineSeries::new(
-                        band.iter().map(|b| (b.t, b.mean)),
-                        RGBColor(20, 60, 160).stroke_width(2),
-                    ))
-                    .map_err(draw_err(path))?;
             }
         }
+        root.present().map_err(draw_err(path))?;
     }
-    save(&root, path)
+    write_png(path, size, &buf)
 }
 
 /// Fig. 11: expected (the desired trajectory) and actual path of the tracking experiment.
 pub fn tracking_paths(path: &Path, map: &Map, run: &TrackingRun) -> Result<()> {
     create_parent(path)?;
-    let root = BitMapBackend::new(path, px(map, 120.0)).into_drawing_area();
-    root.fill(&WHITE).map_err(draw_err(path))?;
-    let title = format!(
-        "{}: tracking {} — path RMSE {:.3} m",
-        map.name, run.metrics.demo, run.metrics.path_rmse_m
-    );
-    let mut chart = map_chart(&root, map, &title).map_err(draw_err(path))?;
-    let exp = RGBColor(20, 60, 160);
-    let act = RGBColor(230, 120, 20);
-    chart
-        .draw_series(LineSeries::new(
-            thick_path(&run.expected),
-            exp.stroke_width(3),
-        ))
-        .map_err(draw_err(path))?
-        .label("expected (desired trajectory)")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], exp.stroke_width(3)));
-    chart
-        .draw_series(LineSeries::new(
-            thick_path(&run.actual),
-            act.stroke_width(2),
-        ))
-        .map_err(draw_err(path))?
-        .label("actual")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], act.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .label_font((FAMILY, 13))
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(draw_err(path))?;
-    save(&root, path)
+    let size = px(map, 120.0);
+    let mut buf = vec![0; size.0 as usize * size.1 as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, size).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err(path))?;
+        let title = format!(
+            "{}: tracking {} — path RMSE {:.3} m",
+            map.name, run.metrics.demo, run.metrics.path_rmse_m
+        );
+        let mut chart = map_chart(&root, map, &title).map_err(draw_err(path))?;
+        let exp = RGBColor(20, 60, 160);
+        let act = RGBColor(230, 120, 20);
+        chart
+            .draw_series(LineSeries::new(
+                thick_path(&run.expected),
+                exp.stroke_width(3),
+            ))
+            .map_err(draw_err(path))?
+            .label("expected (desired trajectory)")
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], exp.stroke_width(3)));
+        chart
+            .draw_series(LineSeries::new(
+                thick_path(&run.actual),
+                act.stroke_width(2),
+            ))
+            .map_err(draw_err(path))?
+            .label("actual")
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], act.stroke_width(2)));
+        chart
+            .configure_series_labels()
+            .label_font((FAMILY, 13))
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(draw_err(path))?;
+        root.present().map_err(draw_err(path))?;
+    }
+    write_png(path, size, &buf)
 }
 
 /// Fig. 12: computed vs recorded u_x, u_y and ω after DTW, against the
@@ -331,68 +359,75 @@ pub fn tracking_paths(path: &Path, map: &Map, run: &TrackingRun) -> Result<()> {
 pub fn velocities(path: &Path, title: &str, run: &TrackingRun) -> Result<()> {
     create_parent(path)?;
     let series = velocity_series(run);
-    let root = BitMapBackend::new(path, (900, 780)).into_drawing_area();
-    root.fill(&WHITE).map_err(draw_err(path))?;
-    let panels = root.split_evenly((3, 1));
-    let names = [
-        "u_x vs recorded v (m/s)",
-        "u_y (m/s)",
-        "ω vs recorded ω (rad/s)",
-    ];
-    let corr = [run.metrics.corr_v, None, run.metrics.corr_omega];
-    for ((panel, s), (name, c)) in panels.iter().zip(&series).zip(names.iter().zip(corr)) {
-        let (mut lo, mut hi) = (-0.1f64, 0.1f64);
-        for p in s {
-            lo = lo.min(p[0]).min(p[1]);
-            hi = hi.max(p[0]).max(p[1]);
+    let size = (900, 780);
+    let mut buf = vec![0; size.0 as usize * size.1 as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, size).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err(path))?;
+        let panels = root.split_evenly((3, 1));
+        let names = [
+            "u_x vs recorded v (m/s)",
+            "u_y (m/s)",
+            "ω vs recorded ω (rad/s)",
+        ];
+        let corr = [run.metrics.corr_v, None, run.metrics.corr_omega];
+        for ((panel, s), (name, c)) in panels.iter().zip(&series).zip(names.iter().zip(corr)) {
+            let (mut lo, mut hi) = (-0.1f64, 0.1f64);
+            for p in s {
+                lo = lo.min(p[0]).min(p[1]);
+                hi = hi.max(p[0]).max(p[1]);
+            }
+            let pad = 0.05 * (hi - lo);
+            let caption = match c {
+                Some(c) => format!("{title}: {name}, correlation after DTW {c:.3}"),
+                None => format!("{title}: {name}"),
+            };
+            let mut chart = ChartBuilder::on(panel)
+                .caption(caption, (FAMILY, 15))
+                .margin(8)
+                .x_label_area_size(28)
+                .y_label_area_size(50)
+                .build_cartesian_2d(0.0..(s.len().max(2) - 1) as f64, (lo - pad)..(hi + pad))
+                .map_err(draw_err(path))?;
+            chart
+                .configure_mesh()
+                .x_desc("DTW alignment step")
+                .label_style((FAMILY, 12))
+                .draw()
+                .map_err(draw_err(path))?;
+            let comp = RGBColor(20, 60, 160);
+            let rec = RGBColor(230, 120, 20);
+            chart
+                .draw_series(LineSeries::new(
+                    s.iter().enumerate().map(|(i, p)| (i as f64, p[0])),
+                    comp.stroke_width(2),
+                ))
+                .map_err(draw_err(path))?
+                .label("computed (policy)")
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], comp.stroke_width(2))
+                });
+            chart
+                .draw_series(LineSeries::new(
+                    s.iter().enumerate().map(|(i, p)| (i as f64, p[1])),
+                    rec.stroke_width(2),
+                ))
+                .map_err(draw_err(path))?
+                .label("recorded (demonstration)")
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], rec.stroke_width(2))
+                });
+            chart
+                .configure_series_labels()
+                .label_font((FAMILY, 12))
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()
+                .map_err(draw_err(path))?;
         }
-        let pad = 0.05 * (hi - lo);
-        let caption = match c {
-            Some(c) => format!("{title}: {name}, correlation after DTW {c:.3}"),
-            None => format!("{title}: {name}"),
-        };
-        let mut chart = ChartBuilder::on(panel)
-            .caption(caption, (FAMILY, 15))
-            .margin(8)
-            .x_label_area_size(28)
-            .y_label_area_size(50)
-            .build_cartesian_2d(0.0..(s.len().max(2) - 1) as f64, (lo - pad)..(hi + pad))
-            .map_err(draw_err(path))?;
-        chart
-            .configure_mesh()
-            .x_desc("DTW alignment step")
-            .label_style((FAMILY, 12))
-            .draw()
-            .map_err(draw_err(path))?;
-        let comp = RGBColor(20, 60, 160);
-        let rec = RGBColor(230, 120, 20);
-        chart
-            .draw_series(LineSeries::new(
-                s.iter().enumerate().map(|(i, p)| (i as f64, p[0])),
-                comp.stroke_width(2),
-            ))
-            .map_err(draw_err(path))?
-            .label("computed (policy)")
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], comp.stroke_width(2))
-            });
-        chart
-            .draw_series(LineSeries::new(
-                s.iter().enumerate().map(|(i, p)| (i as f64, p[1])),
-                rec.stroke_width(2),
-            ))
-            .map_err(draw_err(path))?
-            .label("recorded (demonstration)")
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], rec.stroke_width(2)));
-        chart
-            .configure_series_labels()
-            .label_font((FAMILY, 12))
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(draw_err(path))?;
+        root.present().map_err(draw_err(path))?;
     }
-    save(&root, path)
+    write_png(path, size, &buf)
 }
 
 /// The colour of a run by outcome: green reached, red collided, orange timed
@@ -421,48 +456,81 @@ pub fn eval_overview(path: &Path, title: &str, cases: &[(String, Vec<RunResult>)
     let cols = cases.len().min(3);
     let rows = cases.len().div_ceil(cols);
     let (w, h) = px(map0, 75.0);
-    let root =
-        BitMapBackend::new(path, (w * cols as u32, h * rows as u32 + 40)).into_drawing_area();
-    root.fill(&WHITE).map_err(draw_err(path))?;
-    let root = root.titled(title, (FAMILY, 16)).map_err(draw_err(path))?;
-    let panels = root.split_evenly((rows, cols));
-    for ((name, runs), panel) in cases.iter().zip(panels.iter()) {
-        let Some(r0) = runs.first() else { continue };
-        let ok = runs.iter().filter(|r| r.success).count();
-        let caption = format!("{name}: {ok}/{} succeeded", runs.len());
-        let mut chart = map_chart(panel, &r0.setup.map, &caption).map_err(draw_err(path))?;
-        for r in runs {
-            for (o, base) in r.setup.map.obstacles.iter().zip(&r0.setup.map.obstacles) {
-                if o != base {
-                    let mut outline = map_outline(&o.shape);
-                    outline.push(outline[0]);
+    let size = (w * cols as u32, h * rows as u32 + 40);
+    let mut buf = vec![0; size.0 as usize * size.1 as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, size).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err(path))?;
+        let root = root.titled(title, (FAMILY, 16)).map_err(draw_err(path))?;
+        let panels = root.split_evenly((rows, cols));
+        for ((name, runs), panel) in cases.iter().zip(panels.iter()) {
+            let Some(r0) = runs.first() else { continue };
+            let ok = runs.iter().filter(|r| r.success).count();
+            let caption = format!("{name}: {ok}/{} succeeded", runs.len());
+            let mut chart = map_chart(panel, &r0.setup.map, &caption).map_err(draw_err(path))?;
+            for r in runs {
+                for (o, base) in r.setup.map.obstacles.iter().zip(&r0.setup.map.obstacles) {
+                    if o != base {
+                        let mut outline = map_outline(&o.shape);
+                        outline.push(outline[0]);
+                        chart
+                            .draw_series(LineSeries::new(outline, RGBColor(60, 60, 60).mix(0.4)))
+                            .map_err(draw_err(path))?;
+                    }
+                }
+                if r.setup.map.goal != r0.setup.map.goal {
+                    let g = r.setup.map.goal;
                     chart
-                        .draw_series(LineSeries::new(outline, RGBColor(60, 60, 60).mix(0.4)))
+                        .draw_series(std::iter::once(Circle::new(
+                            (g[0], g[1]),
+                            3,
+                            RGBColor(220, 40, 40).mix(0.6).filled(),
+                        )))
                         .map_err(draw_err(path))?;
                 }
-            }
-            if r.setup.map.goal != r0.setup.map.goal {
-                let g = r.setup.map.goal;
+                let colour = outcome_colour(r);
                 chart
-                    .draw_series(std::iter::once(Circle::new(
-                        (g[0], g[1]),
-                        3,
-                        RGBColor(220, 40, 40).mix(0.6).filled(),
-                    )))
+                    .draw_series(LineSeries::new(
+                        r.path.iter().map(|p| (p[0], p[1])),
+                        colour.mix(0.7).stroke_width(1),
+                    ))
+                    .map_err(draw_err(path))?;
+                let s = r.setup.start;
+                chart
+                    .draw_series(std::iter::once(Circle::new((s.x, s.y), 2, colour.filled())))
                     .map_err(draw_err(path))?;
             }
-            let colour = outcome_colour(r);
-            chart
-                .draw_series(LineSeries::new(
-                    r.path.iter().map(|p| (p[0], p[1])),
-                    colour.mix(0.7).stroke_width(1),
-                ))
-                .map_err(draw_err(path))?;
-            let s = r.setup.start;
-            chart
-                .draw_series(std::iter::once(Circle::new((s.x, s.y), 2, colour.filled())))
-                .map_err(draw_err(path))?;
         }
+        root.present().map_err(draw_err(path))?;
     }
-    save(&root, path)
+    write_png(path, size, &buf)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_figure_that_cannot_be_written_is_a_file_error_naming_the_path() {
+        let dir = tempfile::tempdir().unwrap();
+        let map = Map::builtin("task1").unwrap();
+        let paths = vec![vec![[1.0, 1.0], [2.0, 2.0]]];
+        // A folder where the PNG should go: the final rename fails, as a
+        // full disk or a read-only folder would make the write fail.
+        let blocked = dir.path().join("fig.png");
+        std::fs::create_dir(&blocked).unwrap();
+        match demonstrations(&blocked, &map, &paths) {
+            Err(ControlError::File(FileError::Io { path, action, .. })) => {
+                assert_eq!(path, blocked);
+                assert_eq!(action, "write");
+            }
+            other => panic!("expected a file error, got {other:?}"),
+        }
+        // The same figure to a free path is a PNG.
+        let ok = dir.path().join("ok.png");
+        demonstrations(&ok, &map, &paths).unwrap();
+        assert!(std::fs::read(&ok).unwrap().starts_with(b"\x89PNG\r\n\x1a\n"));
+        // Nothing but the two targets is left behind.
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
+    }
 }
