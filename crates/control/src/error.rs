@@ -1,6 +1,8 @@
 //! The one error type of the control crate. Messages name the argument or
 //! field that is wrong and say how to fix it.
 
+use std::path::PathBuf;
+
 use thiserror::Error;
 
 /// Everything that can go wrong while planning, following or running an episode.
@@ -59,18 +61,18 @@ pub enum ControlError {
     #[error(transparent)]
     Gmm(#[from] gmm_core::GmmError),
     /// The recorded demonstrations cannot be used for training.
-    #[error("demonstrations {path}: {reason}")]
+    #[error("demonstrations {}: {reason}", path.display())]
     Dataset {
         /// The folder or file at fault.
-        path: String,
+        path: PathBuf,
         /// What is wrong and how to fix it.
         reason: String,
     },
     /// A policy model file is missing, corrupt, of another version, or for another map.
-    #[error("policy model {path}: {reason}")]
+    #[error("policy model {}: {reason}", path.display())]
     Model {
-        /// The file (or source name) at fault.
-        path: String,
+        /// The file (or source name, e.g. `<string>`) at fault.
+        path: PathBuf,
         /// What is wrong and how to fix it.
         reason: String,
     },

@@ -248,7 +248,7 @@ impl Dataset {
 
 fn data_err(path: &Path, reason: impl Into<String>) -> ControlError {
     ControlError::Dataset {
-        path: path.display().to_string(),
+        path: path.to_path_buf(),
         reason: reason.into(),
     }
 }

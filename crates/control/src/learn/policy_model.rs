@@ -162,7 +162,7 @@ struct Doc {
 
 fn model_err(source: &str, reason: impl Into<String>) -> ControlError {
     ControlError::Model {
-        path: source.to_string(),
+        path: source.into(),
         reason: reason.into(),
     }
 }
