@@ -1,6 +1,8 @@
 //! The one error type of sim2d. Messages name the field or argument that is
 //! wrong and say how to fix it.
 
+use std::path::PathBuf;
+
 use thiserror::Error;
 
 /// Everything that can go wrong in sim2d.
@@ -25,18 +27,18 @@ pub enum SimError {
         reason: String,
     },
     /// A recording could not be written or read.
-    #[error("recording {path}: {reason}")]
+    #[error("recording {}: {reason}", path.display())]
     Recording {
-        /// The file's path.
-        path: String,
+        /// The file's path (or the source name given for bytes).
+        path: PathBuf,
         /// What is wrong.
         reason: String,
     },
     /// Filesystem error, with the path involved.
-    #[error("{path}: {source}")]
+    #[error("{}: {source}", path.display())]
     Io {
         /// The path involved.
-        path: String,
+        path: PathBuf,
         /// The underlying error.
         #[source]
         source: std::io::Error,

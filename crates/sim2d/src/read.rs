@@ -67,7 +67,7 @@ impl RecordedRun {
 /// Reads the run recorded at `path` by [`Recorder`](crate::record::Recorder).
 pub fn read_run(path: &Path) -> Result<RecordedRun> {
     let bytes = std::fs::read(path).map_err(|source| SimError::Io {
-        path: path.display().to_string(),
+        path: path.to_path_buf(),
         source,
     })?;
     read_run_bytes(&bytes, &path.display().to_string())
@@ -76,7 +76,7 @@ pub fn read_run(path: &Path) -> Result<RecordedRun> {
 /// [`read_run`] on the bytes of a file; `source` names it in errors.
 pub fn read_run_bytes(bytes: &[u8], source: &str) -> Result<RecordedRun> {
     let err = |reason: String| SimError::Recording {
-        path: source.to_string(),
+        path: source.into(),
         reason,
     };
     let raw = scan_records(bytes).map_err(err)?;

@@ -150,17 +150,17 @@ impl Recorder {
 
     /// [`create`](Self::create) with the caller's metadata and sensor offset.
     pub fn create_with(path: &Path, map: &Map, options: RecordOptions) -> Result<Recorder> {
-        let path_str = path.display().to_string();
+        let path_buf = path.to_path_buf();
         let Some(file_name) = path.file_name() else {
             return Err(SimError::Recording {
-                path: path_str,
+                path: path_buf,
                 reason: "the path has no file name: give a file such as runs/demo_000.mcap"
                     .to_string(),
             });
         };
         if path.is_dir() {
             return Err(SimError::Recording {
-                path: path_str,
+                path: path_buf,
                 reason: "is a directory: give a file path such as runs/demo_000.mcap".to_string(),
             });
         }
@@ -169,7 +169,7 @@ impl Recorder {
         partial_name.push(".partial");
         let partial = path.with_file_name(partial_name);
         let file = File::create(&partial).map_err(|source| SimError::Io {
-            path: partial.display().to_string(),
+            path: partial.clone(),
             source,
         })?;
         Self::start(file, path, partial.clone(), map, options).inspect_err(|_| {
@@ -186,9 +186,9 @@ impl Recorder {
         map: &Map,
         options: RecordOptions,
     ) -> Result<Recorder> {
-        let path_str = path.display().to_string();
+        let path_buf = path.to_path_buf();
         let write_err = |e: mcap::McapError| SimError::Recording {
-            path: partial.display().to_string(),
+            path: partial.clone(),
             reason: format!("cannot write MCAP: {e}"),
         };
         let opts = mcap::WriteOptions::new()
@@ -253,7 +253,7 @@ impl Recorder {
         let (channels, map_channel) = setup(&mut writer).map_err(write_err)?;
 
         let map_json = serde_json::to_string(map).map_err(|e| SimError::Recording {
-            path: path_str.clone(),
+            path: path_buf.clone(),
             reason: format!("cannot serialise the map: {e}"),
         })?;
         let run = BTreeMap::from([
@@ -320,7 +320,7 @@ impl Recorder {
         self.validate(frame)?;
         let Some(writer) = self.writer.as_mut() else {
             return Err(SimError::Recording {
-                path: self.partial.display().to_string(),
+                path: self.partial.clone(),
                 reason: "the recorder already failed; start a new recording".to_string(),
             });
         };
@@ -421,7 +421,7 @@ impl Recorder {
             if let Err(e) = writer.write_to_known_channel(&header, &data) {
                 // A failed mcap writer cannot continue: stop and remove the
                 // partial file now.
-                let path = self.partial.display().to_string();
+                let path = self.partial.clone();
                 self.abandon();
                 return Err(SimError::Recording {
                     path,
@@ -443,7 +443,7 @@ impl Recorder {
     /// Finalises the file (summary metadata, MCAP footer), flushes it to
     /// disk and renames `<path>.partial` to `path`. Returns `path`.
     pub fn finish(mut self) -> Result<PathBuf> {
-        let partial = self.partial.display().to_string();
+        let partial = self.partial.clone();
         let Some(mut writer) = self.writer.take() else {
             return Err(SimError::Recording {
                 path: partial,

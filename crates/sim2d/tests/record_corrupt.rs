@@ -25,7 +25,7 @@ fn valid_bytes() -> Vec<u8> {
 fn recording_error(bytes: &[u8], what: &str) -> String {
     match read_run_bytes(bytes, "damaged.mcap") {
         Err(SimError::Recording { path, reason }) => {
-            assert_eq!(path, "damaged.mcap");
+            assert_eq!(path, std::path::Path::new("damaged.mcap"));
             reason
         }
         Err(other) => panic!("{what}: expected SimError::Recording, got {other}"),

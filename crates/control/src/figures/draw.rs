@@ -529,7 +529,11 @@ mod tests {
         // The same figure to a free path is a PNG.
         let ok = dir.path().join("ok.png");
         demonstrations(&ok, &map, &paths).unwrap();
-        assert!(std::fs::read(&ok).unwrap().starts_with(b"\x89PNG\r\n\x1a\n"));
+        assert!(
+            std::fs::read(&ok)
+                .unwrap()
+                .starts_with(b"\x89PNG\r\n\x1a\n")
+        );
         // Nothing but the two targets is left behind.
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
     }

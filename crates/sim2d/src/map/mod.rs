@@ -177,7 +177,7 @@ impl Map {
     /// Reads, parses and validates a map file.
     pub fn load(path: &Path) -> Result<Map> {
         let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
-            path: path.display().to_string(),
+            path: path.to_path_buf(),
             source,
         })?;
         Map::from_json(&text, &path.display().to_string())
