@@ -2,7 +2,7 @@
 //!
 //! - [`angle`]: wrapping an angle to (−π, π];
 //! - [`seed`]: the SplitMix64 mixer that derives per-run seeds;
-//! - [`file`]: the versioned files' `format`/`version` check and the
+//! - [`file`](mod@file): the versioned files' `format`/`version` check and the
 //!   atomic write, with a typed error that names the path.
 //!
 //! A leaf crate (no workspace dependencies), so that the math
