@@ -6,6 +6,7 @@
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
+use base::angle::wrap_angle;
 use control::controller::{RobotSpec, SensorController, SensorView};
 use control::learn::dataset::{PreprocessConfig, Variable};
 use control::learn::policy_model::{PolicyModel, TrainRecord, VariableModel};
@@ -14,7 +15,6 @@ use control::policy::tracking::{
     fuse_heading,
 };
 use gmm_core::gmr::Gmr;
-use gmm_core::tracking::wrap_angle;
 use gmm_core::{CovarianceType, GaussianMixture};
 use nalgebra::{DMatrix, DVector, Matrix2, Vector2};
 use sim2d::map::Map;

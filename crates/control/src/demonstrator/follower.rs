@@ -34,18 +34,31 @@ use sim2d::{LaserScan, Pose2, Twist};
 use super::path::Path;
 use crate::error::{ControlError, Result, non_negative, positive};
 
+/// How far behind its current progress (m of arc length) the robot is looked
+/// for on the path: a little, so that odometry noise or a stop-and-back-off
+/// can be followed, while the progress itself never decreases.
+const PROJECTION_BEHIND_M: f64 = 0.1;
+/// How far ahead of its current progress (m of arc length) the robot is
+/// looked for: far enough for one control step at any speed, short enough
+/// that a path passing near itself never makes the projection jump ahead.
+const PROJECTION_AHEAD_M: f64 = 1.0;
+/// Fraction of the angular acceleration limit a turn in place plans to brake
+/// with (|ω| ≤ √(2·fraction·α·|error|)): less than 1, to leave the yaw-rate
+/// limit some slack for its discrete steps when the turn ends.
+const YAW_BRAKE_FRACTION: f64 = 0.8;
+
 /// Parameters of the follower.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FollowerConfig {
-    /// Robot's speed limit (m/s); default 0.7.
+    /// Robot's speed limit (m/s); default sim2d's `RobotConfig::default()` (0.7).
     pub max_v: f64,
-    /// Robot's yaw-rate limit (rad/s); default π.
+    /// Robot's yaw-rate limit (rad/s); default sim2d's `RobotConfig::default()` (π).
     pub max_omega: f64,
-    /// Robot's linear acceleration limit (m/s²); default 1.0.
+    /// Robot's linear acceleration limit (m/s²); default sim2d's `RobotConfig::default()` (1.0).
     pub max_accel: f64,
-    /// Robot's angular acceleration limit (rad/s²); default 3.0.
+    /// Robot's angular acceleration limit (rad/s²); default sim2d's `RobotConfig::default()` (3.0).
     pub max_alpha: f64,
-    /// Robot body radius (m); default 0.177.
+    /// Robot body radius (m); default sim2d's `RobotConfig::default()` (0.177).
     pub robot_radius: f64,
     /// Sensor position on the body `[forward, left]` (m); default `[0, 0]`.
     pub sensor_offset: [f64; 2],
@@ -82,12 +95,15 @@ pub struct FollowerConfig {
 
 impl Default for FollowerConfig {
     fn default() -> Self {
+        // The robot's own limits, so that a follower built with defaults
+        // drives the default simulated robot.
+        let robot = sim2d::robot::RobotConfig::default();
         Self {
-            max_v: 0.7,
-            max_omega: std::f64::consts::PI,
-            max_accel: 1.0,
-            max_alpha: 3.0,
-            robot_radius: 0.177,
+            max_v: robot.max_v,
+            max_omega: robot.max_omega,
+            max_accel: robot.max_accel,
+            max_alpha: robot.max_alpha,
+            robot_radius: robot.radius,
             sensor_offset: [0.0, 0.0],
             cruise_v: 0.5,
             lookahead: 0.4,
@@ -188,17 +204,6 @@ pub struct FollowerState {
     /// Free distance along the arc found in the last scan (m; ∞ if nothing is
     /// in the way, 0 before the first step).
     pub free_distance: f64,
-}
-
-/// Wraps an angle to (−π, π].
-pub fn wrap_angle(a: f64) -> f64 {
-    let w =
-        (a + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI;
-    if w <= -std::f64::consts::PI {
-        w + 2.0 * std::f64::consts::PI
-    } else {
-        w
-    }
 }
 
 /// Distance the robot's centre can travel along the arc of curvature `kappa`
@@ -317,7 +322,11 @@ pub fn follow(
         state.mode = Mode::TurnInPlace;
     }
 
-    let (s, _) = path.project([pose.x, pose.y], state.progress - 0.1, state.progress + 1.0);
+    let (s, _) = path.project(
+        [pose.x, pose.y],
+        state.progress - PROJECTION_BEHIND_M,
+        state.progress + PROJECTION_AHEAD_M,
+    );
     state.progress = state.progress.max(s);
     let target = path.point_at(state.progress + config.lookahead);
     let (c, sn) = (pose.theta.cos(), pose.theta.sin());
@@ -334,7 +343,7 @@ pub fn follow(
     if state.mode == Mode::TurnInPlace {
         // Brake the yaw rate in time: |ω| ≤ sqrt(2·α·|error|).
         let w = (config.turn_gain * heading_error.abs())
-            .min((2.0 * config.max_alpha * 0.8 * heading_error.abs()).sqrt())
+            .min((2.0 * config.max_alpha * YAW_BRAKE_FRACTION * heading_error.abs()).sqrt())
             .min(config.max_omega);
         state.free_distance = free_distance(config, scan, 0.0);
         let cmd = Twist {
@@ -595,11 +604,5 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(e.contains("lookahead"), "{e}");
-    }
-
-    #[test]
-    fn wrap_angle_range() {
-        assert!((wrap_angle(3.0 * std::f64::consts::PI) - std::f64::consts::PI).abs() < 1e-12);
-        assert!((wrap_angle(-0.5) + 0.5).abs() < 1e-12);
     }
 }

@@ -25,7 +25,9 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
+use base::file::FileError;
 use gmm_core::GaussianMixture;
+use image::ImageEncoder;
 use nalgebra::DMatrix;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -527,10 +529,6 @@ fn draw_map(
     )
 }
 
-fn save(root: &DrawingArea<BitMapBackend<'_>, Shift>, path: &Path) -> Result<()> {
-    root.present().map_err(draw_err(path))
-}
-
 /// A white `size` image drawn on by `draw` and written to `path`; what
 /// `draw` returns (the panels it drew).
 fn render<T>(
@@ -538,17 +536,37 @@ fn render<T>(
     size: (u32, u32),
     draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<T>,
 ) -> Result<T> {
-    let root = BitMapBackend::new(path, size).into_drawing_area();
-    root.fill(&WHITE).map_err(draw_err(path))?;
-    let out = draw(&root)?;
-    save(&root, path)?;
+    let mut buf = vec![0; size.0 as usize * size.1 as usize * 3];
+    let out = {
+        let root = BitMapBackend::with_buffer(&mut buf, size).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err(path))?;
+        let out = draw(&root)?;
+        root.present().map_err(draw_err(path))?;
+        out
+    };
+    write_png(path, size, &buf)?;
     Ok(out)
+}
+
+/// Encodes the RGB pixels `rgb` of a `size` figure as PNG and writes them to
+/// `path` atomically: a full disk or a missing permission is then a
+/// [`ControlError::File`] naming the path, not a drawing error.
+fn write_png(path: &Path, size: (u32, u32), rgb: &[u8]) -> Result<()> {
+    let mut png = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut png)
+        .write_image(rgb, size.0, size.1, image::ColorType::Rgb8)
+        .map_err(|e| fig_err(&path.display().to_string(), e))?;
+    Ok(base::file::write_atomic(path, &png)?)
 }
 
 fn create_parent(path: &Path) -> Result<()> {
     register_font()?;
     if let Some(p) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(p).map_err(|e| fig_err(&p.display().to_string(), e))?;
+        std::fs::create_dir_all(p).map_err(|source| FileError::Io {
+            path: p.to_path_buf(),
+            action: "create the folder",
+            source,
+        })?;
     }
     Ok(())
 }

@@ -24,7 +24,7 @@
 
 use std::path::Path;
 
-use gmm_core::model_file::Header;
+use base::file::Header;
 use serde::{Deserialize, Serialize};
 
 use crate::episode::Outcome;
@@ -33,7 +33,7 @@ use crate::error::{ControlError, Result};
 /// The `format` tag of an index.
 pub const FORMAT: &str = "gmrnav-demos";
 /// The version this code writes and reads.
-pub const VERSION: u64 = 2;
+pub const VERSION: u32 = 2;
 
 /// How an index's header is checked, and what a mismatch says.
 const HEADER: Header<'static> = Header {
@@ -130,7 +130,7 @@ pub struct DemoIndex {
     /// Always [`FORMAT`].
     pub format: String,
     /// Always [`VERSION`].
-    pub version: u64,
+    pub version: u32,
     /// The map's name.
     pub map: String,
     /// The map's goal (m).
@@ -149,7 +149,7 @@ pub struct DemoIndex {
 
 fn index_err(path: &Path, reason: impl Into<String>) -> ControlError {
     ControlError::Dataset {
-        path: path.display().to_string(),
+        path: path.to_path_buf(),
         reason: reason.into(),
     }
 }

@@ -38,10 +38,9 @@
 //! scan, goal) and never the map, the ground-truth pose or the simulator's
 //! closest point (see [`crate::controller`]).
 
+use base::angle::wrap_angle;
 use gmm_core::gmr::{Gmr, GmrPrediction};
-use gmm_core::tracking::{
-    TrackingSolve, TrackingState, TrackingTargets, weight_from_covariance, wrap_angle,
-};
+use gmm_core::tracking::{TrackingSolve, TrackingState, TrackingTargets, weight_from_covariance};
 use nalgebra::Matrix2;
 use sim2d::world::WorldConfig;
 use sim2d::{LaserScan, Pose2, Twist};
@@ -51,6 +50,11 @@ use crate::error::{ControlError, Result, positive};
 use crate::learn::dataset::Variable;
 use crate::learn::policy_model::PolicyModel;
 use crate::policy::reference::Reference;
+
+/// Spacing of the samples of the mean curve x̂(·) that the `Nearest` time
+/// index searches, in control steps: finer than a step, so that the time
+/// index found advances smoothly from one step to the next.
+const CURVE_SPACING_STEPS: f64 = 0.25;
 
 /// How the policy's time τ advances (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -297,7 +301,7 @@ impl TrackingPolicy {
             gmr[2].new_prediction(),
             gmr[3].new_prediction(),
         ];
-        let n = (model.mean_duration / (0.25 * config.dt)).ceil() as usize + 1;
+        let n = (model.mean_duration / (CURVE_SPACING_STEPS * config.dt)).ceil() as usize + 1;
         let mut curve = Vec::with_capacity(n + 1);
         let mut p = gmr[0].new_prediction();
         for i in 0..=n {
@@ -329,7 +333,7 @@ impl TrackingPolicy {
     /// differential-drive conversion, stop) is unchanged.
     pub fn with_reference(mut self, reference: std::sync::Arc<dyn Reference>) -> Self {
         let d = reference.duration();
-        let n = (d / (0.25 * self.config.dt)).ceil() as usize + 1;
+        let n = (d / (CURVE_SPACING_STEPS * self.config.dt)).ceil() as usize + 1;
         self.curve = (0..=n)
             .map(|i| {
                 let t = d * i as f64 / n as f64;
