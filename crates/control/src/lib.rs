@@ -24,5 +24,6 @@ pub mod figures;
 pub mod jobs;
 pub mod learn;
 pub mod policy;
+pub mod sampling;
 
 pub use error::{ControlError, Result};

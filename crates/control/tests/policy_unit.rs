@@ -420,6 +420,7 @@ fn straight_demo(n: usize, duration: f64) -> control::learn::dataset::Demo {
         seen: vec![true; n],
         x,
         d_rg,
+        goal,
     }
 }
 

@@ -18,6 +18,8 @@ use control::jobs::demo::{Options, run};
 /// Each saved run is OUT/demos/demo_NNN.mcap, listed in OUT/demos/index.json
 /// with the runs that were not saved (those that did not reach the goal
 /// cleanly). The previous OUT/demos is replaced only when all are recorded.
+/// With --vary-goal / --vary-obstacle each run has its own goal and obstacle
+/// layout, drawn around the map's (0, the default, is the paper's setup).
 #[derive(Debug, Parser)]
 #[command(version)]
 struct Args {
@@ -45,6 +47,14 @@ struct Args {
     /// Relative wheel-slip noise σ of the odometry (0 = exact odometry).
     #[arg(long, default_value_t = 0.0)]
     odom_slip: f64,
+    /// Draw each demonstration's goal uniformly from the disc of this radius
+    /// (m) round the map's goal, kept free of the geometry (0 = the map's goal).
+    #[arg(long, default_value_t = 0.0)]
+    vary_goal: f64,
+    /// Translate each static obstacle of each demonstration by a vector drawn
+    /// uniformly from the disc of this radius (m) (0 = the map's obstacles).
+    #[arg(long, default_value_t = 0.0)]
+    vary_obstacle: f64,
 }
 
 fn main() -> ExitCode {
@@ -58,6 +68,8 @@ fn main() -> ExitCode {
         max_failures: args.max_failures,
         sensor_noise: args.sensor_noise,
         odom_slip: args.odom_slip,
+        vary_goal: args.vary_goal,
+        vary_obstacle: args.vary_obstacle,
     };
     let result = with_bar(|progress| run(&opts, progress));
     if let Ok(out) = &result {

@@ -16,6 +16,7 @@ pub mod geometry;
 pub mod grid;
 pub mod path;
 pub mod planner;
+pub mod variation;
 
 use sim2d::Twist;
 use sim2d::map::{Map, Obstacle};

@@ -42,9 +42,9 @@ use crate::demonstrator::grid::OccupancyGrid;
 use crate::demonstrator::planner::plan;
 use crate::episode::EpisodeLimits;
 use crate::error::{ControlError, Result, non_negative, positive};
+use crate::sampling::{self, draw_disc, draw_range, is_free, moved_shape, shape_inside};
 
-/// At most this many draws per start, goal or obstacle move before giving up.
-pub const MAX_DRAWS: usize = 10_000;
+pub use crate::sampling::MAX_DRAWS;
 
 /// One case of the suite.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
@@ -203,34 +203,14 @@ pub struct RunSetup {
 }
 
 fn too_many(what: &'static str) -> ControlError {
-    ControlError::InvalidArgument {
-        name: what,
-        reason: format!(
-            "no valid draw in {MAX_DRAWS} tries: the map leaves no free space for it; lower SuiteConfig.min_clearance_m or check the map"
-        ),
-    }
-}
-
-fn draw(rng: &mut impl Rng, [lo, hi]: [f64; 2]) -> f64 {
-    lo + (hi - lo) * rng.random::<f64>()
-}
-
-/// A point drawn uniformly from the disc of radius `r` round the origin.
-fn draw_disc(rng: &mut impl Rng, r: f64) -> [f64; 2] {
-    let rho = r * rng.random::<f64>().sqrt();
-    let a = std::f64::consts::TAU * rng.random::<f64>();
-    [rho * a.cos(), rho * a.sin()]
-}
-
-fn free(map: &Map, p: [f64; 2], clearance: f64) -> bool {
-    map.distance_to_obstacles(p) >= clearance
+    sampling::too_many(what, "SuiteConfig.min_clearance_m")
 }
 
 /// A start drawn from the region (rejecting starts closer than the clearance).
 fn start_in_region(map: &Map, rng: &mut impl Rng, clearance: f64) -> Result<Pose2> {
     for _ in 0..MAX_DRAWS {
         let s = map.sample_start(rng);
-        if free(map, [s.x, s.y], clearance) {
+        if is_free(map, [s.x, s.y], clearance) {
             return Ok(s);
         }
     }
@@ -243,28 +223,17 @@ fn start_beyond(map: &Map, rng: &mut impl Rng, grow: f64, clearance: f64) -> Res
     let gx = [(r.x[0] - grow).max(0.0), (r.x[1] + grow).min(map.size[0])];
     let gy = [(r.y[0] - grow).max(0.0), (r.y[1] + grow).min(map.size[1])];
     for _ in 0..MAX_DRAWS {
-        let (x, y, theta) = (draw(rng, gx), draw(rng, gy), draw(rng, r.theta));
+        let (x, y, theta) = (
+            draw_range(rng, gx),
+            draw_range(rng, gy),
+            draw_range(rng, r.theta),
+        );
         let inside = x >= r.x[0] && x <= r.x[1] && y >= r.y[0] && y <= r.y[1];
-        if !inside && free(map, [x, y], clearance) {
+        if !inside && is_free(map, [x, y], clearance) {
             return Ok(Pose2 { x, y, theta });
         }
     }
     Err(too_many("start"))
-}
-
-/// `shape` translated by `d`; a box is then clipped to the map.
-fn moved_shape(shape: &Shape, d: [f64; 2], size: [f64; 2]) -> Shape {
-    match shape.translated(d[0], d[1]) {
-        Shape::Box([x0, y0, x1, y1]) => {
-            Shape::Box([x0.max(0.0), y0.max(0.0), x1.min(size[0]), y1.min(size[1])])
-        }
-        other => other,
-    }
-}
-
-fn shape_inside(shape: &Shape, size: [f64; 2]) -> bool {
-    let [x0, y0, x1, y1] = shape.bounds();
-    x0 >= 0.0 && y0 >= 0.0 && x1 <= size[0] && y1 <= size[1] && x1 > x0 && y1 > y0
 }
 
 /// The moving obstacle of [`Case::MovingObstacle`] on `map`: a circle of
@@ -300,7 +269,7 @@ pub fn crossing_obstacle(map: &Map, cfg: &SuiteConfig, phase: f64) -> Result<Mov
                     p[0] + sign * (d + step) * n[0],
                     p[1] + sign * (d + step) * n[1],
                 ];
-                if !free(map, q, keep) {
+                if !is_free(map, q, keep) {
                     break;
                 }
                 d += step;
@@ -350,7 +319,7 @@ pub fn setup_run(base: &Map, case: Case, k: usize, cfg: &SuiteConfig) -> Result<
             for _ in 0..MAX_DRAWS {
                 let d = draw_disc(&mut rng, cfg.goal_shift_m);
                 let g = [base.goal[0] + d[0], base.goal[1] + d[1]];
-                if free(&map, g, clearance) {
+                if is_free(&map, g, clearance) {
                     goal = Some(g);
                     break;
                 }
@@ -376,7 +345,7 @@ pub fn setup_run(base: &Map, case: Case, k: usize, cfg: &SuiteConfig) -> Result<
                 let shape = moved_shape(&base.obstacles[i].shape, d, map.size);
                 let mut m = base.clone();
                 m.obstacles[i].shape = shape;
-                if shape_inside(&m.obstacles[i].shape, m.size) && free(&m, m.goal, clearance) {
+                if shape_inside(&m.obstacles[i].shape, m.size) && is_free(&m, m.goal, clearance) {
                     moved = Some(m);
                     break;
                 }

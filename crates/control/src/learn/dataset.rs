@@ -17,7 +17,9 @@
 //!    measured.
 //! 4. **Filter** x, y, θ and d_ro (Savitzky–Golay by default, window 9 frames
 //!    = 0.45 s at 20 Hz, order 3; or a moving average, or none). d_rg is then
-//!    computed from the filtered position, d_rg = o − x, so the constraint of
+//!    computed from the filtered position, d_rg = o − x with o the run's own
+//!    goal (the recorded frames' goal: the map's, or the drawn one of a varied
+//!    demonstration, [`crate::demonstrator::variation`]), so the constraint of
 //!    METHOD eq. 9 holds exactly in the data.
 //! 5. **Resample** to T points uniformly over the run's own (trimmed)
 //!    duration. The time column of row i is t_i = i/(T−1) · D̄ with D̄ the mean
@@ -29,6 +31,10 @@
 //!
 //! Variables (all from odometry, the robot's own measurements): x = (x, y),
 //! θ, d_ro ∈ R² (closest seen point − x, world frame), d_rg = o − x.
+//!
+//! All runs must be of one base map: their own map, or for a varied
+//! demonstration the map it was drawn around (the recording's
+//! [`BASE_MAP_KEY`] metadata). The set's map and goal are the base map's.
 
 use std::path::{Path, PathBuf};
 
@@ -40,6 +46,7 @@ use serde::{Deserialize, Serialize};
 use sim2d::Map;
 use sim2d::read::{RecordedRun, read_run};
 
+use crate::demonstrator::variation::BASE_MAP_KEY;
 use crate::error::{ControlError, Result};
 use crate::learn::demo_index::DemoIndex;
 
@@ -153,16 +160,18 @@ pub struct Demo {
     pub d_ro: DMatrix<f64>,
     /// Whether the sensor saw something at the frame nearest to each row.
     pub seen: Vec<bool>,
-    /// d_rg = o − x, T×2.
+    /// d_rg = o − x, T×2, with o = [`Demo::goal`].
     pub d_rg: DMatrix<f64>,
+    /// The run's own goal o (the base map's unless the demonstration was varied).
+    pub goal: [f64; 2],
 }
 
 /// The stacked training set: N = n·T rows.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Dataset {
-    /// The map the runs were recorded on (the first run's; all must agree).
+    /// The base map of the runs (see the module docs; all must agree).
     pub map: Map,
-    /// The goal o.
+    /// The base map's goal (each run's own is [`Demo::goal`]).
     pub goal: [f64; 2],
     /// The preprocessing that made it.
     pub config: PreprocessConfig,
@@ -318,6 +327,7 @@ struct Cleaned {
     /// Columns x, y, θ, d_ro_x, d_ro_y, d_rg_x, d_rg_y.
     values: DMatrix<f64>,
     seen: Vec<bool>,
+    goal: [f64; 2],
 }
 
 fn clean_run(source: &str, run: &RecordedRun, cfg: &PreprocessConfig) -> Result<Cleaned> {
@@ -402,27 +412,52 @@ fn clean_run(source: &str, run: &RecordedRun, cfg: &PreprocessConfig) -> Result<
         values[(r, 5)] = run.goal[0] - values[(r, 0)];
         values[(r, 6)] = run.goal[1] - values[(r, 1)];
     }
-    Ok(Cleaned { t, values, seen })
+    Ok(Cleaned {
+        t,
+        values,
+        seen,
+        goal: run.goal,
+    })
+}
+
+/// The base map of a run: the one its varied map was drawn around
+/// ([`BASE_MAP_KEY`]), else its own, with the goal its frames were recorded with.
+fn base_map(source: &str, run: &RecordedRun) -> Result<Map> {
+    match run.metadata.get(BASE_MAP_KEY) {
+        Some(json) => Map::from_json(json, source).map_err(|e| {
+            data_err(
+                Path::new(source),
+                format!("metadata {BASE_MAP_KEY} is not a valid map ({e}); re-record it"),
+            )
+        }),
+        None => {
+            let mut map = run.map.clone();
+            map.goal = run.goal;
+            Ok(map)
+        }
+    }
 }
 
 /// Preprocesses recorded runs into the training set (module docs). Errors:
-/// zero runs, runs of different maps or goals, a run too short for the filter
-/// or the trimming (each naming the file).
+/// zero runs, runs of different base maps (or, unvaried, different goals), a
+/// run too short for the filter or the trimming (each naming the file).
 pub fn build_dataset(runs: &[(String, RecordedRun)], cfg: &PreprocessConfig) -> Result<Dataset> {
     cfg.validate()?;
     let (first_src, first) = runs.first().ok_or_else(|| ControlError::Dataset {
         path: "<runs>".into(),
         reason: "zero demonstrations; record some with `demo --n 10`".into(),
     })?;
+    let first_base = base_map(first_src, first)?;
     let mut cleaned = Vec::with_capacity(runs.len());
     let mut spacings = Vec::new();
     for (src, run) in runs {
-        if run.map != first.map || run.goal != first.goal {
+        let base = base_map(src, run)?;
+        if base != first_base {
             return Err(data_err(
                 Path::new(src),
                 format!(
                     "recorded on map `{}` with goal {:?}, but {first_src} is of map `{}` with goal {:?}; train one map at a time",
-                    run.map_name, run.goal, first.map_name, first.goal
+                    base.name, base.goal, first_base.name, first_base.goal
                 ),
             ));
         }
@@ -459,11 +494,12 @@ pub fn build_dataset(runs: &[(String, RecordedRun)], cfg: &PreprocessConfig) -> 
             d_ro: rs.columns(3, 2).into_owned(),
             seen,
             d_rg: rs.columns(5, 2).into_owned(),
+            goal: c.goal,
         });
     }
     Ok(Dataset {
-        map: first.map.clone(),
-        goal: first.goal,
+        goal: first_base.goal,
+        map: first_base,
         config: *cfg,
         mean_duration,
         dt,
