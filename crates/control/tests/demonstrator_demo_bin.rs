@@ -221,3 +221,130 @@ fn a_killed_run_leaves_the_previous_demonstrations_intact_and_the_next_run_clean
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(!tmp.exists(), "the next run removes it");
 }
+
+/// Every file of `OUT/demos`, by name.
+fn files(demos: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(demos)
+        .unwrap()
+        .map(|e| {
+            let p = e.unwrap().path();
+            let name = p.file_name().unwrap().to_string_lossy().into_owned();
+            (name, std::fs::read(&p).unwrap())
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn zero_variation_records_the_unvaried_demonstrations_bit_for_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let plain = dir.path().join("plain");
+    let zero = dir.path().join("zero");
+    let common = ["--map", "task2", "--n", "2", "--seed", "5", "--out"];
+    let o = demo(&[&common[..], &[plain.to_str().unwrap()]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let flags = ["--vary-goal", "0", "--vary-obstacle", "0"];
+    let o = demo(&[&common[..], &[zero.to_str().unwrap()], &flags[..]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (a, b) = (files(&plain.join("demos")), files(&zero.join("demos")));
+    assert_eq!(a.len(), 3, "two recordings and the index");
+    assert!(a == b, "the files differ");
+    // Recorded on the map itself, with no variation metadata and no layout in the index.
+    let base = sim2d::Map::builtin("task2").unwrap();
+    let run = sim2d::read::read_run(&zero.join("demos/demo_000.mcap")).unwrap();
+    assert_eq!(run.map, base);
+    assert!(
+        !run.metadata.contains_key("base_map_json"),
+        "{:?}",
+        run.metadata
+    );
+    let index = String::from_utf8(b[2].1.clone()).unwrap();
+    assert!(!index.contains("variation"), "{index}");
+}
+
+#[test]
+fn varied_demonstrations_record_their_own_goal_and_obstacles() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("varied");
+    let args = |n: &'static str, out: &Path| {
+        let mut v: Vec<String> = ["--map", "task2", "--seed", "1", "--n", n]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        v.extend(["--vary-goal", "0.5", "--vary-obstacle", "0.2", "--out"].map(String::from));
+        v.push(out.to_str().unwrap().to_string());
+        v
+    };
+    let run_demo = |a: Vec<String>| {
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        demo(&a)
+    };
+    let o = run_demo(args("3", &out));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let base = sim2d::Map::builtin("task2").unwrap();
+    let demos = out.join("demos");
+    let index: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(demos.join("index.json")).unwrap()).unwrap();
+    assert_eq!(index["variation"]["goal_radius_m"], 0.5);
+    assert_eq!(index["variation"]["obstacle_radius_m"], 0.2);
+    let mut goals = Vec::new();
+    for d in index["demos"].as_array().unwrap() {
+        let goal: [f64; 2] = serde_json::from_value(d["goal"].clone()).unwrap();
+        let obstacles: Vec<sim2d::map::Obstacle> =
+            serde_json::from_value(d["obstacles"].clone()).unwrap();
+        assert!((goal[0] - base.goal[0]).hypot(goal[1] - base.goal[1]) <= 0.5);
+        goals.push(goal);
+        // task2's boxes hang from a wall (y clipped there): the translation is
+        // read from the unclipped edges.
+        for (o, b) in obstacles.iter().zip(&base.obstacles) {
+            let (sim2d::map::Shape::Box(m), sim2d::map::Shape::Box(b)) = (&o.shape, &b.shape)
+            else {
+                panic!("task2 has boxes only");
+            };
+            let dx = m[0] - b[0];
+            let dy = if b[3] == base.size[1] {
+                m[1] - b[1]
+            } else {
+                m[3] - b[3]
+            };
+            assert!((m[2] - b[2] - dx).abs() < 1e-12);
+            assert!(dx.hypot(dy) <= 0.2 && dx != 0.0, "{m:?} from {b:?}");
+        }
+        // The recording holds the run's own map, the base map and the layout.
+        let run = sim2d::read::read_run(&demos.join(d["file"].as_str().unwrap())).unwrap();
+        assert_eq!(run.map.goal, goal);
+        assert_eq!(run.goal, goal);
+        assert_eq!(run.map.obstacles, obstacles);
+        let recorded_base = sim2d::Map::from_json(&run.metadata["base_map_json"], "meta").unwrap();
+        assert_eq!(recorded_base, base);
+        let meta_goal: [f64; 2] = serde_json::from_str(&run.metadata["goal"]).unwrap();
+        assert_eq!(meta_goal, goal);
+        let last = run.pose[run.pose.len() - 1];
+        assert!((last.x - goal[0]).hypot(last.y - goal[1]) <= 0.10);
+    }
+    assert!(goals[0] != goals[1] && goals[1] != goals[2], "{goals:?}");
+    // Fewer demonstrations of the same seed: the same first ones, bit for bit.
+    let fewer = dir.path().join("fewer");
+    let o = run_demo(args("2", &fewer));
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in ["demo_000.mcap", "demo_001.mcap"] {
+        assert!(
+            std::fs::read(demos.join(f)).unwrap()
+                == std::fs::read(fewer.join("demos").join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
+}
+
+#[test]
+fn bad_variation_exits_with_code_2_and_names_the_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x");
+    for (flag, v) in [("--vary-goal", "-1"), ("--vary-obstacle", "nan")] {
+        let o = demo(&[&format!("{flag}={v}"), "--out", out.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{flag} {v}: {}", stderr(&o));
+        assert!(stderr(&o).contains(flag), "{}", stderr(&o));
+    }
+    assert!(!out.join("demos").exists());
+}

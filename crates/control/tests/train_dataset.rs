@@ -341,3 +341,58 @@ fn bad_parameters_are_named_errors() {
         assert!(e.contains(name), "want {name} in: {e}");
     }
 }
+
+#[test]
+fn varied_runs_train_against_their_own_goal_on_the_base_map() {
+    use control::demonstrator::variation::BASE_MAP_KEY;
+    let cfg = PreprocessConfig::default();
+    let base = Map::builtin("task1").unwrap();
+    let runs = read_runs(demos_dir()).unwrap();
+    // Run 1 as a varied demonstration would record it: its own goal, and the
+    // base map in its metadata.
+    let mut varied = runs.clone();
+    let own = [6.3, 2.6];
+    varied[1].1.map.goal = own;
+    varied[1].1.goal = own;
+    varied[1]
+        .1
+        .metadata
+        .insert(BASE_MAP_KEY.into(), base.to_json());
+    let ds = build_dataset(&varied, &cfg).unwrap();
+    assert_eq!(ds.map, base);
+    assert_eq!(ds.goal, base.goal);
+    assert_eq!(map_digest(&ds.map), map_digest(&base));
+    assert_eq!(ds.demos[0].goal, base.goal);
+    assert_eq!(ds.demos[1].goal, own);
+    for (demo, goal) in [(&ds.demos[0], base.goal), (&ds.demos[1], own)] {
+        for i in 0..ds.t.len() {
+            for j in 0..2 {
+                assert!((demo.d_rg[(i, j)] + demo.x[(i, j)] - goal[j]).abs() < 1e-12);
+            }
+        }
+    }
+    // The other runs are unchanged by it.
+    let plain = build_dataset(&runs, &cfg).unwrap();
+    assert_eq!(plain.demos[0], ds.demos[0]);
+    // Without the base map a different goal is another map.
+    let mut other = runs.clone();
+    other[1].1.map.goal = own;
+    other[1].1.goal = own;
+    let e = build_dataset(&other, &cfg).unwrap_err().to_string();
+    assert!(e.contains("train one map at a time"), "{e}");
+    // A base map that is another map, or not a map, is an error naming the run.
+    let mut task2 = varied.clone();
+    task2[1].1.metadata.insert(
+        BASE_MAP_KEY.into(),
+        Map::builtin("task2").unwrap().to_json(),
+    );
+    let e = build_dataset(&task2, &cfg).unwrap_err().to_string();
+    assert!(
+        e.contains("task2") && e.contains("one map at a time"),
+        "{e}"
+    );
+    let mut broken = varied;
+    broken[1].1.metadata.insert(BASE_MAP_KEY.into(), "{".into());
+    let e = build_dataset(&broken, &cfg).unwrap_err().to_string();
+    assert!(e.contains(BASE_MAP_KEY) && e.contains(&broken[1].0), "{e}");
+}

@@ -173,3 +173,151 @@ pub fn variation_metadata(
     m.insert(BASE_MAP_KEY.into(), base.to_json());
     m
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sim2d::map::Shape;
+
+    fn task1() -> Map {
+        Map::builtin("task1").unwrap()
+    }
+
+    fn goal_only(r: f64) -> DemoVariation {
+        DemoVariation {
+            goal_radius_m: r,
+            ..DemoVariation::default()
+        }
+    }
+
+    #[test]
+    fn no_variation_is_the_base_map() {
+        let base = task1();
+        let none = DemoVariation::default();
+        assert!(none.is_none());
+        for seed in [0, 1, u64::MAX] {
+            assert_eq!(vary_map(&base, &none, seed).unwrap(), base);
+        }
+        assert!((none.min_clearance_m - 0.287).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_layout_depends_on_its_seed_only() {
+        let base = task1();
+        let v = DemoVariation {
+            goal_radius_m: 1.0,
+            obstacle_radius_m: 0.2,
+            ..DemoVariation::default()
+        };
+        let a = vary_map(&base, &v, 7).unwrap();
+        assert_eq!(vary_map(&base, &v, 7).unwrap(), a);
+        assert_ne!(vary_map(&base, &v, 8).unwrap().goal, a.goal);
+        assert_ne!(variation_seed(1), variation_seed(2));
+        // Not the run seed itself, whose stream draws the start.
+        assert_ne!(variation_seed(1), 1);
+    }
+
+    #[test]
+    fn goals_are_uniform_in_the_disc_and_free() {
+        let base = task1();
+        let v = goal_only(0.5);
+        let n = 4000;
+        let (mut sum, mut sum2) = ([0.0; 2], 0.0);
+        for seed in 0..n {
+            let m = vary_map(&base, &v, variation_seed(seed)).unwrap();
+            let d = [m.goal[0] - base.goal[0], m.goal[1] - base.goal[1]];
+            let r2 = d[0] * d[0] + d[1] * d[1];
+            assert!(r2 <= 0.25 + 1e-12, "{d:?}");
+            assert!(is_free(&m, m.goal, v.min_clearance_m));
+            assert_eq!(m.obstacles, base.obstacles);
+            sum[0] += d[0];
+            sum[1] += d[1];
+            sum2 += r2;
+        }
+        let n = n as f64;
+        // Uniform in the disc: E[d] = 0 (σ of the mean ≈ 0.25/√n = 0.004),
+        // E[|d|²] = R²/2 = 0.125 (σ of the mean ≈ 0.072/√n = 0.0011).
+        assert!(
+            sum[0].abs() / n < 0.015 && sum[1].abs() / n < 0.015,
+            "{sum:?}"
+        );
+        assert!((sum2 / n - 0.125).abs() < 0.005, "{}", sum2 / n);
+    }
+
+    #[test]
+    fn goals_keep_the_clearance_where_the_disc_reaches_the_geometry() {
+        // A 1.5 m disc round (6, 3) reaches the right wall (x = 7.5) and the
+        // box (x ≤ 4.1): every kept goal stays 0.287 m off both.
+        let base = task1();
+        let v = goal_only(1.5);
+        let mut near_wall = 0;
+        for seed in 0..500 {
+            let m = vary_map(&base, &v, seed).unwrap();
+            assert!(base.distance_to_obstacles(m.goal) >= v.min_clearance_m);
+            near_wall += usize::from(m.goal[0] > 7.0);
+        }
+        assert!(near_wall > 0, "the disc's edge is reached");
+    }
+
+    #[test]
+    fn each_obstacle_moves_within_the_radius() {
+        // task1's box hangs from the top wall: x0, x1 and y0 move freely, y1 is clipped.
+        let base = task1();
+        let Shape::Box(b) = base.obstacles[0].shape else {
+            panic!("task1's obstacle is a box")
+        };
+        let v = DemoVariation {
+            obstacle_radius_m: 0.3,
+            ..DemoVariation::default()
+        };
+        let mut max_shift: f64 = 0.0;
+        for seed in 0..300 {
+            let m = vary_map(&base, &v, seed).unwrap();
+            assert_eq!(m.goal, base.goal);
+            let Shape::Box(o) = m.obstacles[0].shape else {
+                panic!("still a box")
+            };
+            let (dx, dy) = (o[0] - b[0], o[1] - b[1]);
+            assert!((o[2] - b[2] - dx).abs() < 1e-12);
+            assert!(dx.hypot(dy) <= 0.3 + 1e-12);
+            assert!((o[3] - (b[3] + dy).min(base.size[1])).abs() < 1e-12);
+            max_shift = max_shift.max(dx.hypot(dy));
+        }
+        assert!(max_shift > 0.25, "{max_shift}");
+    }
+
+    #[test]
+    fn impossible_or_invalid_variations_are_errors() {
+        let base = task1();
+        let v = DemoVariation {
+            goal_radius_m: 0.1,
+            min_clearance_m: 5.0,
+            ..DemoVariation::default()
+        };
+        let e = vary_map(&base, &v, 0).unwrap_err().to_string();
+        assert!(
+            e.contains("DemoVariation") && e.contains("--vary-goal"),
+            "{e}"
+        );
+        for bad in [-0.1, f64::NAN, f64::INFINITY] {
+            let e = vary_map(&base, &goal_only(bad), 0).unwrap_err().to_string();
+            assert!(e.contains("goal_radius_m"), "{e}");
+        }
+    }
+
+    #[test]
+    fn the_metadata_names_the_layout_and_the_base_map() {
+        let base = task1();
+        let v = goal_only(0.5);
+        let m = vary_map(&base, &v, 3).unwrap();
+        let layout = DemoLayout::of(&m, 3);
+        let meta = variation_metadata(&base, &v, &layout);
+        assert_eq!(Map::from_json(&meta[BASE_MAP_KEY], "meta").unwrap(), base);
+        let goal: [f64; 2] = serde_json::from_str(&meta["goal"]).unwrap();
+        assert_eq!(goal, m.goal);
+        let obstacles: Vec<Obstacle> = serde_json::from_str(&meta["obstacles"]).unwrap();
+        assert_eq!(obstacles, m.obstacles);
+        assert_eq!(meta["vary_goal_m"], "0.5");
+        assert_eq!(meta["variation_seed"], "3");
+    }
+}
