@@ -42,6 +42,7 @@ pub const BASE_MAP_KEY: &str = "base_map_json";
 
 /// How each demonstration's map varies around the base map.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct DemoVariation {
     /// Radius of the disc round the map's goal the goal is drawn from (m; 0 = fixed goal).
     pub goal_radius_m: f64,
@@ -130,6 +131,7 @@ pub fn vary_map(base: &Map, variation: &DemoVariation, seed: u64) -> Result<Map>
 
 /// What varied in one demonstration, for `index.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct DemoLayout {
     /// The seed the layout was drawn from ([`variation_seed`] of the run seed).
     pub variation_seed: u64,

@@ -4,6 +4,12 @@
 //! Each successful run is an MCAP file `OUT/demos/demo_000.mcap`, … with
 //! metadata (map, seed, attempt, run seed, start, controller, noise),
 //! listed with its outcome in `OUT/demos/index.json` (a [`DemoIndex`]).
+//! With [`Options::vary_goal`] / [`Options::vary_obstacle`] each run's goal
+//! and static obstacles are drawn around the map's, from the run's own
+//! variation seed ([`crate::demonstrator::variation`]): the run is recorded
+//! on its own map, and its goal and obstacles also go into its metadata and
+//! its index entry. With both at 0 (the default) the recordings and the
+//! index are the unvaried ones, bit for bit.
 //! Everything is written to a [`Staged`] folder next to `OUT/demos` and
 //! swapped in at the end, so an interrupted or failed run leaves the
 //! previous demonstrations intact. A run that does not reach the goal
@@ -21,6 +27,9 @@ use sim2d::world::{World, WorldConfig};
 use crate::ControlError;
 use crate::demonstrator::grid::OccupancyGrid;
 use crate::demonstrator::planner::check_endpoint;
+use crate::demonstrator::variation::{
+    DemoLayout, DemoVariation, variation_metadata, variation_seed, vary_map,
+};
 use crate::demonstrator::{Demonstrator, DemonstratorConfig};
 use crate::episode::{EpisodeLimits, Outcome, run_episode};
 use crate::jobs::cli::load_map;
@@ -51,11 +60,17 @@ pub struct Options {
     pub sensor_noise: bool,
     /// Relative wheel-slip noise σ of the odometry (0 = exact).
     pub odom_slip: f64,
+    /// Radius (m) of the disc round the map's goal each run's goal is drawn
+    /// from (0 = the map's goal).
+    pub vary_goal: f64,
+    /// Radius (m) of the disc each static obstacle's translation is drawn
+    /// from, per run (0 = the map's obstacles).
+    pub vary_obstacle: f64,
 }
 
 impl Options {
     /// The binary's defaults for `map` and `out`: 10 demonstrations of
-    /// seed 0, 60 s per run, at most 20 failures, no noise.
+    /// seed 0, 60 s per run, at most 20 failures, no noise, no variation.
     pub fn new(map: &str, out: impl Into<PathBuf>) -> Self {
         Self {
             map: map.to_string(),
@@ -66,6 +81,8 @@ impl Options {
             max_failures: 20,
             sensor_noise: false,
             odom_slip: 0.0,
+            vary_goal: 0.0,
+            vary_obstacle: 0.0,
         }
     }
 }
@@ -110,9 +127,10 @@ fn run_seed(seed: u64, k: u32) -> u64 {
 /// Runs the `demo` job (module docs).
 ///
 /// # Errors
-/// [`JobError::BadInput`]: `n` = 0, a bad `max_time` or `odom_slip`, an
-/// unknown or invalid map or one whose goal the planner cannot use, an
-/// unwritable `out`. [`JobError::Failed`]: `max_failures` runs were not
+/// [`JobError::BadInput`]: `n` = 0, a bad `max_time`, `odom_slip`,
+/// `vary_goal` or `vary_obstacle` (negative, or leaving no free goal on the
+/// map), an unknown or invalid map or one whose goal the planner cannot use,
+/// an unwritable `out`. [`JobError::Failed`]: `max_failures` runs were not
 /// saved, or a write failed; the previous demonstrations are then intact.
 pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobError> {
     if opts.n == 0 {
@@ -125,6 +143,21 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
         )));
     }
     let map = load_map(&opts.map)?;
+    let variation = DemoVariation {
+        goal_radius_m: opts.vary_goal,
+        obstacle_radius_m: opts.vary_obstacle,
+        ..DemoVariation::default()
+    };
+    // A variation the map cannot hold is the options' fault: try one draw now.
+    variation
+        .validate()
+        .and_then(|()| vary_map(&map, &variation, variation_seed(run_seed(opts.seed, 0))))
+        .map_err(|e| {
+            JobError::bad(format!(
+                "--vary-goal {} / --vary-obstacle {} on --map {}: {e}",
+                opts.vary_goal, opts.vary_obstacle, opts.map
+            ))
+        })?;
     let mut world_config = WorldConfig::default();
     world_config.sensor.noise = opts.sensor_noise;
     world_config.odom_slip = opts.odom_slip;
@@ -152,6 +185,7 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
     });
 
     let mut index = DemoIndex::new(&map.name, map.goal, opts.seed, opts.n, CONTROLLER);
+    index.variation = (!variation.is_none()).then_some(variation);
     let mut attempt = 0u32;
     while index.demos.len() < opts.n as usize {
         if index.failed.len() as u32 >= opts.max_failures {
@@ -166,6 +200,23 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
         let rs = run_seed(opts.seed, attempt);
         let mut rng = ChaCha8Rng::seed_from_u64(rs);
         let start = map.sample_start(&mut rng);
+        // A varied run gets its own map and world; an unvaried one reuses
+        // the base world, exactly as before the variation existed.
+        let layout = if variation.is_none() {
+            None
+        } else {
+            let vs = variation_seed(rs);
+            let varied = vary_map(&map, &variation, vs)?;
+            Some((DemoLayout::of(&varied, vs), varied))
+        };
+        let mut own_world;
+        let (world, run_map) = match &layout {
+            None => (&mut world, &map),
+            Some((_, varied)) => {
+                own_world = World::new(varied, world_config)?;
+                (&mut own_world, varied)
+            }
+        };
         let file = format!("demo_{:03}.mcap", index.demos.len());
         let mut metadata = BTreeMap::new();
         metadata.insert("map".to_string(), map.name.clone());
@@ -179,15 +230,18 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
         metadata.insert("controller".to_string(), CONTROLLER.to_string());
         metadata.insert("sensor_noise".to_string(), opts.sensor_noise.to_string());
         metadata.insert("odom_slip".to_string(), opts.odom_slip.to_string());
+        if let Some((l, _)) = &layout {
+            metadata.extend(variation_metadata(&map, &variation, l));
+        }
         let options = RecordOptions {
             metadata,
             sensor_offset: world_config.sensor.mount_offset,
         };
         // A recorder dropped unfinished deletes its partial file.
-        let mut recorder = Recorder::create_with(&staged.path().join(&file), &map, options)?;
+        let mut recorder = Recorder::create_with(&staged.path().join(&file), run_map, options)?;
         let start_arr = [start.x, start.y, start.theta];
         let not_saved = match run_episode(
-            &mut world,
+            world,
             &mut demonstrator,
             start,
             rs,
@@ -207,6 +261,7 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
                     min_clearance_m: ep.min_clearance_m,
                     final_goal_distance_m: ep.final_goal_distance_m,
                     frames: ep.t.len(),
+                    layout: layout.map(|(l, _)| l),
                 });
                 progress.event(Event::Step);
                 None
@@ -284,6 +339,20 @@ mod tests {
                     ..Options::new("task1", &out)
                 },
                 "--odom-slip",
+            ),
+            (
+                Options {
+                    vary_goal: -1.0,
+                    ..Options::new("task1", &out)
+                },
+                "--vary-goal -1",
+            ),
+            (
+                Options {
+                    vary_obstacle: f64::INFINITY,
+                    ..Options::new("task1", &out)
+                },
+                "--vary-goal 0 / --vary-obstacle inf",
             ),
             (Options::new("task9", &out), "--map task9"),
         ] {

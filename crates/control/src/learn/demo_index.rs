@@ -14,6 +14,12 @@
 //!              "outcome": "timed_out", "detail": "timed_out after 60.0 s, …"}]}
 //! ```
 //!
+//! A set recorded with `--vary-goal` / `--vary-obstacle`
+//! ([`crate::demonstrator::variation`]) also has `"variation": {"goal_radius_m":
+//! …, "obstacle_radius_m": …, "min_clearance_m": …}` and, per demonstration,
+//! `"layout": {"variation_seed": …, "goal": [x, y], "obstacles": [{"box": …}, …]}`;
+//! an unvaried set has neither, so its index is the same as before they existed.
+//!
 //! # Rules
 //! - The header is checked like the other versioned files (the shared
 //!   `Header` of `gmm_core::model_file`); unknown fields are rejected.
@@ -27,6 +33,7 @@ use std::path::Path;
 use gmm_core::model_file::Header;
 use serde::{Deserialize, Serialize};
 
+use crate::demonstrator::variation::{DemoLayout, DemoVariation};
 use crate::episode::Outcome;
 use crate::error::{ControlError, Result};
 
@@ -104,6 +111,9 @@ pub struct DemoEntry {
     pub final_goal_distance_m: f64,
     /// Frames recorded.
     pub frames: usize,
+    /// The run's own goal and obstacles, when the set is varied.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub layout: Option<DemoLayout>,
 }
 
 /// A run that was not saved, and why.
@@ -141,6 +151,9 @@ pub struct DemoIndex {
     pub n: u32,
     /// The controller that drove them.
     pub controller: String,
+    /// How each run's goal and obstacles were drawn, when the set is varied.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub variation: Option<DemoVariation>,
     /// The saved demonstrations, in file order.
     pub demos: Vec<DemoEntry>,
     /// The runs not saved, in attempt order.
@@ -165,6 +178,7 @@ impl DemoIndex {
             seed,
             n,
             controller: controller.to_string(),
+            variation: None,
             demos: Vec::new(),
             failed: Vec::new(),
         }
@@ -232,6 +246,7 @@ mod tests {
             min_clearance_m: 0.3,
             final_goal_distance_m: 0.05,
             frames: 250,
+            layout: None,
         });
         index.failed.push(FailedRun {
             attempt: 0,
