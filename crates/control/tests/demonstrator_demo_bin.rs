@@ -286,13 +286,15 @@ fn varied_demonstrations_record_their_own_goal_and_obstacles() {
     let demos = out.join("demos");
     let index: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(demos.join("index.json")).unwrap()).unwrap();
+    let typed = control::learn::demo_index::DemoIndex::load(&demos.join("index.json")).unwrap();
+    assert!(typed.variation.is_some() && typed.demos.iter().all(|d| d.layout.is_some()));
     assert_eq!(index["variation"]["goal_radius_m"], 0.5);
     assert_eq!(index["variation"]["obstacle_radius_m"], 0.2);
     let mut goals = Vec::new();
     for d in index["demos"].as_array().unwrap() {
-        let goal: [f64; 2] = serde_json::from_value(d["goal"].clone()).unwrap();
+        let goal: [f64; 2] = serde_json::from_value(d["layout"]["goal"].clone()).unwrap();
         let obstacles: Vec<sim2d::map::Obstacle> =
-            serde_json::from_value(d["obstacles"].clone()).unwrap();
+            serde_json::from_value(d["layout"]["obstacles"].clone()).unwrap();
         assert!((goal[0] - base.goal[0]).hypot(goal[1] - base.goal[1]) <= 0.5);
         goals.push(goal);
         // task2's boxes hang from a wall (y clipped there): the translation is
