@@ -366,8 +366,8 @@ fn varied_runs_train_against_their_own_goal_on_the_base_map() {
     assert_eq!(ds.demos[1].goal, own);
     for (demo, goal) in [(&ds.demos[0], base.goal), (&ds.demos[1], own)] {
         for i in 0..ds.t.len() {
-            for j in 0..2 {
-                assert!((demo.d_rg[(i, j)] + demo.x[(i, j)] - goal[j]).abs() < 1e-12);
+            for (j, g) in goal.iter().enumerate() {
+                assert!((demo.d_rg[(i, j)] + demo.x[(i, j)] - g).abs() < 1e-12);
             }
         }
     }
