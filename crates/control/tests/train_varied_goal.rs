@@ -1,19 +1,22 @@
 //! The covariance mechanism of METHOD §8, shown on recorded data (issue 10,
-//! item 3): ten task1 demonstrations whose goals differ (`demo --vary-goal
-//! 1.0`) against ten that all end at the map's goal, the same starts, the
+//! item 3): task1 demonstrations whose goals differ (`demo --vary-goal 1.0`)
+//! against as many that all end at the map's goal, the same starts, the
 //! product's training (K by cross-validation), at the end of the motion
 //! (t = D̄), for a goal moved by (0.4, −0.3) m.
 //!
-//! Measured (seed 0): tr Σ̂_x 7.0e-3 → 0.38 (grown); tr Σ̂_rg 7.0e-3 → 3.3e-2
-//! (not shrunk: the unvaried runs all end at one point, so both are at their
-//! tightest there, and varied runs approach their goals from different
-//! directions); Σ̂_x ≥ 4.3·Σ̂_rg in every direction where the unvaried model
-//! has Σ̂_x = Σ̂_rg exactly; x* 0.282 m → 0.092 m from the moved goal. The
-//! 5 cm target is missed because GMR's d̂_rg(D̄) is biased: the last
-//! component (mean t 13.4 s, σ_t 1.1 s, D̄ = 14.9 s) is linear in t, the
-//! motion's end is a braking curve, so d̂_rg(D̄) = (−0.040, −0.070) lies past
-//! the goal while the runs end at (+0.020, +0.031) (the demonstrator stops
-//! 3.8 cm short). See `the_fused_target_lies_within_5_cm_of_a_moved_goal`.
+//! Measured with 10 demonstrations (seed 0): tr Σ̂_x 7.0e-3 → 0.38 (grown);
+//! tr Σ̂_rg 7.0e-3 → 3.3e-2 (not shrunk: the unvaried runs all end at one
+//! point, so both are at their tightest there, and varied runs approach
+//! their goals from different directions); Σ̂_x ≥ 4.3·Σ̂_rg in every
+//! direction where the unvaried model has Σ̂_x = Σ̂_rg exactly; x* 0.282 m →
+//! 0.092 m from the moved goal. With 10 the 5 cm target is missed because
+//! GMR's d̂_rg(D̄) is biased: cross-validation picks K = 5, the last component
+//! (mean t 13.4 s, σ_t 1.1 s, D̄ = 14.9 s) is linear in t while the motion's
+//! end is a braking curve, so d̂_rg(D̄) = (−0.040, −0.070) lies past the goal
+//! where the runs end at (+0.020, +0.031) (the demonstrator stops 3.8 cm
+//! short). With 40 demonstrations cross-validation picks more components
+//! (K = 12 for x, 6 for d_rg), the bias falls to 2 cm, Σ̂_x ≥ 17·Σ̂_rg and x*
+//! lands 2 mm from the moved goal (tr Σ̂_rg still 5.5e-3 → 1.4e-2).
 
 use std::sync::OnceLock;
 
@@ -27,15 +30,15 @@ use gmm_core::gmr::Gmr;
 use gmm_core::tracking::{TrackingSolve, TrackingState, TrackingTargets, weight_from_covariance};
 use nalgebra::{DMatrix, Matrix2};
 
-fn record(out: &Path, seed: u64, extra: &[&str]) {
+fn record(out: &Path, n: u32, extra: &[&str]) {
     let o = Command::new(env!("CARGO_BIN_EXE_demo"))
         .args([
             "--map",
             "task1",
             "--n",
-            "10",
+            &n.to_string(),
             "--seed",
-            &seed.to_string(),
+            "0",
             "--out",
         ])
         .arg(out)
@@ -109,7 +112,7 @@ fn end_of_motion(model: &PolicyModel, goal: [f64; 2]) -> End {
     }
 }
 
-/// The two models, trained once for the file.
+/// The two models of `n` demonstrations each.
 struct Models {
     fixed_set: Dataset,
     fixed: PolicyModel,
@@ -117,23 +120,26 @@ struct Models {
     varied: PolicyModel,
 }
 
-fn models() -> &'static Models {
+fn train_models(n: u32) -> Models {
+    let dir = tempfile::tempdir().unwrap();
+    let fixed_runs = dir.path().join("fixed");
+    let varied_runs = dir.path().join("varied");
+    record(&fixed_runs, n, &[]);
+    record(&varied_runs, n, &["--vary-goal", "1.0"]);
+    let (fixed_set, fixed) = fit(&fixed_runs);
+    let (varied_set, varied) = fit(&varied_runs);
+    Models {
+        fixed_set,
+        fixed,
+        varied_set,
+        varied,
+    }
+}
+
+/// Ten demonstrations each, trained once for the file.
+fn ten() -> &'static Models {
     static M: OnceLock<Models> = OnceLock::new();
-    M.get_or_init(|| {
-        let dir = tempfile::tempdir().unwrap();
-        let fixed_runs = dir.path().join("fixed");
-        let varied_runs = dir.path().join("varied");
-        record(&fixed_runs, 0, &[]);
-        record(&varied_runs, 0, &["--vary-goal", "1.0"]);
-        let (fixed_set, fixed) = fit(&fixed_runs);
-        let (varied_set, varied) = fit(&varied_runs);
-        Models {
-            fixed_set,
-            fixed,
-            varied_set,
-            varied,
-        }
-    })
+    M.get_or_init(|| train_models(10))
 }
 
 fn moved_goal() -> [f64; 2] {
@@ -153,9 +159,8 @@ fn least_ratio(a: &Matrix2<f64>, b: &Matrix2<f64>) -> f64 {
     (tr - (tr * tr - 4.0 * det).max(0.0).sqrt()) / 2.0
 }
 
-#[test]
-fn varied_goals_make_the_goal_term_outweigh_the_path_at_the_end() {
-    let m = models();
+/// Checks the mechanism on `m` and returns the varied model's end of motion.
+fn check_mechanism(m: &Models) -> End {
     // The varied set is of the base map; each demonstration has its own goal,
     // and its d_rg is measured against that goal.
     let base = sim2d::Map::builtin("task1").unwrap();
@@ -211,16 +216,35 @@ fn varied_goals_make_the_goal_term_outweigh_the_path_at_the_end() {
     // about half-way (x̂ + Δo/2, |Δo| = 0.5 m), on varied goals within 0.1 m.
     assert!(distance(f.x_star, moved) > 0.2, "{:?}", f.x_star);
     assert!(distance(v.x_star, moved) < 0.1, "{:?}", v.x_star);
+    v
 }
 
-/// Issue 10's target for the fused target itself. Ignored because it fails
-/// today (0.092 m): see the module docs for the mechanism. Run it with
+#[test]
+fn varied_goals_make_the_goal_term_outweigh_the_path_at_the_end() {
+    check_mechanism(ten());
+}
+
+/// Issue 10's target for the fused target itself, on 40 demonstrations each.
+#[test]
+fn with_40_demonstrations_the_fused_target_lies_within_5_cm_of_a_moved_goal() {
+    let moved = moved_goal();
+    let v = check_mechanism(&train_models(40));
+    assert!(
+        distance(v.x_star, moved) <= 0.05,
+        "x* = {:?} is {:.3} m from the moved goal {moved:?}",
+        v.x_star,
+        distance(v.x_star, moved)
+    );
+}
+
+/// The same target with 10 demonstrations each. Ignored because it fails
+/// (0.092 m): see the module docs for the mechanism. Run it with
 /// `cargo test -p control --test train_varied_goal -- --ignored`.
 #[test]
-#[ignore = "fails today: x* is 0.092 m from the moved goal; GMR's d̂_rg(D̄) is biased 0.12 m past the goal (module docs)"]
-fn the_fused_target_lies_within_5_cm_of_a_moved_goal() {
+#[ignore = "fails with 10 demonstrations: x* is 0.092 m from the moved goal; GMR's d̂_rg(D̄) is biased 0.12 m past the goal (module docs)"]
+fn with_10_demonstrations_the_fused_target_lies_within_5_cm_of_a_moved_goal() {
     let moved = moved_goal();
-    let v = end_of_motion(&models().varied, moved);
+    let v = end_of_motion(&ten().varied, moved);
     assert!(
         distance(v.x_star, moved) <= 0.05,
         "x* = {:?} is {:.3} m from the moved goal {moved:?}",
