@@ -286,6 +286,7 @@ impl Frame {
                 let value = data[(r, c)];
                 if !value.is_finite() {
                     return Err(GmmError::NonFinite {
+                        what: "data",
                         row: r,
                         col: c,
                         value,
