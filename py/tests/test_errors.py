@@ -73,7 +73,8 @@ def test_nan_is_located():
         ({"random_state": np.random.RandomState(0)}, errors.ParameterError, "random_state"),
         ({"random_state": -1}, errors.ParameterError, "random_state is -1"),
         ({"n_components": 10_000}, errors.ShapeError, "fewer than n_components = 10000"),
-        ({"means_init": np.zeros((2, 3))}, errors.ParameterError, "must be given together"),
+        ({"means_init": np.zeros((3, 3))}, errors.ShapeError, r"means_init must have shape \(2, 3\)"),
+        ({"weights_init": [1.0]}, errors.ShapeError, r"weights_init must have shape \(2,\)"),
     ],
 )
 def test_bad_parameters(kwargs, exc, match):

@@ -46,6 +46,118 @@ def _float(value: Any, name: str) -> float:
     return float(value)
 
 
+def _resp_kmeans(X: np.ndarray, k: int, rng: np.random.Generator) -> np.ndarray:
+    """Hard labels from k-means++ seeding refined by Lloyd's iterations, as
+    one-hot responsibilities (n, k); every cluster keeps at least one sample."""
+    n = X.shape[0]
+    centers = [X[rng.integers(n)]]
+    best = ((X - centers[0]) ** 2).sum(axis=1)
+    while len(centers) < k:
+        total = best.sum()
+        if total > 0.0 and np.isfinite(total):
+            idx = int(np.searchsorted(np.cumsum(best), rng.random() * total, side="right"))
+            idx = min(idx, n - 1)
+        else:
+            # All samples coincide with chosen centres: any one will do.
+            idx = int(rng.integers(n))
+        centers.append(X[idx])
+        best = np.minimum(best, ((X - X[idx]) ** 2).sum(axis=1))
+    c = np.array(centers, dtype=float)
+    labels = np.full(n, -1)
+    for _ in range(100):
+        d2 = ((X[:, None, :] - c[None, :, :]) ** 2).sum(axis=2)
+        new = d2.argmin(axis=1)
+        dist = d2[np.arange(n), new]
+        counts = np.bincount(new, minlength=k)
+        for j in np.flatnonzero(counts == 0):
+            # An empty cluster takes the farthest sample of a cluster that
+            # can spare one, so every component starts with data.
+            spare = np.flatnonzero(counts[new] > 1)
+            if spare.size:
+                i = spare[np.argmax(dist[spare])]
+                counts[new[i]] -= 1
+                new[i] = j
+                counts[j] = 1
+                dist[i] = 0.0
+        changed = not np.array_equal(new, labels)
+        labels = new
+        for c_idx in range(k):
+            if counts[c_idx]:
+                c[c_idx] = X[labels == c_idx].mean(axis=0)
+        if not changed:
+            break
+    resp = np.zeros((n, k))
+    resp[np.arange(n), labels] = 1.0
+    return resp
+
+
+def _resp_kbins(X: np.ndarray, k: int, column: int) -> np.ndarray:
+    """One-hot responsibilities of K equal-width bins of one column."""
+    if not 0 <= column < X.shape[1]:
+        raise ParameterError(
+            f"kbins_column is {column}; it must index a column of X (0..{X.shape[1] - 1})"
+        )
+    col = X[:, column]
+    lo, hi = col.min(), col.max()
+    width = (hi - lo) / k
+    labels = (
+        np.minimum(((col - lo) / width).astype(np.int64), k - 1)
+        if width > 0
+        else np.zeros(len(col), dtype=np.int64)
+    )
+    counts = np.bincount(labels, minlength=k)
+    if (counts == 0).any():
+        raise ParameterError(
+            f"init_params='kbins': bin {int(np.argmin(counts))} of {k} equal-width bins of "
+            f"column {column} (range {lo}..{hi}) holds no sample; use fewer components or another init"
+        )
+    resp = np.zeros((len(col), k))
+    resp[np.arange(len(col)), labels] = 1.0
+    return resp
+
+
+def _params_from_resp(
+    X: np.ndarray, resp: np.ndarray, reg_covar: float, diag: bool
+) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """scikit-learn's `_estimate_gaussian_parameters`: masses n_k (+10 eps),
+    means, and covariances about those means with `reg_covar` on the
+    diagonal ((K, D) diagonals when `diag`)."""
+    nk = resp.sum(axis=0) + 10 * np.finfo(float).eps
+    means = resp.T @ X / nk[:, None]
+    k, d = means.shape
+    if diag:
+        avg_x2 = resp.T @ (X * X) / nk[:, None]
+        covs = avg_x2 - means**2 + reg_covar
+    else:
+        covs = np.empty((k, d, d))
+        for j in range(k):
+            diff = X - means[j]
+            covs[j] = (resp[:, j] * diff.T) @ diff / nk[j]
+            covs[j].flat[:: d + 1] += reg_covar
+    return nk, means, covs
+
+
+def _precisions_to_covariances(prec: Any, k: int, d: int, diag: bool) -> np.ndarray:
+    """precisions_init (K, D, D), or (K, D) for diag, inverted after a check
+    that each is symmetric positive definite (as scikit-learn requires)."""
+    p = np.asarray(prec, dtype=float)
+    want = (k, d) if diag else (k, d, d)
+    if p.shape != want:
+        raise ShapeError(f"precisions_init must have shape {want}, got {p.shape}")
+    if not np.isfinite(p).all():
+        raise ParameterError("precisions_init contains NaN or an infinity")
+    if diag:
+        if (p <= 0).any():
+            raise ParameterError("precisions_init must be positive (diagonal precisions)")
+        return 1.0 / p
+    for j in range(k):
+        if not np.allclose(p[j], p[j].T) or np.linalg.eigvalsh(p[j]).min() <= 0:
+            raise ParameterError(
+                f"precisions_init[{j}] is not symmetric positive definite"
+            )
+    return np.linalg.inv(p)
+
+
 class GaussianMixture:
     """A Gaussian mixture fitted by EM, with scikit-learn's conventions.
 
@@ -53,7 +165,27 @@ class GaussianMixture:
     with an underscore. `covariances_` is (K, D, D) for "full" and the
     diagonals (K, D) for "diag", as in scikit-learn. The same
     `random_state` gives a bit-identical model; None means seed 0.
+
+    Initialisation follows scikit-learn: `weights_init`, `means_init` and
+    `precisions_init` may each be given alone; the parts not given come
+    from the responsibilities of the `init_params` method (for
+    "kmeans++" a k-means clustering from `random_state`), i.e. the
+    clusters' weights and covariances about the clusters' own means.
+    `covariances_init` is gmrnav's addition (the covariances rather than
+    their inverses); give it or `precisions_init`, not both.
+
+    With `warm_start=True` each `fit` after the first starts from the
+    previous solution (one run, the init parameters ignored), as in
+    scikit-learn; the first EM iteration of such a fit is compared with
+    −∞, not with the previous bound, so it runs at least two iterations
+    when `max_iter` allows.
+
+    The estimator implements scikit-learn's protocol (`get_params`,
+    `set_params`, `clone`, tags, pickling) without depending on it.
     """
+
+    #: The user metadata of the model file, set by `load` only.
+    metadata_: Any
 
     def __init__(
         self,
@@ -68,9 +200,13 @@ class GaussianMixture:
         kbins_column: int = 0,
         weights_init: Optional[Any] = None,
         means_init: Optional[Any] = None,
+        precisions_init: Optional[Any] = None,
         covariances_init: Optional[Any] = None,
         random_state: Optional[int] = None,
+        warm_start: bool = False,
     ) -> None:
+        # scikit-learn's rule: __init__ only stores the parameters (clone
+        # and check_estimator rely on it); they are checked at fit.
         self.n_components = n_components
         self.covariance_type = covariance_type
         self.tol = tol
@@ -81,9 +217,10 @@ class GaussianMixture:
         self.kbins_column = kbins_column
         self.weights_init = weights_init
         self.means_init = means_init
+        self.precisions_init = precisions_init
         self.covariances_init = covariances_init
         self.random_state = random_state
-        self._model: Optional[_gmrnav.Mixture] = None
+        self.warm_start = warm_start
 
     # --- scikit-learn estimator protocol -------------------------------
     _PARAMS = (
@@ -97,9 +234,12 @@ class GaussianMixture:
         "kbins_column",
         "weights_init",
         "means_init",
+        "precisions_init",
         "covariances_init",
         "random_state",
+        "warm_start",
     )
+    _ARRAY_PARAMS = ("weights_init", "means_init", "precisions_init", "covariances_init")
 
     def get_params(self, deep: bool = True) -> Dict[str, Any]:
         """The constructor's parameters (scikit-learn protocol)."""
@@ -115,12 +255,45 @@ class GaussianMixture:
             setattr(self, k, v)
         return self
 
+    def __sklearn_tags__(self) -> Any:
+        """scikit-learn's tags (imported only when scikit-learn asks)."""
+        from sklearn.utils import (  # type: ignore[import-untyped,import-not-found,unused-ignore]
+            Tags,
+            TargetTags,
+        )
+
+        return Tags(estimator_type="density_estimator", target_tags=TargetTags(required=False))
+
+    def __sklearn_is_fitted__(self) -> bool:
+        return getattr(self, "_model", None) is not None
+
+    def __getstate__(self) -> Dict[str, Any]:
+        # The Rust model is stored as its parameters, which rebuild it
+        # exactly (from_params keeps them bit for bit).
+        state = dict(self.__dict__)
+        model = state.pop("_model", None)
+        if model is not None:
+            state["_model_params"] = (
+                model.weights,
+                model.means,
+                model.covariances,
+                model.covariance_type,
+            )
+        return state
+
+    def __setstate__(self, state: Dict[str, Any]) -> None:
+        state = dict(state)
+        params = state.pop("_model_params", None)
+        self.__dict__.update(state)
+        if params is not None:
+            self._model = _gmrnav.Mixture.from_params(*params)
+
     def __repr__(self) -> str:
         defaults = GaussianMixture().get_params()
         changed = []
         for k in self._PARAMS:
             v = getattr(self, k)
-            if k in ("weights_init", "means_init", "covariances_init"):
+            if k in self._ARRAY_PARAMS:
                 if v is not None:
                     changed.append(f"{k}=array(...)")
             elif type(v) is not type(defaults[k]) or v != defaults[k]:
@@ -128,12 +301,12 @@ class GaussianMixture:
         return f"GaussianMixture({', '.join(changed)})"
 
     # --- fitting ---------------------------------------------------------
-    def fit(self, X: Any, groups: Any = None, y: Any = None) -> "GaussianMixture":
+    def fit(self, X: Any, y: Any = None, groups: Any = None) -> "GaussianMixture":
         """Fits the mixture to X (n_samples, n_features) by EM; returns self.
 
-        `groups` (one demonstration label per row, as in
-        `select_n_components`) is only checked for length: EM treats the rows
-        as one data set. `y` is ignored (scikit-learn pipelines pass it).
+        `y` is ignored (scikit-learn pipelines pass it). `groups` (one
+        demonstration label per row, as in `select_n_components`) is only
+        checked for length: EM treats the rows as one data set.
         """
         if groups is not None:
             n = np.shape(X)[0] if np.ndim(X) >= 1 else 0
@@ -141,27 +314,151 @@ class GaussianMixture:
                 raise ShapeError(
                     f"groups must have one label per row of X ({n}), got shape {np.shape(groups)}"
                 )
-        model, converged, n_iter, trace, lower_bound = _gmrnav.fit(
-            X,
-            _int(self.n_components, "n_components"),
-            str(self.covariance_type),
+        if self.precisions_init is not None and self.covariances_init is not None:
+            raise ParameterError(
+                "precisions_init and covariances_init are both given; they describe the same "
+                "thing (precisions are the inverse covariances): give only one of them"
+            )
+        k = _int(self.n_components, "n_components")
+        cov_type = str(self.covariance_type)
+        common = (
+            k,
+            cov_type,
             _float(self.tol, "tol"),
             _float(self.reg_covar, "reg_covar"),
             _int(self.max_iter, "max_iter"),
-            _int(self.n_init, "n_init"),
-            str(self.init_params),
-            _int(self.kbins_column, "kbins_column"),
-            self.weights_init,
-            self.means_init,
-            self.covariances_init,
-            _seed(self.random_state),
         )
+        n_init = _int(self.n_init, "n_init")
+        init_params = str(self.init_params)
+        kbins_column = _int(self.kbins_column, "kbins_column")
+        seed = _seed(self.random_state)
+
+        def run(n: int, w: Any, m: Any, c: Any) -> Tuple[Any, ...]:
+            return tuple(
+                _gmrnav.fit(X, *common, n, init_params, kbins_column, w, m, c, seed)
+            )
+
+        if self.warm_start and self.__sklearn_is_fitted__():
+            result = run(1, *self._warm_start_params(X, k))
+        else:
+            covs = self.covariances_init
+            given = [self.weights_init, self.means_init, self.precisions_init, covs]
+            if all(v is None for v in given):
+                result = run(n_init, None, None, None)
+            elif self.precisions_init is None and covs is not None and (
+                self.weights_init is not None and self.means_init is not None
+            ):
+                result = run(n_init, self.weights_init, self.means_init, covs)
+            else:
+                result = self._fit_partial_init(X, run, n_init, seed)
+        model, converged, n_iter, trace, lower_bound = result
         self._set_model(model)
         self.converged_ = bool(converged)
         self.n_iter_ = int(n_iter)
         self.log_likelihood_trace_ = trace
         self.lower_bound_ = float(lower_bound)
         return self
+
+    def _warm_start_params(self, X: Any, k: int) -> Tuple[Any, Any, Any]:
+        """The previous solution, checked against this fit's data and K."""
+        d = np.shape(X)[1] if np.ndim(X) == 2 else None
+        if d is not None and d != self.n_features_in_:
+            raise ShapeError(
+                f"warm_start: X has {d} features but the previous fit had "
+                f"{self.n_features_in_}; set warm_start=False to fit afresh"
+            )
+        if k != self.weights_.shape[0] or str(self.covariance_type) != self.model_.covariance_type:
+            raise ParameterError(
+                "warm_start: n_components or covariance_type changed since the previous fit; "
+                "set warm_start=False to fit afresh"
+            )
+        return self.weights_, self.means_, self.covariances_
+
+    def _fit_partial_init(self, X: Any, run: Any, n_init: int, seed: int) -> Tuple[Any, ...]:
+        """Some of weights, means and covariances (or precisions) given: the
+        others come from responsibilities by scikit-learn's formulas
+        (`_initialize`: masses n_k/n, covariances about the responsibilities'
+        own means). Without `means_init` the responsibilities are those of
+        the `init_params` method, one clustering per restart, as in
+        scikit-learn. With `means_init` each sample goes to its closest
+        given mean, so that weight j and covariance j describe the samples
+        around mean j; scikit-learn instead pairs means_init[j] with k-means
+        cluster j, whose numbering is arbitrary. The start is then
+        deterministic and one run is made."""
+        k = _int(self.n_components, "n_components")
+        try:
+            Xa = np.asarray(X)
+        except (TypeError, ValueError):
+            Xa = np.empty(0)
+        if (
+            Xa.dtype.kind not in "iuf"
+            or Xa.ndim != 2
+            or not (k <= Xa.shape[0] and Xa.shape[1] >= 1)
+            or not np.isfinite(Xa).all()
+        ):
+            # Data the Rust side refuses: a fit without init raises its
+            # error, which names the problem (dtype, shape, row and column).
+            run(1, None, None, None)
+        Xa = Xa.astype(np.float64)
+        n, d = Xa.shape
+        diag = str(self.covariance_type) == "diag"
+        for name, value, want in (
+            ("weights_init", self.weights_init, (k,)),
+            ("means_init", self.means_init, (k, d)),
+        ):
+            if value is not None and np.shape(value) != want:
+                raise ShapeError(
+                    f"{name} must have shape {want} (n_components = {k}, n_features = {d}), "
+                    f"got {np.shape(value)}"
+                )
+        covs_given = (
+            _precisions_to_covariances(self.precisions_init, k, d, diag)
+            if self.precisions_init is not None
+            else self.covariances_init
+        )
+        init = str(self.init_params)
+        reg = _float(self.reg_covar, "reg_covar")
+        best: Optional[Tuple[Any, ...]] = None
+        if self.means_init is not None:
+            m0 = np.asarray(self.means_init, dtype=np.float64)
+            d2 = ((Xa[:, None, :] - m0[None, :, :]) ** 2).sum(axis=2)
+            labels = d2.argmin(axis=1)
+            counts = np.bincount(labels, minlength=k)
+            if (self.weights_init is None or covs_given is None) and (counts == 0).any():
+                j = int(np.argmin(counts))
+                raise ParameterError(
+                    f"means_init[{j}] is the closest mean to no sample, so its weight and "
+                    "covariance cannot be estimated: move it nearer the data, or give "
+                    "weights_init and precisions_init (or covariances_init) too"
+                )
+            resp0 = np.zeros((n, k))
+            resp0[np.arange(n), labels] = 1.0
+            n_init = 1
+        for r in range(n_init):
+            # One stream per restart from the seed, as the Rust restarts.
+            rng = np.random.default_rng([seed, r])
+            if self.means_init is not None:
+                resp = resp0
+            elif init in ("kmeans++", "kmeans", "k-means++"):
+                resp = _resp_kmeans(Xa, k, rng)
+            elif init == "kbins":
+                resp = _resp_kbins(Xa, k, _int(self.kbins_column, "kbins_column"))
+            elif init == "random":
+                resp = rng.uniform(size=(n, k))
+                resp /= resp.sum(axis=1, keepdims=True)
+            else:
+                raise ParameterError(
+                    f"init_params is {init!r}; it must be \"kmeans++\", \"kbins\" or \"random\""
+                )
+            nk, means, covs = _params_from_resp(Xa, resp, reg, diag)
+            w = nk / n if self.weights_init is None else self.weights_init
+            m = means if self.means_init is None else self.means_init
+            c = covs if covs_given is None else covs_given
+            result = run(1, w, m, c)
+            if best is None or result[4] > best[4]:
+                best = result
+        assert best is not None  # n_init >= 1 (checked by the first run)
+        return best
 
     def fit_predict(self, X: Any, y: Any = None) -> np.ndarray:
         """`fit(X)` then `predict(X)`."""
@@ -200,21 +497,32 @@ class GaussianMixture:
         return gm
 
     # --- queries ---------------------------------------------------------
+    def _checked(self, X: Any) -> "_gmrnav.Mixture":
+        """The model, after checking X's width with scikit-learn's message
+        (the Rust side checks the rest: dtype, finiteness, emptiness)."""
+        model = self.model_
+        if np.ndim(X) == 2 and np.shape(X)[1] != model.n_features:
+            raise ShapeError(
+                f"X has {np.shape(X)[1]} features, but GaussianMixture is expecting "
+                f"{model.n_features} features as input"
+            )
+        return model
+
     def score_samples(self, X: Any) -> np.ndarray:
         """Log-density of each sample, (n_samples,)."""
-        return self.model_.score_samples(X)
+        return self._checked(X).score_samples(X)
 
     def score(self, X: Any, y: Any = None) -> float:
         """Mean log-likelihood per sample."""
-        return self.model_.score(X)
+        return self._checked(X).score(X)
 
     def predict_proba(self, X: Any) -> np.ndarray:
         """Responsibilities, (n_samples, n_components)."""
-        return self.model_.predict_proba(X)
+        return self._checked(X).predict_proba(X)
 
     def predict(self, X: Any) -> np.ndarray:
         """Most likely component of each sample, (n_samples,)."""
-        return self.model_.predict(X)
+        return self._checked(X).predict(X)
 
     def sample(self, n_samples: int = 1, random_state: Optional[int] = None) -> Tuple[np.ndarray, np.ndarray]:
         """`n_samples` draws and their component labels."""
@@ -224,11 +532,11 @@ class GaussianMixture:
 
     def bic(self, X: Any) -> float:
         """Bayesian information criterion on X (lower is better)."""
-        return self.model_.bic(X)
+        return self._checked(X).bic(X)
 
     def aic(self, X: Any) -> float:
         """Akaike information criterion on X (lower is better)."""
-        return self.model_.aic(X)
+        return self._checked(X).aic(X)
 
     # --- GMR ---------------------------------------------------------------
     def regress(
@@ -246,10 +554,19 @@ class GaussianMixture:
         vectorised across queries, many times faster (equal to rounding).
         """
         mean, cov = self.model_.regress(X_in, in_dims, out_dims, bool(return_cov))
-        return (mean, cov) if return_cov else mean
+        # The Rust side returns cov = None exactly when return_cov is False.
+        if return_cov and cov is not None:
+            return mean, cov
+        return mean
 
     def condition(self, in_dims: Any, x: Any) -> "GaussianMixture":
-        """The conditional mixture over the features not in `in_dims`, given them = x."""
+        """The conditional mixture over the features not in `in_dims`, given
+        them = x: a scalar (one input dimension), shape (d,) or (1, d)."""
+        # gmr's forms: a scalar (one input), (d,) or one row (1, d).
+        if np.ndim(x) == 0:
+            x = [x]
+        elif np.ndim(x) == 2 and np.shape(x)[0] == 1:
+            x = np.asarray(x)[0]
         model = self.model_.condition(in_dims, x)
         gm = GaussianMixture(n_components=model.n_components, covariance_type=model.covariance_type)
         gm._set_model(model)
@@ -260,7 +577,7 @@ class GaussianMixture:
         """Writes gmm-core's model file (versioned JSON) atomically. The
         estimator's parameters, fit diagnostics and `metadata` (anything
         JSON-serialisable) are stored alongside."""
-        params = {k: v for k, v in self.get_params().items() if k not in ("weights_init", "means_init", "covariances_init")}
+        params = {k: v for k, v in self.get_params().items() if k not in self._ARRAY_PARAMS}
         fit = {k: getattr(self, k) for k in _FIT_ATTRS if hasattr(self, k)}
         if "log_likelihood_trace_" in fit:
             fit["log_likelihood_trace_"] = [float(v) for v in fit["log_likelihood_trace_"]]
