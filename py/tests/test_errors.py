@@ -110,7 +110,7 @@ def test_unfitted_and_wrong_width():
     with pytest.raises(errors.NotFittedError, match="not fitted yet"):
         gmrnav.GaussianMixture(2).predict(X)
     gm = fitted()
-    with pytest.raises(errors.ShapeError, match="X has 2 columns but the model has 3 features"):
+    with pytest.raises(errors.ShapeError, match="X has 2 features, but GaussianMixture is expecting 3 features as input"):
         gm.predict(X[:, :2])
     with pytest.raises(errors.ParameterError, match="n_samples is 0"):
         gm.sample(0)

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 from typing import Any, Dict, Optional, Tuple, Union
 
 import numpy as np
 
 from . import _gmrnav
-from .errors import NotFittedError, ParameterError, ShapeError
+from .errors import DTypeError, NotFittedError, ParameterError, ShapeError
 
 __all__ = ["GaussianMixture", "select_n_components"]
 
@@ -44,6 +45,73 @@ def _float(value: Any, name: str) -> float:
     ):
         raise ParameterError(f"{name} must be a number, got {value!r}")
     return float(value)
+
+
+def _data(X: Any) -> Any:
+    """X checked for what scikit-learn's tools pass and expect to hear about
+    in its words (sparse, complex, 1-D, zero columns or rows); numbers in
+    an object array become float64. Everything else (dtype, NaN with its
+    row and column, ragged lists) is checked by the Rust side."""
+    if type(X).__module__.startswith("scipy.sparse"):
+        raise DTypeError(
+            f"X is a scipy.sparse {type(X).__name__}; sparse input is not supported: "
+            "convert it with X.toarray()"
+        )
+    try:
+        a = np.asarray(X)
+    except (TypeError, ValueError):
+        return X
+    if a.dtype.kind == "c":
+        raise DTypeError(
+            f"Complex data not supported: X has dtype {a.dtype}; it must hold real numbers"
+        )
+    if a.dtype.kind == "O":
+        # Numbers stored as objects are accepted, as scikit-learn does.
+        for i, v in enumerate(a.flat):
+            if isinstance(v, (bool, np.bool_)) or not isinstance(
+                v, (int, float, np.integer, np.floating)
+            ):
+                where = np.unravel_index(i, a.shape) if a.ndim else ()
+                raise DTypeError(
+                    f"X has dtype object and element {tuple(int(j) for j in where)} is a "
+                    f"{type(v).__name__}; every argument must be a real number, not a string "
+                    "or other object: convert X to a number dtype"
+                )
+        X = a.astype(np.float64)
+        a = X
+    if a.ndim == 1:
+        raise ShapeError(
+            f"X must be a 2-D array, got a 1-D array of shape {a.shape}. Reshape your data "
+            "with X.reshape(-1, 1) for one feature or X.reshape(1, -1) for one sample"
+        )
+    if a.ndim == 2 and a.shape[0] > 0 and a.shape[1] == 0:
+        raise ShapeError(f"X has 0 feature(s) (shape={a.shape}) while a minimum of 1 is required.")
+    return X
+
+
+_SKLEARN_NOT_FITTED: Dict[type, type] = {}
+
+
+def _with_sklearn_base(base: type) -> type:
+    """gmrnav's NotFittedError that is also scikit-learn's (built once)."""
+    if base not in _SKLEARN_NOT_FITTED:
+        _SKLEARN_NOT_FITTED[base] = type(
+            "NotFittedError",
+            (NotFittedError, base),
+            {"__module__": "gmrnav.errors", "__doc__": NotFittedError.__doc__},
+        )
+    return _SKLEARN_NOT_FITTED[base]
+
+
+def _not_fitted(message: str) -> NotFittedError:
+    """A NotFittedError; when scikit-learn is already imported, also an
+    instance of its NotFittedError, which its tools catch. gmrnav never
+    imports scikit-learn itself (it takes seconds and is not a dependency)."""
+    sk = sys.modules.get("sklearn.exceptions")
+    base = getattr(sk, "NotFittedError", None)
+    if isinstance(base, type) and issubclass(base, Exception):
+        return _with_sklearn_base(base)(message)  # type: ignore[no-any-return]
+    return NotFittedError(message)
 
 
 def _resp_kmeans(X: np.ndarray, k: int, rng: np.random.Generator) -> np.ndarray:
@@ -308,6 +376,7 @@ class GaussianMixture:
         demonstration label per row, as in `select_n_components`) is only
         checked for length: EM treats the rows as one data set.
         """
+        X = _data(X)
         if groups is not None:
             n = np.shape(X)[0] if np.ndim(X) >= 1 else 0
             if np.ndim(groups) != 1 or len(groups) != n:
@@ -475,7 +544,7 @@ class GaussianMixture:
     def model_(self) -> "_gmrnav.Mixture":
         """The fitted Rust model (raises NotFittedError before `fit`)."""
         if getattr(self, "_model", None) is None:
-            raise NotFittedError(
+            raise _not_fitted(
                 "this GaussianMixture is not fitted yet: call fit(X), "
                 "GaussianMixture.from_params(...) or GaussianMixture.load(path) first"
             )
@@ -497,32 +566,37 @@ class GaussianMixture:
         return gm
 
     # --- queries ---------------------------------------------------------
-    def _checked(self, X: Any) -> "_gmrnav.Mixture":
+    def _checked(self, X: Any) -> Tuple["_gmrnav.Mixture", Any]:
         """The model, after checking X's width with scikit-learn's message
         (the Rust side checks the rest: dtype, finiteness, emptiness)."""
         model = self.model_
+        X = _data(X)
         if np.ndim(X) == 2 and np.shape(X)[1] != model.n_features:
             raise ShapeError(
                 f"X has {np.shape(X)[1]} features, but GaussianMixture is expecting "
                 f"{model.n_features} features as input"
             )
-        return model
+        return model, X
 
     def score_samples(self, X: Any) -> np.ndarray:
         """Log-density of each sample, (n_samples,)."""
-        return self._checked(X).score_samples(X)
+        model, X = self._checked(X)
+        return model.score_samples(X)
 
     def score(self, X: Any, y: Any = None) -> float:
         """Mean log-likelihood per sample."""
-        return self._checked(X).score(X)
+        model, X = self._checked(X)
+        return model.score(X)
 
     def predict_proba(self, X: Any) -> np.ndarray:
         """Responsibilities, (n_samples, n_components)."""
-        return self._checked(X).predict_proba(X)
+        model, X = self._checked(X)
+        return model.predict_proba(X)
 
     def predict(self, X: Any) -> np.ndarray:
         """Most likely component of each sample, (n_samples,)."""
-        return self._checked(X).predict(X)
+        model, X = self._checked(X)
+        return model.predict(X)
 
     def sample(self, n_samples: int = 1, random_state: Optional[int] = None) -> Tuple[np.ndarray, np.ndarray]:
         """`n_samples` draws and their component labels."""
@@ -532,11 +606,13 @@ class GaussianMixture:
 
     def bic(self, X: Any) -> float:
         """Bayesian information criterion on X (lower is better)."""
-        return self._checked(X).bic(X)
+        model, X = self._checked(X)
+        return model.bic(X)
 
     def aic(self, X: Any) -> float:
         """Akaike information criterion on X (lower is better)."""
-        return self._checked(X).aic(X)
+        model, X = self._checked(X)
+        return model.aic(X)
 
     # --- GMR ---------------------------------------------------------------
     def regress(
