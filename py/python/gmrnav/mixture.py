@@ -235,10 +235,14 @@ class GaussianMixture:
     `random_state` gives a bit-identical model; None means seed 0.
 
     Initialisation follows scikit-learn: `weights_init`, `means_init` and
-    `precisions_init` may each be given alone; the parts not given come
-    from the responsibilities of the `init_params` method (for
-    "kmeans++" a k-means clustering from `random_state`), i.e. the
-    clusters' weights and covariances about the clusters' own means.
+    `precisions_init` may each be given alone; the parts not given are
+    scikit-learn's estimates from responsibilities (masses n_k/n,
+    covariances about the responsibilities' own means, `reg_covar` on the
+    diagonal). The responsibilities are those of the `init_params` method
+    (for "kmeans++" a k-means clustering from `random_state`, one per
+    restart) or, when `means_init` is given, each sample's closest given
+    mean, so that weight j and covariance j belong to mean j (scikit-learn
+    pairs means_init[j] with k-means cluster j, numbered arbitrarily).
     `covariances_init` is gmrnav's addition (the covariances rather than
     their inverses); give it or `precisions_init`, not both.
 
