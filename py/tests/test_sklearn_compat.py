@@ -246,3 +246,20 @@ def test_condition_accepts_scalar_vector_and_row():
     np.testing.assert_array_equal(scalar.means_, gm.condition([1], [[0.5]]).means_)
     with pytest.raises(errors.ShapeError, match=r"x must be a 1-D array, got a 2-D array of shape \(2, 2\)"):
         gm.condition([0, 2], np.zeros((2, 2)))
+
+
+def test_not_fitted_error_is_sklearns_once_sklearn_is_loaded():
+    """scikit-learn is imported by this module, so its tools (which catch
+    sklearn.exceptions.NotFittedError) see gmrnav's error as theirs."""
+    from sklearn.exceptions import NotFittedError as SkNotFitted
+
+    with pytest.raises(SkNotFitted, match="not fitted yet") as e:
+        gmrnav.GaussianMixture(2).predict(X)
+    assert isinstance(e.value, errors.NotFittedError) and isinstance(e.value, AttributeError)
+
+
+def test_means_init_far_from_the_data_is_refused():
+    far = MEANS0.copy()
+    far[2] = [100.0, 100.0, 100.0]
+    with pytest.raises(errors.ParameterError, match=r"means_init\[2\] is the closest mean to no sample"):
+        gmrnav.GaussianMixture(3, means_init=far).fit(X)
