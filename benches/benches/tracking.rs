@@ -1,4 +1,4 @@
-//! Cost of the tracking solve (METHOD §8): the paper's 2-D solve with and
+//! Cost of the tracking solve (docs/method.md §9): the paper's 2-D solve with and
 //! without an obstacle term, and the generic fusion of three 2-D estimates.
 
 use std::hint::black_box;

@@ -62,7 +62,7 @@ fn check_all_reached(map: &Map, eps: &[Episode]) {
     }
 }
 
-/// The target: 100 random starts in the map's start region, every one
+/// The demonstrator's contract: 100 random starts in the map's start region, every one
 /// within 0.10 m of the goal and without a single contact.
 fn hundred_random_starts(name: &str) {
     let map = Map::builtin(name).unwrap();

@@ -1,4 +1,4 @@
-//! The evaluation suite: every case draws what the METHOD says, seeded and
+//! The evaluation suite: every case draws what docs/method.md §11 says, seeded and
 //! reproducible; runs come back in run order; the report aggregates them.
 
 use control::demonstrator::{Demonstrator, DemonstratorConfig};

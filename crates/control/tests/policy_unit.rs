@@ -140,7 +140,7 @@ fn config() -> PolicyConfig {
     }
 }
 
-/// The imitation metric P(x) of METHOD §8 with every constraint substituted:
+/// The imitation metric P(x) of docs/method.md §9 with every constraint substituted:
 /// −Σ_v (v(x) − v̂)ᵀ W_v (v(x) − v̂), x the next position.
 /// One term of the metric: v(x) = s·x + c, as (c, W, v̂, s).
 type Term = (Vector2<f64>, Matrix2<f64>, Vector2<f64>, f64);

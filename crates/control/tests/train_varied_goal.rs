@@ -1,5 +1,4 @@
-//! The covariance mechanism of METHOD §8, shown on recorded data (issue 10,
-//! item 3): task1 demonstrations whose goals differ (`demo --vary-goal 1.0`)
+//! The covariance mechanism of docs/method.md §9, shown on recorded data: task1 demonstrations whose goals differ (`demo --vary-goal 1.0`)
 //! against as many that all end at the map's goal, the same starts, the
 //! product's training (K by cross-validation), at the end of the motion
 //! (t = D̄), for a goal moved by (0.4, −0.3) m.

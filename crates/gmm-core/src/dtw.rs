@@ -1,7 +1,7 @@
 //! Dynamic time warping, with an optional Sakoe–Chiba band.
 //!
 //! Used to compare the policy's commands with the demonstrator's recorded
-//! ones (METHOD §8–9): the alignment absorbs differences in timing, and the
+//! ones (docs/method.md §12): the alignment absorbs differences in timing, and the
 //! correlation of the aligned signals measures how alike their shapes are.
 //!
 //! The local cost is |a_i − b_j| for scalar series and the Euclidean

@@ -1,4 +1,4 @@
-//! Gaussian mixture regression (METHOD §7, paper eqs. 11–15).
+//! Gaussian mixture regression (docs/method.md §8, paper eqs. 11–15).
 //!
 //! [`Gmr::new`] splits every component into an input block I and an output
 //! block O and precomputes everything that does not depend on the query:
@@ -557,7 +557,7 @@ fn check_indices(d: usize, input: &[usize], output: &[usize]) -> Result<()> {
 impl GaussianMixture {
     /// The conditional mixture p(ξ_O | ξ_I = `x_in`) over the remaining
     /// dimensions O (every feature not in `input`, ascending): weights h_k,
-    /// means μ̂_k and covariances Σ̂_k of METHOD eqs. 12 and 14.
+    /// means μ̂_k and covariances Σ̂_k of docs/method.md §8, eqs. 12 and 14.
     ///
     /// Errors like [`Gmr::new`] and [`Gmr::predict`] (bad indices, `input`
     /// covering every feature, wrong query width, non-finite query).

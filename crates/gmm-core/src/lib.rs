@@ -1,6 +1,6 @@
 //! Gaussian mixture models for learning from demonstration.
 //!
-//! The math of gmrnav (see `METHOD.md` §5–8 of the design): EM for Gaussian
+//! The math of gmrnav (see `docs/method.md` §4–9): EM for Gaussian
 //! mixtures, choosing the number of components, Gaussian mixture regression
 //! (GMR), task-parameterised mixtures (TP-GMM), the covariance-weighted
 //! tracking solve, dynamic time warping and

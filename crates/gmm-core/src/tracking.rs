@@ -1,4 +1,4 @@
-//! The covariance-weighted tracking solve (METHOD §8, paper eqs. 16–22).
+//! The covariance-weighted tracking solve (docs/method.md §9, paper eqs. 16–22).
 //!
 //! Several Gaussian estimates v̂_i (precision W_i = Σ_i⁻¹) each describe a
 //! quantity v_i tied to the unknown x by an affine constraint. Maximising
@@ -39,7 +39,7 @@ const SYMMETRY_TOL: f64 = 1e-9;
 const SINGULAR_RCOND: f64 = 1e-12;
 
 /// A Gaussian estimate of a quantity: its mean and its precision (inverse
-/// covariance, the weight W of METHOD eq. 23).
+/// covariance, the weight W of docs/method.md §9, eq. 23).
 #[derive(Debug, Clone, PartialEq)]
 pub struct GaussianEstimate {
     /// Mean (length n).
@@ -111,7 +111,7 @@ impl GaussianEstimate {
 /// Each term enters the metric as (v_i − v̂_i)ᵀ W_i (v_i − v̂_i); with the
 /// constraint written as v_i = C_i x + c_i this contributes
 /// W̃_i = C_iᵀ W_i C_i and W̃_i m_i = C_iᵀ W_i (v̂_i − c_i). The constraint
-/// x = A_i v_i + b_i of METHOD §8 is the case C_i = A_i⁻¹, c_i = −A_i⁻¹ b_i,
+/// x = A_i v_i + b_i of docs/method.md §9 is the case C_i = A_i⁻¹, c_i = −A_i⁻¹ b_i,
 /// i.e. W̃_i = A_i⁻ᵀ W_i A_i⁻¹ and m_i = A_i v̂_i + b_i.
 #[derive(Debug, Clone)]
 pub struct ConstrainedFusion {
@@ -255,7 +255,7 @@ fn singular_total() -> GmmError {
     }
 }
 
-/// The paper's solve (METHOD §8) for a planar robot, with a fixed control
+/// The paper's solve (docs/method.md §9) for a planar robot, with a fixed control
 /// period. Cheap: a handful of 2×2 operations, no allocation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrackingSolve {

@@ -1,4 +1,4 @@
-//! TP-GMM (METHOD §10): the product of Gaussians against its closed form,
+//! TP-GMM (docs/method.md §15): the product of Gaussians against its closed form,
 //! frames that map back, one identity frame equal to the plain EM and
 //! GMR, tensor EM that never decreases its log-likelihood, is
 //! deterministic and refuses bad input, and the covariance mechanism
@@ -619,9 +619,8 @@ fn varied_goals_goal_frame_wins_at_the_end_and_start_frame_at_the_start() {
     }
 }
 
-/// The issue's question (issue 10: "even with one goal in all
-/// demonstrations the goal frame should win near the end. Show whether it
-/// does"): it does. With one goal, every demonstration ends exactly at the
+/// Does the goal frame win near the end even with one goal in all
+/// demonstrations? It does. With one goal, every demonstration ends exactly at the
 /// goal frame's origin, so that frame's Σ̃ at t = 1 is as tight as the
 /// world frame's was (here λ_max ≈ 6e-5 m², the residual of the last
 /// component's linear fit in t). The start frame sees the end at
@@ -670,7 +669,7 @@ fn one_shared_goal_goal_frame_still_wins_at_the_end() {
 /// (equal Σ̃ eigenvalues at every t, in any new situation). With the goal
 /// moved by 1 m the product is then a compromise that misses the goal by
 /// about half the shift — the TP-GMM form of the paper policy's Δo/2
-/// (issue 10). The frames learn relevance only from variation.
+/// (docs/method.md §14.2). The frames learn relevance only from variation.
 #[test]
 fn one_start_and_one_goal_leave_the_frames_tied() {
     let mut rng = Rng(5);

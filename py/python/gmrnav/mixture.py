@@ -626,7 +626,7 @@ class GaussianMixture:
         out_dims: Any = None,
         return_cov: bool = True,
     ) -> Union[Tuple[np.ndarray, np.ndarray], np.ndarray]:
-        """Gaussian mixture regression (METHOD §7) of the features `out_dims`
+        """Gaussian mixture regression (docs/method.md §8) of the features `out_dims`
         (default: all others) given `in_dims` = each row of X_in.
 
         Returns (mean (n, d_out), cov (n, d_out, d_out)), or only the mean

@@ -472,7 +472,7 @@ mod tests {
     use crate::demonstrator::grid::GridConfig;
     use sim2d::map::{Map, Obstacle, Shape, StartRegion};
 
-    /// The paper's task 1 geometry (METHOD §3), built here so the test does
+    /// The paper's task 1 geometry (docs/method.md §3), built here so the test does
     /// not depend on the map files.
     fn task1() -> Map {
         Map {

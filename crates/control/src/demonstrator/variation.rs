@@ -3,7 +3,7 @@
 //!
 //! Why: when every demonstration ends at the map's goal, the training rows
 //! satisfy d_rg = o − x exactly, the GMMs of x and d_rg are mirror images
-//! (Σ̂_rg = Σ̂_x at every t) and the fused target of METHOD §8 never leans
+//! (Σ̂_rg = Σ̂_x at every t) and the fused target of docs/method.md §9 never leans
 //! towards the goal term. Demonstrations whose goals differ make d_rg tight
 //! and x wide near the end, which is the information the frames need.
 //!

@@ -1,4 +1,4 @@
-//! The generalisation suite (METHOD §9): seeded closed-loop runs of any
+//! The generalisation suite (docs/method.md §11): seeded closed-loop runs of any
 //! [`Controller`](crate::episode::Controller) on the cases the paper claims but does not measure.
 //!
 //! # Cases

@@ -172,7 +172,7 @@ pub fn expected_path(policy: &mut TrackingPolicy) -> Result<Vec<[f64; 2]>, Contr
         .collect()
 }
 
-/// The tracking experiment (METHOD §9) for the policy and the demonstrator:
+/// The tracking experiment (docs/method.md §12) for the policy and the demonstrator:
 /// the desired trajectory is the followed demonstration's own preprocessed
 /// one (`desired`, x̂, θ̂, d̂_rg, d̂_ro of its rows), weighted by the model's
 /// GMR covariances, from the demonstration's start. The policy tracking its

@@ -1,4 +1,4 @@
-//! Recorded demonstrations → the preprocessed training arrays (METHOD §5).
+//! Recorded demonstrations → the preprocessed training arrays (docs/method.md §4–5).
 //!
 //! Per run, in this order:
 //! 1. **Trim** the still head and tail: a segment moves when the wheel motion
@@ -20,7 +20,7 @@
 //!    computed from the filtered position, d_rg = o − x with o the run's own
 //!    goal (the recorded frames' goal: the map's, or the drawn one of a varied
 //!    demonstration, [`crate::demonstrator::variation`]), so the constraint of
-//!    METHOD eq. 9 holds exactly in the data.
+//!    docs/method.md §5, eq. 9 holds exactly in the data.
 //! 5. **Resample** to T points uniformly over the run's own (trimmed)
 //!    duration. The time column of row i is t_i = i/(T−1) · D̄ with D̄ the mean
 //!    trimmed duration of the runs: every run is stretched to the mean

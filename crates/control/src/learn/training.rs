@@ -1,4 +1,4 @@
-//! Fitting one GMM per variable on [t, v] (METHOD §6), with K chosen by
+//! Fitting one GMM per variable on [t, v] (docs/method.md §6–7), with K chosen by
 //! cross-validation over whole demonstrations.
 //!
 //! Choices (also in the crate README, "Training"):

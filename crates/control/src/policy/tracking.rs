@@ -1,4 +1,4 @@
-//! The GMR tracking policy (METHOD §8): a [`Controller`] that drives the
+//! The GMR tracking policy (docs/method.md §9–10): a [`Controller`] that drives the
 //! robot along the learned trajectory.
 //!
 //! Each control step, at the observation of step k:

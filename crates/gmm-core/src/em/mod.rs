@@ -1,4 +1,4 @@
-//! Expectation–maximisation for Gaussian mixtures (METHOD §6).
+//! Expectation–maximisation for Gaussian mixtures (docs/method.md §6).
 //!
 //! `GmmParams::new(k)…fit(&data)` → [`FittedGmm`]. One iteration is
 //! exactly one E-step followed by one M-step, with scikit-learn's

@@ -1,5 +1,5 @@
 //! Task-parameterised Gaussian mixtures (TP-GMM) and their retrieval by
-//! TP-GMR and a product of Gaussians (METHOD §10; Calinon 2016, "A
+//! TP-GMR and a product of Gaussians (docs/method.md §15; Calinon 2016, "A
 //! tutorial on task-parameterized movement learning and retrieval";
 //! pbdlib).
 //!

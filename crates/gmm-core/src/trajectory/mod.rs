@@ -1,4 +1,4 @@
-//! Trajectory preprocessing (METHOD §5): trim the still head and tail of a
+//! Trajectory preprocessing (docs/method.md §4): trim the still head and tail of a
 //! run, filter noise (moving average or Savitzky–Golay), unwrap the heading
 //! and resample to T points uniformly over the run's own duration.
 //!
