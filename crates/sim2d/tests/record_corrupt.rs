@@ -25,7 +25,7 @@ fn valid_bytes() -> Vec<u8> {
 fn recording_error(bytes: &[u8], what: &str) -> String {
     match read_run_bytes(bytes, "damaged.mcap") {
         Err(SimError::Recording { path, reason }) => {
-            assert_eq!(path, "damaged.mcap");
+            assert_eq!(path, std::path::Path::new("damaged.mcap"));
             reason
         }
         Err(other) => panic!("{what}: expected SimError::Recording, got {other}"),
@@ -139,7 +139,7 @@ fn an_mcap_without_the_expected_channels_is_an_error() {
     let future = other_mcap(|w| gmrnav_metadata_version(w, "2"));
     let reason = recording_error(&future, "format version 2");
     assert!(
-        reason.contains("version \"2\"") && reason.contains("reads"),
+        reason.contains("version 2 is not supported (this build reads version 1)"),
         "{reason}"
     );
 }

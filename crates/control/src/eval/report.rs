@@ -53,7 +53,7 @@ pub struct ControllerStats {
     pub final_goal_distance_m: Option<f64>,
 }
 
-/// The 95 % Wilson score interval of `successes` out of `runs` (METHOD §10
+/// The 95 % Wilson score interval of `successes` out of `runs` (docs/method.md §11
 /// "Reporting"): (p̂ + z²/2n ± z·√(p̂(1−p̂)/n + z²/4n²)) / (1 + z²/n) with
 /// z = 1.96. Unlike p̂ ± z·√(p̂(1−p̂)/n) it stays inside [0, 1] and is not
 /// empty at p̂ = 0 or 1. No runs: [0, 1] (nothing is known).
@@ -286,12 +286,9 @@ impl Report {
             })
     }
 
-    /// Writes the report to `path`.
+    /// Writes the report to `path` atomically (a crash never leaves half a report).
     pub fn write(&self, path: &Path) -> Result<()> {
-        std::fs::write(path, self.to_json()?).map_err(|e| ControlError::InvalidArgument {
-            name: "output folder",
-            reason: format!("cannot write {}: {e}", path.display()),
-        })
+        Ok(base::file::write_atomic(path, self.to_json()?.as_bytes())?)
     }
 
     /// The console summary: one row per case and controller, then the tracking experiment.
@@ -398,7 +395,7 @@ mod tests {
         );
     }
 
-    /// Hand-computed from METHOD §10's formula with z = 1.96.
+    /// Hand-computed from the formula with z = 1.96.
     #[test]
     fn wilson_matches_hand_computed_values() {
         // 47/50: p̂ = 0.94, centre 0.978416/1.076832, half 0.0726156/1.076832.
