@@ -7,6 +7,8 @@
 //! - [`episode`]: closed-loop runs of a [`controller::Controller`];
 //! - [`learn`]: recorded runs → dataset → one GMM per variable → the model file;
 //! - [`policy`]: the learned controllers;
+//! - [`perception`]: obstacle memory, clusters and tracks from the scan and
+//!   odometry, for local planners;
 //! - [`eval`]: the generalisation suite's cases and runs, the paper's tracking
 //!   experiment, `report.json`;
 //! - [`figures`]: the paper's figures (drawing behind the `figures` feature);
@@ -23,6 +25,7 @@ pub mod eval;
 pub mod figures;
 pub mod jobs;
 pub mod learn;
+pub mod perception;
 pub mod policy;
 
 pub use error::{ControlError, Result};

@@ -1,0 +1,339 @@
+//! A short-term obstacle memory: scan returns kept in the odometry frame for
+//! a bounded time, on a grid, and cleared where a later scan sees through
+//! them.
+//!
+//! # What it holds
+//! Every valid return of every processed scan is put into the cell of a
+//! square grid (side [`MemoryConfig::cell`], 3 cm by default) in the
+//! odometry frame. A cell holds one point: the latest return that fell in it,
+//! with the stamp of its scan. The memory therefore grows with the area seen,
+//! not with the number of scans, and is capped at
+//! [`MemoryConfig::max_points`] (the oldest points go first).
+//!
+//! # How it forgets
+//! - **By age**: a point older than [`MemoryConfig::retention`] (2.5 s by
+//!   default) is dropped. Odometry drifts, and the world moves; 2.5 s at
+//!   the TurtleBot's 0.7 m/s is 1.75 m of travel, enough to remember the
+//!   wall the robot just turned away from while odometry drift over that
+//!   time stays at the centimetre level.
+//! - **By contradiction**: a remembered point that lies inside the current
+//!   scan's cone is dropped when the beams through it (the nearest beam and
+//!   its two neighbours) all see beyond it by more than
+//!   [`MemoryConfig::clear_margin`], or report no return (`+∞`) while the
+//!   point is closer than `range_max − clear_margin`. This is what keeps the
+//!   memory right when a moving obstacle leaves: the beams now pass through
+//!   where it was. A beam that is too close (`−∞`) or invalid (NaN) is no
+//!   evidence of free space and clears nothing.
+
+use std::collections::HashMap;
+use std::hash::BuildHasherDefault;
+
+use std::collections::hash_map::DefaultHasher;
+
+use super::{Beam, ScanFrame};
+use crate::error::{Result, non_negative, positive};
+
+/// Parameters of the [`ObstacleMemory`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MemoryConfig {
+    /// How long a point is kept after the scan that saw it (s), > 0.
+    pub retention: f64,
+    /// Side of the grid cells points are downsampled to (m), > 0.
+    pub cell: f64,
+    /// Most points kept, ≥ 1; the oldest go first beyond it.
+    pub max_points: usize,
+    /// How much farther than a remembered point a beam must see to clear
+    /// it (m), ≥ 0: above the range noise (σ = 1.5e-3 · r² is 2.4 cm at
+    /// 4 m) and the cell size, so a wall does not clear itself.
+    pub clear_margin: f64,
+}
+
+impl Default for MemoryConfig {
+    fn default() -> Self {
+        Self {
+            retention: 2.5,
+            cell: 0.03,
+            max_points: 8000,
+            clear_margin: 0.10,
+        }
+    }
+}
+
+impl MemoryConfig {
+    /// Checks every parameter.
+    pub fn validate(&self) -> Result<()> {
+        positive("MemoryConfig.retention", self.retention)?;
+        positive("MemoryConfig.cell", self.cell)?;
+        non_negative("MemoryConfig.clear_margin", self.clear_margin)?;
+        if self.max_points == 0 {
+            return Err(crate::ControlError::InvalidArgument {
+                name: "MemoryConfig.max_points",
+                reason: "must be at least 1 (it bounds the memory's size)".into(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// One remembered return.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MemoryPoint {
+    /// Position in the odometry frame (m).
+    pub p: [f64; 2],
+    /// Stamp of the scan that saw it (s).
+    pub t: f64,
+}
+
+type Cell = (i64, i64);
+
+/// The short-term obstacle memory (see the module docs).
+#[derive(Debug, Clone)]
+pub struct ObstacleMemory {
+    config: MemoryConfig,
+    points: Vec<MemoryPoint>,
+    /// `cells[i]` is the grid cell of `points[i]`.
+    cells: Vec<Cell>,
+    /// Cell → index into `points`. A fixed-key hasher keeps every run
+    /// identical (the default one is seeded per process).
+    index: HashMap<Cell, usize, BuildHasherDefault<DefaultHasher>>,
+}
+
+impl ObstacleMemory {
+    /// An empty memory; fails on an invalid `config`.
+    pub fn new(config: MemoryConfig) -> Result<Self> {
+        config.validate()?;
+        Ok(Self {
+            config,
+            points: Vec::new(),
+            cells: Vec::new(),
+            index: HashMap::default(),
+        })
+    }
+
+    /// The parameters.
+    pub fn config(&self) -> &MemoryConfig {
+        &self.config
+    }
+
+    /// The remembered points, in a deterministic order.
+    pub fn points(&self) -> &[MemoryPoint] {
+        &self.points
+    }
+
+    /// Number of remembered points.
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// Whether nothing is remembered.
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
+    /// Forgets everything.
+    pub fn clear(&mut self) {
+        self.points.clear();
+        self.cells.clear();
+        self.index.clear();
+    }
+
+    fn cell_of(&self, p: [f64; 2]) -> Cell {
+        // Saturating float → int casts: a point 1e18 m away cannot wrap onto
+        // a near cell (and finite points never get here as NaN).
+        (
+            (p[0] / self.config.cell).floor() as i64,
+            (p[1] / self.config.cell).floor() as i64,
+        )
+    }
+
+    fn remove_at(&mut self, i: usize) {
+        let cell = self.cells[i];
+        self.index.remove(&cell);
+        self.points.swap_remove(i);
+        self.cells.swap_remove(i);
+        if i < self.points.len() {
+            self.index.insert(self.cells[i], i);
+        }
+    }
+
+    /// Remembers the return `p` seen at `t`, replacing the cell's older point.
+    pub(crate) fn insert(&mut self, p: [f64; 2], t: f64) {
+        let cell = self.cell_of(p);
+        match self.index.get(&cell) {
+            Some(&i) => self.points[i] = MemoryPoint { p, t },
+            None => {
+                self.index.insert(cell, self.points.len());
+                self.points.push(MemoryPoint { p, t });
+                self.cells.push(cell);
+            }
+        }
+    }
+
+    /// Drops the points older than the retention time at `now`.
+    pub(crate) fn expire(&mut self, now: f64) {
+        let oldest = now - self.config.retention;
+        let mut i = 0;
+        while i < self.points.len() {
+            if self.points[i].t < oldest {
+                self.remove_at(i);
+            } else {
+                i += 1;
+            }
+        }
+    }
+
+    /// Drops the points that the scan `beams`, taken from `frame`, sees
+    /// through (see the module docs).
+    pub(crate) fn clear_seen_through(&mut self, frame: &ScanFrame, beams: &[Beam]) {
+        let n = beams.len();
+        if n == 0 {
+            return;
+        }
+        let margin = self.config.clear_margin;
+        let (hs, hc) = frame.heading.sin_cos();
+        let mut i = 0;
+        while i < self.points.len() {
+            let p = self.points[i].p;
+            let (dx, dy) = (p[0] - frame.origin[0], p[1] - frame.origin[1]);
+            // In the sensor frame.
+            let (x, y) = (hc * dx + hs * dy, -hs * dx + hc * dy);
+            let seen_through = frame.beam_of(x, y).is_some_and(|k| {
+                let r = x.hypot(y);
+                let neighbours = [k.wrapping_sub(1), k, k + 1];
+                neighbours.iter().all(|&j| {
+                    let j = if frame.full_ring {
+                        j.wrapping_add(n) % n
+                    } else if j >= n {
+                        // Past an edge of the cone: the nearest beam
+                        // alone decides.
+                        k
+                    } else {
+                        j
+                    };
+                    match beams[j] {
+                        Beam::Return(rb) => rb > r + margin,
+                        Beam::NoReturn => r < frame.range_max - margin,
+                        Beam::TooClose | Beam::Invalid => false,
+                    }
+                })
+            });
+            if seen_through {
+                self.remove_at(i);
+            } else {
+                i += 1;
+            }
+        }
+    }
+
+    /// Drops the oldest points beyond `max_points`.
+    pub(crate) fn enforce_capacity(&mut self) {
+        let max = self.config.max_points;
+        if self.points.len() <= max {
+            return;
+        }
+        // Oldest first; ties broken by cell so the order never depends on
+        // the hash map.
+        let mut order: Vec<usize> = (0..self.points.len()).collect();
+        order.sort_by(|&a, &b| {
+            self.points[a]
+                .t
+                .total_cmp(&self.points[b].t)
+                .then(self.cells[a].cmp(&self.cells[b]))
+        });
+        let keep = &order[order.len() - max..];
+        let mut kept_idx = keep.to_vec();
+        kept_idx.sort_unstable();
+        let points: Vec<MemoryPoint> = kept_idx.iter().map(|&i| self.points[i]).collect();
+        let cells: Vec<Cell> = kept_idx.iter().map(|&i| self.cells[i]).collect();
+        self.points = points;
+        self.cells = cells;
+        self.index.clear();
+        for (i, c) in self.cells.iter().enumerate() {
+            self.index.insert(*c, i);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn frame() -> ScanFrame {
+        ScanFrame::new([0.0, 0.0], 0.0, -0.5, 1.0 / 100.0, 101, 4.0)
+    }
+
+    #[test]
+    fn one_point_per_cell_and_expiry() {
+        let mut m = ObstacleMemory::new(MemoryConfig::default()).unwrap();
+        m.insert([1.001, 1.001], 0.0);
+        m.insert([1.002, 1.002], 0.1);
+        m.insert([2.0, 1.0], 1.0);
+        assert_eq!(m.len(), 2);
+        m.expire(2.65);
+        assert_eq!(
+            m.points(),
+            &[MemoryPoint {
+                p: [2.0, 1.0],
+                t: 1.0
+            }]
+        );
+    }
+
+    #[test]
+    fn cleared_only_when_seen_through() {
+        let mut m = ObstacleMemory::new(MemoryConfig::default()).unwrap();
+        // Straight ahead at 2 m (beam 50) and at 3 m off to the side, out of
+        // the cone.
+        m.insert([2.0, 0.0], 0.0);
+        m.insert([0.0, 3.0], 0.0);
+        let mut beams = vec![Beam::Return(2.02); 101];
+        m.clear_seen_through(&frame(), &beams);
+        assert_eq!(m.len(), 2, "a return at the point's range keeps it");
+        beams[50] = Beam::TooClose;
+        beams[49] = Beam::NoReturn;
+        beams[51] = Beam::NoReturn;
+        m.clear_seen_through(&frame(), &beams);
+        assert_eq!(m.len(), 2, "a too-close beam is no evidence of free space");
+        beams[50] = Beam::Invalid;
+        m.clear_seen_through(&frame(), &beams);
+        assert_eq!(m.len(), 2, "an invalid beam is no evidence of free space");
+        beams[50] = Beam::Return(3.5);
+        m.clear_seen_through(&frame(), &beams);
+        assert_eq!(
+            m.points(),
+            &[MemoryPoint {
+                p: [0.0, 3.0],
+                t: 0.0
+            }]
+        );
+    }
+
+    #[test]
+    fn capacity_drops_oldest() {
+        let cfg = MemoryConfig {
+            max_points: 2,
+            ..MemoryConfig::default()
+        };
+        let mut m = ObstacleMemory::new(cfg).unwrap();
+        m.insert([0.0, 0.0], 0.0);
+        m.insert([1.0, 0.0], 0.2);
+        m.insert([2.0, 0.0], 0.1);
+        m.enforce_capacity();
+        let mut ts: Vec<f64> = m.points().iter().map(|p| p.t).collect();
+        ts.sort_by(f64::total_cmp);
+        assert_eq!(ts, vec![0.1, 0.2]);
+        // The index still finds every kept cell.
+        m.insert([1.001, 0.001], 0.3);
+        assert_eq!(m.len(), 2);
+    }
+
+    #[test]
+    fn bad_config_is_named() {
+        let e = ObstacleMemory::new(MemoryConfig {
+            cell: f64::NAN,
+            ..MemoryConfig::default()
+        })
+        .unwrap_err();
+        assert!(e.to_string().contains("MemoryConfig.cell"), "{e}");
+    }
+}
