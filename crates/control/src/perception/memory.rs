@@ -18,9 +18,12 @@
 //!   time stays at the centimetre level.
 //! - **By contradiction**: a remembered point that lies inside the current
 //!   scan's cone is dropped when the beams through it (the nearest beam and
-//!   its two neighbours) all see beyond it by more than
-//!   [`MemoryConfig::clear_margin`], or report no return (`+∞`) while the
-//!   point is closer than `range_max − clear_margin`. This is what keeps the
+//!   its two neighbours) all see beyond it by more than the margin
+//!   `m(r) = clear_margin + clear_margin_quad · r²` (r the point's range;
+//!   4 cm + 3 σ of the Kinect's range noise σ = 1.5e-3 · r²: 5.8 cm at 2 m,
+//!   11 cm at 4 m), or report no return (`+∞`) while the point is closer
+//!   than `range_max − m(r)`. A point on the back of a receding obstacle
+//!   therefore lingers until the surface behind it is `m(r)` farther. This is what keeps the
 //!   memory right when a moving obstacle leaves: the beams now pass through
 //!   where it was. A beam that is too close (`−∞`) or invalid (NaN) is no
 //!   evidence of free space and clears nothing.
@@ -42,10 +45,13 @@ pub struct MemoryConfig {
     pub cell: f64,
     /// Most points kept, ≥ 1; the oldest go first beyond it.
     pub max_points: usize,
-    /// How much farther than a remembered point a beam must see to clear
-    /// it (m), ≥ 0: above the range noise (σ = 1.5e-3 · r² is 2.4 cm at
-    /// 4 m) and the cell size, so a wall does not clear itself.
+    /// Constant part of how much farther than a remembered point a beam
+    /// must see to clear it (m), ≥ 0: above the cell size, so a wall does
+    /// not clear itself.
     pub clear_margin: f64,
+    /// Part of that margin per squared metre of the point's range (1/m),
+    /// ≥ 0: three standard deviations of a range noise σ = k · r².
+    pub clear_margin_quad: f64,
 }
 
 impl Default for MemoryConfig {
@@ -54,7 +60,8 @@ impl Default for MemoryConfig {
             retention: 2.5,
             cell: 0.03,
             max_points: 8000,
-            clear_margin: 0.10,
+            clear_margin: 0.04,
+            clear_margin_quad: 3.0 * sim2d::sensor::KINECT_NOISE_COEFF,
         }
     }
 }
@@ -65,6 +72,7 @@ impl MemoryConfig {
         positive("MemoryConfig.retention", self.retention)?;
         positive("MemoryConfig.cell", self.cell)?;
         non_negative("MemoryConfig.clear_margin", self.clear_margin)?;
+        non_negative("MemoryConfig.clear_margin_quad", self.clear_margin_quad)?;
         if self.max_points == 0 {
             return Err(crate::ControlError::InvalidArgument {
                 name: "MemoryConfig.max_points",
@@ -189,7 +197,7 @@ impl ObstacleMemory {
         if n == 0 {
             return;
         }
-        let margin = self.config.clear_margin;
+        let (m0, m2) = (self.config.clear_margin, self.config.clear_margin_quad);
         let (hs, hc) = frame.heading.sin_cos();
         let mut i = 0;
         while i < self.points.len() {
@@ -199,6 +207,7 @@ impl ObstacleMemory {
             let (x, y) = (hc * dx + hs * dy, -hs * dx + hc * dy);
             let seen_through = frame.beam_of(x, y).is_some_and(|k| {
                 let r = x.hypot(y);
+                let margin = m0 + m2 * r * r;
                 let neighbours = [k.wrapping_sub(1), k, k + 1];
                 neighbours.iter().all(|&j| {
                     let j = if frame.full_ring {

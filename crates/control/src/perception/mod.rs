@@ -27,7 +27,7 @@
 //! | range | meaning | memory | clusters |
 //! |---|---|---|---|
 //! | finite in `[range_min, range_max]` | a return | stored; clears what it sees through | a point |
-//! | `+∞` | nothing within `range_max` | clears what lies closer than `range_max − margin` | ends a cluster |
+//! | `+∞` | nothing within `range_max` | clears what lies closer than `range_max` less the margin | ends a cluster |
 //! | `−∞` | blocked closer than `range_min` | nothing stored (where is unknown), clears nothing | ends a cluster, which is marked clipped |
 //! | NaN, or finite outside the limits | invalid | ignored | skipped (up to 3 in a row) |
 //!

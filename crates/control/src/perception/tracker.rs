@@ -32,6 +32,15 @@
 //! - **Birth**: an unassigned cluster that is not structure starts a
 //!   tentative track at its centroid with zero velocity and a velocity
 //!   standard deviation of [`TrackerConfig::init_speed_sigma`].
+//! - **First full view**: while every measurement of a track came from a
+//!   clipped cluster (an obstacle entering the cone or coming out from
+//!   behind another), its velocity was learnt from a centroid that slides as
+//!   more of the outline shows, and is biased (by 0.1–0.15 m/s for a
+//!   0.15 m circle entering the Kinect's cone at 0.3 m/s). At its first
+//!   unclipped measurement the track restarts from it: position at the
+//!   centroid, velocity forgotten (zero, σ = `init_speed_sigma`).
+//!   [`Track::full_view_since`] says when; the velocity settles within a
+//!   second after it.
 //! - **Confirmation**: after [`TrackerConfig::confirm_hits`] updates.
 //! - **Death**: a tentative track not updated for
 //!   [`TrackerConfig::tentative_timeout`], a confirmed one not updated for
@@ -39,8 +48,8 @@
 //!   meanwhile: an obstacle that left the cone is still predicted).
 //!   At most [`TrackerConfig::max_tracks`] live at once; births beyond
 //!   are dropped.
-//! - **Moving**: a confirmed track, tracked for at least
-//!   [`TrackerConfig::moving_min_age`], whose speed minus
+//! - **Moving**: a confirmed track, in full view at least
+//!   [`TrackerConfig::moving_min_age`] ago, whose speed minus
 //!   [`TrackerConfig::moving_sigmas`] standard deviations of the speed (along
 //!   the velocity) is above [`TrackerConfig::moving_speed`]. A static object
 //!   seen with odometry drift or a sliding centroid may show a small
@@ -76,7 +85,7 @@ pub struct TrackerConfig {
     pub moving_speed: f64,
     /// Standard deviations the speed must clear `moving_speed` by, ≥ 0.
     pub moving_sigmas: f64,
-    /// Time since birth before a track may be moving (s), ≥ 0.
+    /// Time since the first full view before a track may be moving (s), ≥ 0.
     pub moving_min_age: f64,
     /// Most live tracks, ≥ 1.
     pub max_tracks: usize,
@@ -143,6 +152,7 @@ pub struct Track {
     last_update: f64,
     hits: u32,
     extent: f64,
+    full_view_since: Option<f64>,
     confirmed: bool,
     moving: bool,
 }
@@ -194,6 +204,12 @@ impl Track {
         self.last_update
     }
 
+    /// Time of its first measurement from an unclipped cluster (s), from
+    /// which its velocity was learnt (see the module docs).
+    pub fn full_view_since(&self) -> Option<f64> {
+        self.full_view_since
+    }
+
     /// Number of measurements.
     pub fn hits(&self) -> u32 {
         self.hits
@@ -232,6 +248,13 @@ impl Track {
         } else {
             pv.symmetric_eigenvalues().max().max(0.0).sqrt()
         }
+    }
+
+    /// Restarts the filter at `z` (variance `r`) with an unknown velocity.
+    fn restart(&mut self, z: [f64; 2], r: f64, speed_sigma: f64) {
+        let v0 = speed_sigma * speed_sigma;
+        self.x = Vector4::new(z[0], z[1], 0.0, 0.0);
+        self.p = Matrix4::from_diagonal(&Vector4::new(r, r, v0, v0));
     }
 
     fn predict(&mut self, t: f64, q: f64) {
@@ -362,7 +385,12 @@ impl Tracker {
             let c = &clusters[j];
             let s = sigma(c);
             let tr = &mut self.tracks[i];
-            tr.update(c.centroid, s * s);
+            if tr.full_view_since.is_none() && !c.clipped {
+                tr.restart(c.centroid, s * s, cfg.init_speed_sigma);
+                tr.full_view_since = Some(t);
+            } else {
+                tr.update(c.centroid, s * s);
+            }
             tr.last_update = t;
             tr.hits = tr.hits.saturating_add(1);
             tr.extent = c.extent;
@@ -380,25 +408,29 @@ impl Tracker {
                 continue;
             }
             let s = sigma(c);
-            let v0 = cfg.init_speed_sigma * cfg.init_speed_sigma;
-            self.tracks.push(Track {
+            let mut track = Track {
                 id: self.next_id,
-                x: Vector4::new(c.centroid[0], c.centroid[1], 0.0, 0.0),
-                p: Matrix4::from_diagonal(&Vector4::new(s * s, s * s, v0, v0)),
+                x: Vector4::zeros(),
+                p: Matrix4::identity(),
                 t,
                 born: t,
                 last_update: t,
                 hits: 1,
                 extent: c.extent,
+                full_view_since: (!c.clipped).then_some(t),
                 confirmed: false,
                 moving: false,
-            });
+            };
+            track.restart(c.centroid, s * s, cfg.init_speed_sigma);
+            self.tracks.push(track);
             self.next_id += 1;
         }
         for tr in &mut self.tracks {
             tr.confirmed |= tr.hits >= cfg.confirm_hits;
             tr.moving = tr.confirmed
-                && t - tr.born >= cfg.moving_min_age
+                && tr
+                    .full_view_since
+                    .is_some_and(|s| t - s >= cfg.moving_min_age)
                 && tr.speed() - cfg.moving_sigmas * tr.speed_sigma() > cfg.moving_speed;
         }
     }
