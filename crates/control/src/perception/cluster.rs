@@ -162,13 +162,14 @@ pub(crate) fn cluster_scan(
     if frame.full_ring && runs.len() >= 2 {
         let (f0, l0) = runs[0];
         let (fl, ll) = runs[runs.len() - 1];
-        if f0 == 0 && ll == n - 1 {
-            if let (Beam::Return(ra), Beam::Return(rb)) = (beams[ll], beams[f0]) {
-                let (a, b) = (points[ll], points[f0]);
-                if (a[0] - b[0]).hypot(a[1] - b[1]) <= cfg.jump_abs + cfg.jump_rel * ra.max(rb) {
-                    runs.pop();
-                    runs[0] = (fl, l0);
-                }
+        if f0 == 0
+            && ll == n - 1
+            && let (Beam::Return(ra), Beam::Return(rb)) = (beams[ll], beams[f0])
+        {
+            let (a, b) = (points[ll], points[f0]);
+            if (a[0] - b[0]).hypot(a[1] - b[1]) <= cfg.jump_abs + cfg.jump_rel * ra.max(rb) {
+                runs.pop();
+                runs[0] = (fl, l0);
             }
         }
     }

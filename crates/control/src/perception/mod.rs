@@ -115,7 +115,7 @@ impl ScanFrame {
             angle_increment,
             n_beams,
             range_max,
-            full_ring: angle_increment * n_beams as f64 >= std::f64::consts::TAU - 1e-9,
+            full_ring: angle_increment.abs() * n_beams as f64 >= std::f64::consts::TAU - 1e-9,
         }
     }
 
@@ -128,32 +128,30 @@ impl ScanFrame {
             return None;
         }
         let inc = self.angle_increment;
-        let span = inc * (n as f64 - 1.0);
+        let (a0, a1) = (self.angle_min, self.angle_min + inc * (n as f64 - 1.0));
         // Cheap rejection of the points behind a cone narrower than 180°
         // (most of the memory, once the robot has turned), before atan2.
-        if !self.full_ring
-            && self.angle_min > -FRAC_PI_2
-            && self.angle_min + span < FRAC_PI_2
-            && x <= 0.0
-        {
+        if !self.full_ring && a0.min(a1) > -FRAC_PI_2 && a0.max(a1) < FRAC_PI_2 && x <= 0.0 {
             return None;
         }
         let bearing = y.atan2(x);
-        if inc.is_nan() || inc <= 0.0 {
+        if inc.is_nan() || inc == 0.0 {
             // One beam: the point must be on it (within half a degree).
             return ((bearing - self.angle_min + PI).rem_euclid(TAU) - PI)
                 .abs()
                 .lt(&0.5f64.to_radians())
                 .then_some(0);
         }
+        // A negative increment (a clockwise scan) is the mirror image.
+        let diff = (bearing - self.angle_min) * inc.signum();
         let rel = if self.full_ring {
-            (bearing - self.angle_min).rem_euclid(TAU)
+            diff.rem_euclid(TAU)
         } else {
-            // Into [angle_min − π, angle_min + π) so a cone that straddles
-            // ±π is handled.
-            (bearing - self.angle_min + PI).rem_euclid(TAU) - PI
+            // Into [−π, π) from beam 0, so a cone that straddles ±π is
+            // handled.
+            (diff + PI).rem_euclid(TAU) - PI
         };
-        let k = (rel / inc).round();
+        let k = (rel / inc.abs()).round();
         if self.full_ring {
             Some((k as usize) % n)
         } else if k < 0.0 || k > n as f64 - 1.0 {
@@ -480,6 +478,11 @@ mod tests {
         assert!(ring.full_ring);
         assert_eq!(ring.beam_of(-1.0, -1e-9), Some(0));
         assert_eq!(ring.beam_of(1.0, 0.0), Some(180));
+        // A clockwise scan: beam 0 on the left.
+        let cw = ScanFrame::new([0.0; 2], 0.0, 0.5, -0.01, 101, 4.0);
+        assert_eq!(cw.beam_of(1.0, (0.5f64).tan()), Some(0));
+        assert_eq!(cw.beam_of(1.0, (-0.5f64).tan()), Some(100));
+        assert_eq!(cw.beam_of(1.0, 1.0), None);
     }
 
     /// Every kind of beam, including a scan of only NaN / ±∞, leaves no NaN

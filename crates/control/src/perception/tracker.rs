@@ -19,6 +19,11 @@
 //!   [`TrackerConfig::clipped_sigma`] (25 cm) for a clipped cluster, whose
 //!   centroid slides as more or less of it is seen.
 //!
+//! The centroid of the visible surface sits nearer the sensor than the
+//! object's centre (by π/4 · radius for a circle), so a crossing object's
+//! sideways speed is under-estimated by that offset over its range: 6 %
+//! (0.017 m/s at 0.3 m/s) for a 0.15 m circle 2 m away.
+//!
 //! # Association
 //! Every live track is predicted to the scan's stamp. A (track, cluster)
 //! pair is a candidate when the Mahalanobis distance `d² = yᵀ S⁻¹ y` of the
