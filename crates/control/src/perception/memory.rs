@@ -29,9 +29,7 @@
 //!   evidence of free space and clears nothing.
 
 use std::collections::HashMap;
-use std::hash::BuildHasherDefault;
-
-use std::collections::hash_map::DefaultHasher;
+use std::hash::{BuildHasherDefault, Hasher};
 
 use super::{Beam, ScanFrame};
 use crate::error::{Result, non_negative, positive};
@@ -94,6 +92,34 @@ pub struct MemoryPoint {
 
 type Cell = (i64, i64);
 
+/// A multiply-rotate hasher for grid cells (the FxHash scheme): fixed keys,
+/// so every run is identical, and a few times cheaper than the default
+/// SipHash for the 640 look-ups of each scan. Cells are not chosen by an
+/// adversary, so hash flooding is no concern.
+#[derive(Debug, Clone, Copy, Default)]
+struct CellHasher(u64);
+
+impl Hasher for CellHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(u64::from(b));
+        }
+    }
+
+    fn write_u64(&mut self, v: u64) {
+        const K: u64 = 0x517c_c1b7_2722_0a95;
+        self.0 = (self.0.rotate_left(5) ^ v).wrapping_mul(K);
+    }
+
+    fn write_i64(&mut self, v: i64) {
+        self.write_u64(v as u64);
+    }
+}
+
 /// The short-term obstacle memory (see the module docs).
 #[derive(Debug, Clone)]
 pub struct ObstacleMemory {
@@ -103,7 +129,7 @@ pub struct ObstacleMemory {
     cells: Vec<Cell>,
     /// Cell → index into `points`. A fixed-key hasher keeps every run
     /// identical (the default one is seeded per process).
-    index: HashMap<Cell, usize, BuildHasherDefault<DefaultHasher>>,
+    index: HashMap<Cell, usize, BuildHasherDefault<CellHasher>>,
 }
 
 impl ObstacleMemory {
@@ -206,7 +232,9 @@ impl ObstacleMemory {
             // In the sensor frame.
             let (x, y) = (hc * dx + hs * dy, -hs * dx + hc * dy);
             let seen_through = frame.beam_of(x, y).is_some_and(|k| {
-                let r = x.hypot(y);
+                // Plain sqrt: hypot's overflow care costs time and a
+                // scan's points are metres away.
+                let r = (x * x + y * y).sqrt();
                 let margin = m0 + m2 * r * r;
                 let neighbours = [k.wrapping_sub(1), k, k + 1];
                 neighbours.iter().all(|&j| {
