@@ -117,7 +117,7 @@ fn crossing_velocity_error(seed: u64, slip: f64, cmd: impl Fn(f64) -> Twist) -> 
             let robot = world.pose();
             let (dx, dy) = (truth[0] - robot.x, truth[1] - robot.y);
             let d = dx.hypot(dy);
-            let bearing = sim2d::odometry::wrap_angle(dy.atan2(dx) - robot.theta);
+            let bearing = base::angle::wrap_angle(dy.atan2(dx) - robot.theta);
             let half_fov = 0.5 * world.config().sensor.fov;
             let in_cone = bearing.abs() + (MOVER_RADIUS / d).asin() < half_fov - 2f64.to_radians()
                 && d < world.config().sensor.range_max - 0.3

@@ -339,7 +339,7 @@ impl Perception {
                     return p0;
                 }
                 let a = (stamp - t0) / (t1 - t0);
-                let dth = sim2d::odometry::wrap_angle(p1.theta - p0.theta);
+                let dth = base::angle::wrap_angle(p1.theta - p0.theta);
                 Pose2 {
                     x: p0.x + a * (p1.x - p0.x),
                     y: p0.y + a * (p1.y - p0.y),
