@@ -13,9 +13,10 @@ use std::f64::consts::PI;
 
 use nalgebra::{DMatrix, DVector};
 
-use super::{Frame, TpGmm, cholesky_checked};
+use super::{Frame, TpGmm};
 use crate::em::MIN_COMPONENT_MASS;
 use crate::error::{GmmError, Result};
+use crate::kernel::linalg::cholesky_checked;
 use crate::model::GaussianMixture;
 
 /// Parameters of a TP-GMM fit: a consuming builder, checked in

@@ -609,36 +609,3 @@ impl TpGmm {
         em::score(&self.frames, &data)
     }
 }
-
-/// Lower Cholesky factor (row-major) of a symmetric D×D matrix, or `None`
-/// when it is not positive definite to working precision: each pivot
-/// must exceed both 1e-13 of its diagonal entry (collinear columns) and
-/// `floor[j]` (a variance at the rounding-noise level of the data). The
-/// same test as the plain EM's.
-pub(crate) fn cholesky_checked(a: &[f64], d: usize, floor: &[f64]) -> Option<Vec<f64>> {
-    const REL_PIVOT: f64 = 1e-13;
-    let mut l = vec![0.0; d * d];
-    for j in 0..d {
-        let ajj = a[j * d + j];
-        if !(ajj.is_finite() && ajj > floor[j]) {
-            return None;
-        }
-        let mut s = ajj;
-        for p in 0..j {
-            s -= l[j * d + p] * l[j * d + p];
-        }
-        if s.is_nan() || s <= REL_PIVOT * ajj {
-            return None;
-        }
-        let ljj = s.sqrt();
-        l[j * d + j] = ljj;
-        for i in (j + 1)..d {
-            let mut s = a[i * d + j];
-            for p in 0..j {
-                s -= l[i * d + p] * l[j * d + p];
-            }
-            l[i * d + j] = s / ljj;
-        }
-    }
-    Some(l)
-}
