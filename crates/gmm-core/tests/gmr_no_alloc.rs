@@ -6,54 +6,14 @@
 //! the channel sets up its waiting context), which made a global count
 //! fail now and then under load.
 
-// Implementing `GlobalAlloc` requires `unsafe impl`; it only forwards to the
-// system allocator and counts.
-#![allow(unsafe_code)]
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
+use counting_alloc::assert_no_allocations_in;
 use gmm_core::gmr::Gmr;
 use gmm_core::tracking::{TrackingSolve, TrackingState, TrackingTargets};
 use gmm_core::{CovarianceType, GaussianMixture};
 use nalgebra::{DMatrix, DVector, Matrix2};
-
-struct Counting;
-
-thread_local! {
-    // `const` and without a destructor: reading it never allocates.
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-/// Counts one allocation on the calling thread (nothing during thread
-/// teardown, when the slot may be gone).
-fn count() {
-    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-}
-
-fn allocations() -> usize {
-    ALLOCATIONS.with(Cell::get)
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
 
 #[test]
 fn queries_do_not_allocate() {
@@ -91,21 +51,15 @@ fn queries_do_not_allocate() {
         w_ro: Matrix2::identity(),
     };
 
-    let before = allocations();
     let mut checksum = 0.0;
-    for q in 0..1000 {
-        let x = [q as f64 * 0.01 - 3.0];
-        gmr.predict_into(&x, &mut out).unwrap();
-        gmr.predict_into(&x, &mut out_d).unwrap();
-        checksum += out.cov[(0, 0)] + out_d.dmean.as_ref().unwrap()[(0, 0)];
-        checksum += solve.solve(&state, &targets).unwrap().x_dot[0];
-    }
-    let after = allocations();
+    assert_no_allocations_in(|| {
+        for q in 0..1000 {
+            let x = [q as f64 * 0.01 - 3.0];
+            gmr.predict_into(&x, &mut out).unwrap();
+            gmr.predict_into(&x, &mut out_d).unwrap();
+            checksum += out.cov[(0, 0)] + out_d.dmean.as_ref().unwrap()[(0, 0)];
+            checksum += solve.solve(&state, &targets).unwrap().x_dot[0];
+        }
+    });
     assert!(checksum.is_finite());
-    assert_eq!(
-        after - before,
-        0,
-        "queries allocated {} times",
-        after - before
-    );
 }

@@ -3,52 +3,12 @@
 //! thread, as `gmr_no_alloc.rs`: the harness's main thread may allocate
 //! meanwhile).
 
-// Implementing `GlobalAlloc` requires `unsafe impl`; it only forwards to the
-// system allocator and counts.
-#![allow(unsafe_code)]
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
+use counting_alloc::assert_no_allocations_in;
 use gmm_core::tpgmm::{Frame, TpGmmParams};
 use nalgebra::{DMatrix, DVector};
-
-struct Counting;
-
-thread_local! {
-    // `const` and without a destructor: reading it never allocates.
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-/// Counts one allocation on the calling thread (nothing during thread
-/// teardown, when the slot may be gone).
-fn count() {
-    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-}
-
-fn allocations() -> usize {
-    ALLOCATIONS.with(Cell::get)
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
 
 #[test]
 fn tp_gmr_queries_do_not_allocate() {
@@ -91,21 +51,15 @@ fn tp_gmr_queries_do_not_allocate() {
     let mut out = model.new_prediction();
     let want = model.predict(&[0.5], &new).unwrap();
 
-    let before = allocations();
     let mut checksum = 0.0;
-    for q in 0..1000 {
-        let t = q as f64 / 999.0;
-        model.predict_into(&[t], &new, &mut out).unwrap();
-        checksum += out.mean[0] + out.cov[(1, 1)] + out.frame_covs[2][(0, 1)];
-    }
-    let after = allocations();
+    assert_no_allocations_in(|| {
+        for q in 0..1000 {
+            let t = q as f64 / 999.0;
+            model.predict_into(&[t], &new, &mut out).unwrap();
+            checksum += out.mean[0] + out.cov[(1, 1)] + out.frame_covs[2][(0, 1)];
+        }
+    });
     assert!(checksum.is_finite());
-    assert_eq!(
-        after - before,
-        0,
-        "queries allocated {} times",
-        after - before
-    );
     // The reused buffer gives what a fresh prediction gives.
     model.predict_into(&[0.5], &new, &mut out).unwrap();
     assert_eq!(out, want);
