@@ -8,6 +8,10 @@ use gmm_core::{CovarianceType, GaussianMixture};
 use nalgebra::{DMatrix, DVector};
 use serde_json::Value;
 
+#[path = "support/fixture.rs"]
+mod fixture;
+use fixture::{max_abs_diff, vec_of};
+
 /// Agreement required with the `gmr` package: 1e-9 relative. Each entry is compared
 /// relative to the largest magnitude of the quantity it belongs to (a
 /// near-zero off-diagonal covariance has no meaningful relative error of its
@@ -17,14 +21,6 @@ const REL_TOL: f64 = 1e-9;
 fn fixtures() -> Value {
     let text = include_str!("../fixtures/gmr_fixtures.json");
     serde_json::from_str(text).expect("gmr_fixtures.json parses")
-}
-
-fn vec_of(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
 }
 
 fn matrix_of(v: &Value) -> DMatrix<f64> {
@@ -59,12 +55,10 @@ fn model_of(case: &Value) -> GaussianMixture {
 
 /// Largest error relative to the quantity's largest entry.
 fn rel_err(got: &[f64], want: &[f64]) -> f64 {
-    assert_eq!(got.len(), want.len());
     let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
-    got.iter()
-        .zip(want)
-        .map(|(a, b)| (a - b).abs() / scale)
-        .fold(0.0, f64::max)
+    // Dividing by the positive scale after taking the maximum gives the
+    // same value as dividing each entry: rounding is monotone.
+    max_abs_diff(got, want) / scale
 }
 
 #[test]

@@ -10,24 +10,12 @@ use gmm_core::trajectory::{
 use nalgebra::DMatrix;
 use serde_json::Value;
 
+#[path = "support/fixture.rs"]
+mod fixture;
+use fixture::{max_abs_diff, vec_of};
+
 fn fixtures() -> Value {
     serde_json::from_str(include_str!("../fixtures/trajectory_fixtures.json")).unwrap()
-}
-
-fn vec_of(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
-}
-
-fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
-    assert_eq!(a.len(), b.len());
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max)
 }
 
 #[test]
