@@ -583,15 +583,18 @@ const NEW: [([f64; 2], [f64; 2]); 4] = [
     ([0.7, 0.6], [3.5, 1.2]),
 ];
 
-/// Issue 10's "second test": goals varied in a 0.75 m disc, new goals
-/// 0.94–1.0 m from the nominal one (outside every training goal). The goal
-/// frame is ~1100× tighter than the start frame at t = 1 (λ_max 1.7e-4 vs
-/// 0.19 m²) and the product lands within 1 cm of the new goal; at t = 0 the
-/// start frame is ~1000× tighter and the product within 0.4 cm of the new
-/// start. The thresholds (100×, 5 cm) leave an order of magnitude.
-#[test]
-fn varied_goals_goal_frame_wins_at_the_end_and_start_frame_at_the_start() {
-    let (demos, frames) = demo_set(8, 21, goal_in_disc);
+/// For a 6-component TP-GMM fitted to 8 demonstrations (seed 21) to the
+/// goals `goal_of` draws, in every `NEW` situation: at t = 1 the goal
+/// frame's Σ̃ is `end_ratio` times tighter than the start frame's and the
+/// product mean within 5 cm of the new goal; at t = 0 the start frame is
+/// `start_ratio` times tighter and the product mean within 5 cm of the new
+/// start.
+fn assert_goal_frame_wins_at_the_end_and_start_frame_at_the_start(
+    goal_of: impl FnMut(&mut Rng) -> [f64; 2],
+    end_ratio: f64,
+    start_ratio: f64,
+) {
+    let (demos, frames) = demo_set(8, 21, goal_of);
     let model = TpGmmParams::new(6, 1)
         .fit(&demos, &frames)
         .unwrap()
@@ -599,7 +602,7 @@ fn varied_goals_goal_frame_wins_at_the_end_and_start_frame_at_the_start() {
     for (s, g) in NEW {
         let e = ends_in_new_situation(&model, s, g);
         assert!(
-            e.end.1 * 100.0 < e.end.0,
+            e.end.1 * end_ratio < e.end.0,
             "t=1: goal frame not much tighter"
         );
         assert!(
@@ -608,7 +611,7 @@ fn varied_goals_goal_frame_wins_at_the_end_and_start_frame_at_the_start() {
             e.end.2
         );
         assert!(
-            e.start.0 * 100.0 < e.start.1,
+            e.start.0 * start_ratio < e.start.1,
             "t=0: start frame not much tighter"
         );
         assert!(
@@ -617,6 +620,17 @@ fn varied_goals_goal_frame_wins_at_the_end_and_start_frame_at_the_start() {
             e.start.2
         );
     }
+}
+
+/// Issue 10's "second test": goals varied in a 0.75 m disc, new goals
+/// 0.94–1.0 m from the nominal one (outside every training goal). The goal
+/// frame is ~1100× tighter than the start frame at t = 1 (λ_max 1.7e-4 vs
+/// 0.19 m²) and the product lands within 1 cm of the new goal; at t = 0 the
+/// start frame is ~1000× tighter and the product within 0.4 cm of the new
+/// start. The thresholds (100×, 5 cm) leave an order of magnitude.
+#[test]
+fn varied_goals_goal_frame_wins_at_the_end_and_start_frame_at_the_start() {
+    assert_goal_frame_wins_at_the_end_and_start_frame_at_the_start(goal_in_disc, 100.0, 100.0);
 }
 
 /// Does the goal frame win near the end even with one goal in all
@@ -634,32 +648,7 @@ fn varied_goals_goal_frame_wins_at_the_end_and_start_frame_at_the_start() {
 /// tie (next test).
 #[test]
 fn one_shared_goal_goal_frame_still_wins_at_the_end() {
-    let (demos, frames) = demo_set(8, 21, |_| NOMINAL_GOAL);
-    let model = TpGmmParams::new(6, 1)
-        .fit(&demos, &frames)
-        .unwrap()
-        .into_model();
-    for (s, g) in NEW {
-        let e = ends_in_new_situation(&model, s, g);
-        assert!(
-            e.end.1 * 500.0 < e.end.0,
-            "t=1: goal frame not much tighter"
-        );
-        assert!(
-            e.end.2 < 0.05,
-            "t=1: product mean {} m from the new goal",
-            e.end.2
-        );
-        assert!(
-            e.start.0 * 50.0 < e.start.1,
-            "t=0: start frame not much tighter"
-        );
-        assert!(
-            e.start.2 < 0.05,
-            "t=0: product mean {} m from the new start",
-            e.start.2
-        );
-    }
+    assert_goal_frame_wins_at_the_end_and_start_frame_at_the_start(|_| NOMINAL_GOAL, 500.0, 50.0);
 }
 
 /// The contrast: one start pose and one goal for every demonstration (the
