@@ -133,8 +133,41 @@ pub(crate) fn kbins_labels(data: &DMatrix<f64>, k: usize, column: usize) -> Resu
             ),
         });
     }
-    let col = data.column(column);
-    let (lo, hi) = (col.min(), col.max());
+    // A column of a column-major matrix is contiguous.
+    let n = data.nrows();
+    let col = &data.as_slice()[column * n..(column + 1) * n];
+    let bins = equal_width_bins(col, k);
+    let (lo, hi) = (bins.lo, bins.hi);
+    if let Some(empty) = bins.empty {
+        return Err(GmmError::InvalidParameter {
+            name: "init",
+            reason: format!(
+                "KBins: bin {empty} of {k} equal-width bins of column {column} (range {lo}..{hi}) holds no sample; use fewer components or another init"
+            ),
+        });
+    }
+    Ok(bins.labels)
+}
+
+/// `k` equal-width bins of a column: what [`equal_width_bins`] found.
+pub(crate) struct Bins {
+    /// The bin of each sample, in order.
+    pub labels: Vec<usize>,
+    /// The smallest value, where the first bin starts.
+    pub lo: f64,
+    /// The largest value, where the last bin ends.
+    pub hi: f64,
+    /// The first bin that holds no sample, if any.
+    pub empty: Option<usize>,
+}
+
+/// Labels of the samples `col` (finite, at least one) in `k ≥ 1`
+/// equal-width bins between their minimum and maximum (all in bin 0 when
+/// the column is constant). Shared by the plain EM's `KBins` and the
+/// TP-GMM's time slices, so both start from the same partition.
+pub(crate) fn equal_width_bins(col: &[f64], k: usize) -> Bins {
+    let lo = col.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = col.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let width = (hi - lo) / k as f64;
     let labels: Vec<usize> = col
         .iter()
@@ -150,15 +183,13 @@ pub(crate) fn kbins_labels(data: &DMatrix<f64>, k: usize, column: usize) -> Resu
     for &l in &labels {
         counts[l] += 1;
     }
-    if let Some(empty) = counts.iter().position(|&c| c == 0) {
-        return Err(GmmError::InvalidParameter {
-            name: "init",
-            reason: format!(
-                "KBins: bin {empty} of {k} equal-width bins of column {column} (range {lo}..{hi}) holds no sample; use fewer components or another init"
-            ),
-        });
+    let empty = counts.iter().position(|&c| c == 0);
+    Bins {
+        labels,
+        lo,
+        hi,
+        empty,
     }
-    Ok(labels)
 }
 
 /// One-hot responsibilities from hard labels.

@@ -50,9 +50,9 @@
 //! the crate-private `kernel` module.
 
 pub(crate) mod fit;
-mod init;
-mod params;
-mod result;
+pub(crate) mod init;
+pub(crate) mod params;
+pub(crate) mod result;
 
 pub use fit::MIN_COMPONENT_MASS;
 pub use params::{GmmParams, InitMethod};

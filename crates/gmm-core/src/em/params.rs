@@ -6,6 +6,31 @@ use nalgebra::{DMatrix, DVector};
 use crate::error::{GmmError, Result};
 use crate::model::CovarianceType;
 
+/// The builder setters of the parameters every EM fit has (plain and
+/// TP-GMM): `tol`, `reg_covar` (documented by the given string, since what
+/// it regularises differs) and `max_iter`. Used inside the `impl` of a
+/// struct with fields of those names.
+macro_rules! stopping_setters {
+    ($reg_covar_doc:literal) => {
+        /// Stop when the mean log-likelihood changes by less than this (≥ 0).
+        pub fn tol(mut self, tol: f64) -> Self {
+            self.tol = tol;
+            self
+        }
+        #[doc = $reg_covar_doc]
+        pub fn reg_covar(mut self, r: f64) -> Self {
+            self.reg_covar = r;
+            self
+        }
+        /// Maximum number of iterations (≥ 1).
+        pub fn max_iter(mut self, m: usize) -> Self {
+            self.max_iter = m;
+            self
+        }
+    };
+}
+pub(crate) use stopping_setters;
+
 /// How EM starts.
 #[derive(Debug, Clone, PartialEq)]
 pub enum InitMethod {
@@ -67,21 +92,7 @@ impl GmmParams {
         self.covariance_type = t;
         self
     }
-    /// Stop when the mean log-likelihood changes by less than this (≥ 0).
-    pub fn tol(mut self, tol: f64) -> Self {
-        self.tol = tol;
-        self
-    }
-    /// Added to every covariance diagonal in the M-step (≥ 0).
-    pub fn reg_covar(mut self, r: f64) -> Self {
-        self.reg_covar = r;
-        self
-    }
-    /// Maximum number of iterations (≥ 1).
-    pub fn max_iter(mut self, m: usize) -> Self {
-        self.max_iter = m;
-        self
-    }
+    stopping_setters!("Added to every covariance diagonal in the M-step (≥ 0).");
     /// Number of restarts; the one with the best lower bound is kept (≥ 1).
     pub fn n_init(mut self, n: usize) -> Self {
         self.n_init = n;
@@ -120,21 +131,29 @@ impl GmmParams {
         if self.n_components == 0 {
             return bad("n_components", "must be at least 1".into());
         }
-        if !(self.tol.is_finite() && self.tol >= 0.0) {
-            return bad("tol", format!("is {}; must be finite and ≥ 0", self.tol));
-        }
-        if !(self.reg_covar.is_finite() && self.reg_covar >= 0.0) {
-            return bad(
-                "reg_covar",
-                format!("is {}; must be finite and ≥ 0 (e.g. 1e-6)", self.reg_covar),
-            );
-        }
-        if self.max_iter == 0 {
-            return bad("max_iter", "must be at least 1".into());
-        }
+        check_stopping(self.tol, self.reg_covar, self.max_iter)?;
         if self.n_init == 0 {
             return bad("n_init", "must be at least 1".into());
         }
         Ok(())
     }
+}
+
+/// Checks the parameters every EM fit has (plain and TP-GMM), in this
+/// order: `tol` and `reg_covar` finite and ≥ 0, `max_iter` ≥ 1.
+pub(crate) fn check_stopping(tol: f64, reg_covar: f64, max_iter: usize) -> Result<()> {
+    let bad = |name, reason: String| Err(GmmError::InvalidParameter { name, reason });
+    if !(tol.is_finite() && tol >= 0.0) {
+        return bad("tol", format!("is {tol}; must be finite and ≥ 0"));
+    }
+    if !(reg_covar.is_finite() && reg_covar >= 0.0) {
+        return bad(
+            "reg_covar",
+            format!("is {reg_covar}; must be finite and ≥ 0 (e.g. 1e-6)"),
+        );
+    }
+    if max_iter == 0 {
+        return bad("max_iter", "must be at least 1".into());
+    }
+    Ok(())
 }

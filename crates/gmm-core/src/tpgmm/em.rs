@@ -15,6 +15,9 @@ use nalgebra::{DMatrix, DVector};
 
 use super::{Frame, TpGmm};
 use crate::em::MIN_COMPONENT_MASS;
+use crate::em::init::equal_width_bins;
+use crate::em::params::{check_stopping, stopping_setters};
+use crate::em::result::fit_result_accessors;
 use crate::error::{GmmError, Result};
 use crate::kernel::linalg::cholesky_checked;
 use crate::model::GaussianMixture;
@@ -43,22 +46,10 @@ impl TpGmmParams {
             max_iter: 100,
         }
     }
-    /// Stop when the mean log-likelihood changes by less than this (≥ 0).
-    pub fn tol(mut self, tol: f64) -> Self {
-        self.tol = tol;
-        self
-    }
-    /// Added to every covariance diagonal of every frame in the M-step
-    /// (≥ 0), in the frame's units.
-    pub fn reg_covar(mut self, r: f64) -> Self {
-        self.reg_covar = r;
-        self
-    }
-    /// Maximum number of iterations (≥ 1).
-    pub fn max_iter(mut self, m: usize) -> Self {
-        self.max_iter = m;
-        self
-    }
+    stopping_setters!(
+        "Added to every covariance diagonal of every frame in the M-step \
+         (≥ 0), in the frame's units."
+    );
     /// The number of components K.
     pub fn n_components(&self) -> usize {
         self.n_components
@@ -81,19 +72,7 @@ impl TpGmmParams {
                     .into(),
             );
         }
-        if !(self.tol.is_finite() && self.tol >= 0.0) {
-            return bad("tol", format!("is {}; must be finite and ≥ 0", self.tol));
-        }
-        if !(self.reg_covar.is_finite() && self.reg_covar >= 0.0) {
-            return bad(
-                "reg_covar",
-                format!("is {}; must be finite and ≥ 0 (e.g. 1e-6)", self.reg_covar),
-            );
-        }
-        if self.max_iter == 0 {
-            return bad("max_iter", "must be at least 1".into());
-        }
-        Ok(())
+        check_stopping(self.tol, self.reg_covar, self.max_iter)
     }
 
     /// Fits a TP-GMM to `demos` (one matrix per demonstration, one sample
@@ -191,31 +170,7 @@ pub struct FittedTpGmm {
 }
 
 impl FittedTpGmm {
-    /// The fitted TP-GMM.
-    pub fn model(&self) -> &TpGmm {
-        &self.model
-    }
-    /// The fitted TP-GMM, by value.
-    pub fn into_model(self) -> TpGmm {
-        self.model
-    }
-    /// Whether the lower bound changed by less than `tol` before `max_iter`.
-    pub fn converged(&self) -> bool {
-        self.converged
-    }
-    /// Iterations (E-step + M-step) run.
-    pub fn n_iter(&self) -> usize {
-        self.n_iter
-    }
-    /// Mean log-likelihood of each iteration's E-step, in order.
-    pub fn log_likelihood_trace(&self) -> &[f64] {
-        &self.trace
-    }
-    /// The last entry of the trace (the parameters before the final
-    /// M-step), as [`crate::em::FittedGmm::lower_bound`].
-    pub fn lower_bound(&self) -> f64 {
-        self.lower_bound
-    }
+    fit_result_accessors!(TpGmm, "TP-GMM");
 }
 
 /// All demonstrations seen from every frame: `x[j]` is the N×D
@@ -360,24 +315,9 @@ fn noise_floor(x: &[f64], n: usize, d: usize) -> Vec<f64> {
 fn time_slices(data: &Projected, k: usize) -> Result<Vec<usize>> {
     let d = data.d;
     let col: Vec<f64> = (0..data.n).map(|r| data.x[0][r * d]).collect();
-    let lo = col.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = col.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let width = (hi - lo) / k as f64;
-    let labels: Vec<usize> = col
-        .iter()
-        .map(|v| {
-            if width > 0.0 {
-                (((v - lo) / width) as usize).min(k - 1)
-            } else {
-                0
-            }
-        })
-        .collect();
-    let mut counts = vec![0usize; k];
-    for &l in &labels {
-        counts[l] += 1;
-    }
-    if let Some(empty) = counts.iter().position(|&c| c == 0) {
+    let bins = equal_width_bins(&col, k);
+    let (lo, hi) = (bins.lo, bins.hi);
+    if let Some(empty) = bins.empty {
         return Err(GmmError::InvalidParameter {
             name: "n_components",
             reason: format!(
@@ -387,7 +327,7 @@ fn time_slices(data: &Projected, k: usize) -> Result<Vec<usize>> {
             ),
         });
     }
-    Ok(labels)
+    Ok(bins.labels)
 }
 
 /// Parameters during EM: shared weights, then per frame j and component
