@@ -17,36 +17,17 @@ const WALL: f64 = 0.05;
 /// Line width (m) of line loops.
 const LINE: f64 = 0.03;
 
-const WALL_COLOR: Color = Color {
-    r: 0.45,
-    g: 0.45,
-    b: 0.45,
-    a: 1.0,
-};
-const OBSTACLE_COLOR: Color = Color {
-    r: 0.6,
-    g: 0.2,
-    b: 0.2,
-    a: 0.9,
-};
-const MOVING_COLOR: Color = Color {
-    r: 0.95,
-    g: 0.55,
-    b: 0.1,
-    a: 0.9,
-};
-const GOAL_COLOR: Color = Color {
-    r: 0.1,
-    g: 0.75,
-    b: 0.2,
-    a: 0.9,
-};
-const START_COLOR: Color = Color {
-    r: 0.2,
-    g: 0.4,
-    b: 0.9,
-    a: 0.9,
-};
+/// A colour from its red, green, blue and alpha (0–1), for the constants
+/// below.
+const fn rgba(r: f64, g: f64, b: f64, a: f64) -> Color {
+    Color { r, g, b, a }
+}
+
+const WALL_COLOR: Color = rgba(0.45, 0.45, 0.45, 1.0);
+const OBSTACLE_COLOR: Color = rgba(0.6, 0.2, 0.2, 0.9);
+const MOVING_COLOR: Color = rgba(0.95, 0.55, 0.1, 0.9);
+const GOAL_COLOR: Color = rgba(0.1, 0.75, 0.2, 0.9);
+const START_COLOR: Color = rgba(0.2, 0.4, 0.9, 0.9);
 
 fn pose_at(x: f64, y: f64, z: f64) -> Option<Pose> {
     Some(Pose {
