@@ -282,28 +282,29 @@ impl World {
             }
         }
         let r = self.config.robot.radius;
-        let clear = self.map.distance_to_obstacles([pose.x, pose.y]);
-        if clear < r - 1e-9 {
-            return Err(SimError::InvalidArgument {
-                name: "pose",
-                reason: format!(
-                    "robot at ({}, {}) would overlap an obstacle or wall (clearance {clear:.3} m < radius {r} m); pick a free start, e.g. Map::sample_start",
-                    pose.x, pose.y
-                ),
-            });
-        }
-        for (i, m) in self.map.moving.iter().enumerate() {
-            let p0 = m.path[0];
-            let d = m.shape.translated(p0[0], p0[1]).distance([pose.x, pose.y]);
-            if d < r - 1e-9 {
+        // One rule for walls, static and moving obstacles: the clearance
+        // from the centre must leave room for the radius (up to rounding).
+        let room = |what: &str, clear: f64, hint: &str| -> Result<()> {
+            if clear < r - 1e-9 {
                 return Err(SimError::InvalidArgument {
                     name: "pose",
                     reason: format!(
-                        "robot at ({}, {}) would overlap moving[{i}] at its start {p0:?} (clearance {d:.3} m < radius {r} m)",
+                        "robot at ({}, {}) would overlap {what} (clearance {clear:.3} m < radius {r} m){hint}",
                         pose.x, pose.y
                     ),
                 });
             }
+            Ok(())
+        };
+        room(
+            "an obstacle or wall",
+            self.map.distance_to_obstacles([pose.x, pose.y]),
+            "; pick a free start, e.g. Map::sample_start",
+        )?;
+        for (i, m) in self.map.moving.iter().enumerate() {
+            let p0 = m.path[0];
+            let d = m.shape.translated(p0[0], p0[1]).distance([pose.x, pose.y]);
+            room(&format!("moving[{i}] at its start {p0:?}"), d, "")?;
         }
         self.rebuild(pose, seed);
         Ok(self.obs.clone())
