@@ -1,12 +1,17 @@
 //! Collisions are real: walls stop the robot at any speed, contacts are
 //! counted, moving obstacles hit it.
 
-use sim2d::Twist;
 use sim2d::map::{MovingObstacle, Shape};
 use sim2d::robot::RobotConfig;
 use sim2d::world::{World, WorldConfig};
+use sim2d::{Observation, Twist};
 
 use crate::{open_map, pose, world_at};
+
+/// One step driving straight at `v` (m/s), without turning.
+fn straight(world: &mut World, v: f64) -> Observation {
+    world.step(Twist { v, omega: 0.0 }).unwrap()
+}
 
 #[test]
 fn driving_into_a_wall_at_max_speed_for_10_s_is_stopped_and_counted() {
@@ -26,12 +31,7 @@ fn driving_into_a_wall_at_max_speed_for_10_s_is_stopped_and_counted() {
         let mut any_collided = false;
         for _ in 0..200 {
             // Far above max_v: the command is saturated, the wall still holds.
-            let obs = world
-                .step(Twist {
-                    v: 10.0,
-                    omega: 0.0,
-                })
-                .unwrap();
+            let obs = straight(&mut world, 10.0);
             min_gap = min_gap.min(wall_dist(obs.pose.x, obs.pose.y));
             any_collided |= obs.collided;
         }
@@ -64,12 +64,7 @@ fn a_fast_robot_does_not_tunnel_through_a_thin_obstacle() {
     let mut world = world_at(&map, cfg, pose(2.0, 2.5, 0.0));
     let mut max_x = f64::NEG_INFINITY;
     for _ in 0..40 {
-        let obs = world
-            .step(Twist {
-                v: 50.0,
-                omega: 0.0,
-            })
-            .unwrap();
+        let obs = straight(&mut world, 50.0);
         max_x = max_x.max(obs.pose.x);
     }
     // CCD stops it at the plate; at 0.5 m per step it may sink a few cm
@@ -92,15 +87,10 @@ fn contacts_count_each_new_touch() {
     let mut world = world_at(&map, WorldConfig::default(), pose(6.5, 2.5, 0.0));
     for _ in 0..3 {
         for _ in 0..30 {
-            world.step(Twist { v: 0.7, omega: 0.0 }).unwrap();
+            straight(&mut world, 0.7);
         }
         for _ in 0..30 {
-            world
-                .step(Twist {
-                    v: -0.7,
-                    omega: 0.0,
-                })
-                .unwrap();
+            straight(&mut world, -0.7);
         }
     }
     assert_eq!(world.contact_count(), 3);
@@ -130,7 +120,7 @@ fn a_moving_obstacle_is_seen_and_hits_the_robot() {
         } else {
             0.0
         };
-        let obs = world.step(Twist { v, omega: 0.0 }).unwrap();
+        let obs = straight(&mut world, v);
         let [mx, my] = world.moving_positions()[0];
         if let Some(cp) = obs.closest_point {
             // Nothing else is in range: the walls are more than 4 m away
