@@ -4,7 +4,7 @@
 //!
 //! `cargo bench -p gmrnav-benches --bench em`
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::Criterion;
 use gmm_core::em::GmmParams;
 use std::hint::black_box;
 
@@ -26,11 +26,4 @@ fn em_iteration(c: &mut Criterion) {
     g.finish();
 }
 
-// No plots: criterion's plotters backend needs system fonts, and without
-// them it panics with FontUnavailable.
-criterion_group! {
-    name = benches;
-    config = Criterion::default().without_plots();
-    targets = em_iteration
-}
-criterion_main!(benches);
+gmrnav_benches::bench_main!(em_iteration);

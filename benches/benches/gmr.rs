@@ -5,7 +5,7 @@
 
 use std::hint::black_box;
 
-use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use criterion::{Criterion, Throughput};
 use gmm_core::gmr::Gmr;
 use gmrnav_benches::gmr_model::{D, model, queries};
 
@@ -46,11 +46,4 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-// Plots are off: criterion's plotters backend needs system fonts that CI
-// machines may lack, and the numbers are what we compare.
-criterion_group! {
-    name = benches;
-    config = Criterion::default().without_plots();
-    targets = bench
-}
-criterion_main!(benches);
+gmrnav_benches::bench_main!(bench);

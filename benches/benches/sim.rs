@@ -24,7 +24,7 @@ use std::iter::Sum;
 use std::time::Duration;
 
 use criterion::measurement::WallTime;
-use criterion::{BenchmarkGroup, Criterion, Throughput, criterion_group, criterion_main};
+use criterion::{BenchmarkGroup, Criterion, Throughput};
 use rayon::ThreadPool;
 use rayon::prelude::*;
 use sim2d::world::{World, WorldConfig};
@@ -197,11 +197,4 @@ fn physics_only(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group! {
-    name = benches;
-    // No plots: criterion's plotters backend needs system fonts that CI
-    // machines may lack, and the numbers are what we report.
-    config = Criterion::default().without_plots();
-    targets = one_world, physics_only, batch
-}
-criterion_main!(benches);
+gmrnav_benches::bench_main!(one_world, physics_only, batch);

@@ -3,7 +3,7 @@
 
 use std::hint::black_box;
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::Criterion;
 use gmm_core::tracking::{
     AffineTerm, GaussianEstimate, TrackingSolve, TrackingState, TrackingTargets, fuse,
 };
@@ -62,11 +62,4 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-// Plots are off: criterion's plotters backend needs system fonts that CI
-// machines may lack, and the numbers are what we compare.
-criterion_group! {
-    name = benches;
-    config = Criterion::default().without_plots();
-    targets = bench
-}
-criterion_main!(benches);
+gmrnav_benches::bench_main!(bench);
