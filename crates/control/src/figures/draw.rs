@@ -548,6 +548,23 @@ fn render<T>(
     Ok(out)
 }
 
+/// [`render`] of a whole figure: the panels `draw` returns, with the
+/// file, size and title they were drawn with.
+fn render_figure(
+    path: &Path,
+    size_px: (u32, u32),
+    title: Option<String>,
+    draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<Vec<Panel>>,
+) -> Result<Figure> {
+    let panels = render(path, size_px, draw)?;
+    Ok(Figure {
+        path: path.to_path_buf(),
+        size_px,
+        title,
+        panels,
+    })
+}
+
 /// Encodes the RGB pixels `rgb` of a `size` figure as PNG and writes them to
 /// `path` atomically: a full disk or a missing permission is then a
 /// [`ControlError::File`] naming the path, not a drawing error.
@@ -583,7 +600,7 @@ fn px(map: &Map, scale: f64) -> (u32, u32) {
 pub fn demonstrations(path: &Path, map: &Map, paths: &[Vec<[f64; 2]>]) -> Result<Figure> {
     create_parent(path)?;
     let size_px = px(map, 120.0);
-    let panels = render(path, size_px, |root| {
+    render_figure(path, size_px, None, |root| {
         let title = format!("{}: {} demonstrations", map.name, paths.len());
         let panel = (|| {
             let (mut chart, mut panel) = map_chart(root, map, title)?;
@@ -602,12 +619,6 @@ pub fn demonstrations(path: &Path, map: &Map, paths: &[Vec<[f64; 2]>]) -> Result
         })()
         .map_err(draw_err(path))?;
         Ok(vec![panel])
-    })?;
-    Ok(Figure {
-        path: path.to_path_buf(),
-        size_px,
-        title: None,
-        panels,
     })
 }
 
@@ -639,7 +650,7 @@ pub fn variable_figure(
     create_parent(path)?;
     let rows = components.len();
     let size_px = (1100, 340 * rows as u32);
-    let panels = render(path, size_px, |root| {
+    render_figure(path, size_px, None, |root| {
         let areas = root.split_evenly((rows, 2));
         let t_max = data.column(0).max();
         let ts = linspace(0.0, t_max, 200);
@@ -738,12 +749,6 @@ pub fn variable_figure(
             }
         }
         Ok(panels)
-    })?;
-    Ok(Figure {
-        path: path.to_path_buf(),
-        size_px,
-        title: None,
-        panels,
     })
 }
 
@@ -753,7 +758,7 @@ pub fn variable_figure(
 pub fn tracking_paths(path: &Path, map: &Map, run: &TrackingRun) -> Result<Figure> {
     create_parent(path)?;
     let size_px = px(map, 120.0);
-    let panels = render(path, size_px, |root| {
+    render_figure(path, size_px, None, |root| {
         let title = format!(
             "{}: tracking {} — path RMSE {:.3} m",
             map.name, run.metrics.demo, run.metrics.path_rmse_m
@@ -786,12 +791,6 @@ pub fn tracking_paths(path: &Path, map: &Map, run: &TrackingRun) -> Result<Figur
         })()
         .map_err(draw_err(path))?;
         Ok(vec![panel])
-    })?;
-    Ok(Figure {
-        path: path.to_path_buf(),
-        size_px,
-        title: None,
-        panels,
     })
 }
 
@@ -803,7 +802,7 @@ pub fn velocities(path: &Path, title: &str, run: &TrackingRun) -> Result<Figure>
     create_parent(path)?;
     let series = velocity_series(run);
     let size_px = (900, 780);
-    let panels = render(path, size_px, |root| {
+    render_figure(path, size_px, None, |root| {
         let areas = root.split_evenly((3, 1));
         let names = [
             ("u_x vs recorded v (m/s)", "u_x, v (m/s)"),
@@ -873,12 +872,6 @@ pub fn velocities(path: &Path, title: &str, run: &TrackingRun) -> Result<Figure>
             panels.push(panel);
         }
         Ok(panels)
-    })?;
-    Ok(Figure {
-        path: path.to_path_buf(),
-        size_px,
-        title: None,
-        panels,
     })
 }
 
@@ -915,7 +908,7 @@ pub fn eval_overview(
     let rows = cases.len().div_ceil(cols);
     let (w, h) = px(map0, 75.0);
     let size_px = (w * cols as u32, h * rows as u32 + 40);
-    let panels = render(path, size_px, |root| {
+    render_figure(path, size_px, Some(title.to_string()), |root| {
         let root = root.titled(title, (FAMILY, 16)).map_err(draw_err(path))?;
         let areas = root.split_evenly((rows, cols));
         let mut panels = Vec::with_capacity(cases.len());
@@ -977,12 +970,6 @@ pub fn eval_overview(
             panels.push(panel);
         }
         Ok(panels)
-    })?;
-    Ok(Figure {
-        path: path.to_path_buf(),
-        size_px,
-        title: Some(title.to_string()),
-        panels,
     })
 }
 
