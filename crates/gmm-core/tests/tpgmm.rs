@@ -601,24 +601,18 @@ fn assert_goal_frame_wins_at_the_end_and_start_frame_at_the_start(
         .into_model();
     for (s, g) in NEW {
         let e = ends_in_new_situation(&model, s, g);
-        assert!(
-            e.end.1 * end_ratio < e.end.0,
-            "t=1: goal frame not much tighter"
-        );
-        assert!(
-            e.end.2 < 0.05,
-            "t=1: product mean {} m from the new goal",
-            e.end.2
-        );
-        assert!(
-            e.start.0 * start_ratio < e.start.1,
-            "t=0: start frame not much tighter"
-        );
-        assert!(
-            e.start.2 < 0.05,
-            "t=0: product mean {} m from the new start",
-            e.start.2
-        );
+        // The same two checks at each end, for the frame that must win
+        // there: (instant, winner, its λ_max, the other's, ratio, miss).
+        for (t, winner, tight, wide, ratio, miss) in [
+            ("t=1", "goal", e.end.1, e.end.0, end_ratio, e.end.2),
+            ("t=0", "start", e.start.0, e.start.1, start_ratio, e.start.2),
+        ] {
+            assert!(tight * ratio < wide, "{t}: {winner} frame not much tighter");
+            assert!(
+                miss < 0.05,
+                "{t}: product mean {miss} m from the new {winner}"
+            );
+        }
     }
 }
 
