@@ -12,7 +12,7 @@ use std::hint::black_box;
 
 use control::controller::RobotSpec;
 use control::perception::{Perception, PerceptionConfig};
-use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
+use criterion::{BatchSize, Criterion};
 use sim2d::map::{MovingObstacle, Shape};
 use sim2d::world::{World, WorldConfig};
 use sim2d::{Map, Pose2, Twist};
@@ -78,9 +78,4 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group! {
-    name = benches;
-    config = Criterion::default().without_plots();
-    targets = bench
-}
-criterion_main!(benches);
+gmrnav_benches::bench_main!(bench);
