@@ -4,7 +4,7 @@
 use control::demonstrator::{Demonstrator, DemonstratorConfig};
 use control::episode::{Controller, Outcome};
 use control::eval::report::ControllerStats;
-use control::eval::{Case, RunResult, SuiteConfig, run_case, run_seed, setup_run};
+use control::eval::{Case, RunMetrics, RunResult, SuiteConfig, run_case, run_seed, setup_run};
 use sim2d::Map;
 use sim2d::map::Shape;
 use sim2d::world::WorldConfig;
@@ -108,33 +108,18 @@ fn bad_suite_config_is_refused() {
     let make = || -> control::Result<Box<dyn Controller>> {
         Ok(Box::new(Demonstrator::new(DemonstratorConfig::default())?))
     };
-    let err = run_case(
-        &map,
-        Case::InRegion,
-        &cfg(0),
-        &make,
-        &WorldConfig::default(),
-        None,
-        &|| {},
-    )
-    .unwrap_err()
-    .to_string();
+    let refusal = |case: Case, c: &SuiteConfig| {
+        run_case(&map, case, c, &make, &WorldConfig::default(), None, &|| {})
+            .unwrap_err()
+            .to_string()
+    };
+    let err = refusal(Case::InRegion, &cfg(0));
     assert!(err.contains("SuiteConfig.runs"), "{err}");
     let bad = SuiteConfig {
         odom_slip_sigma: f64::NAN,
         ..cfg(1)
     };
-    let err = run_case(
-        &map,
-        Case::GoalMoved05,
-        &bad,
-        &make,
-        &WorldConfig::default(),
-        None,
-        &|| {},
-    )
-    .unwrap_err()
-    .to_string();
+    let err = refusal(Case::GoalMoved05, &bad);
     assert!(err.contains("odom_slip_sigma"), "{err}");
 }
 
@@ -236,7 +221,7 @@ fn noise_is_on_by_default_and_noise_free_reproduces_the_exact_runs() {
         assert_eq!(exact[k].cmds, reproduced[k].cmds, "run {k}");
         assert_eq!(exact[k].setup, with_noise[k].setup, "run {k}");
         assert!(
-            with_noise[k].success,
+            with_noise[k].metrics.success,
             "run {k}: {:?}",
             with_noise[k].outcome
         );
@@ -272,7 +257,11 @@ fn demonstrator_runs_come_back_in_order_and_succeed() {
     for (k, r) in runs.iter().enumerate() {
         assert_eq!(r.setup.index, k);
         assert_eq!(r.outcome, Some(Outcome::Reached), "run {k}: {r:?}");
-        assert!(r.success && r.collisions == 0 && r.final_goal_distance_m <= 0.15);
+        assert!(
+            r.metrics.success
+                && r.metrics.collisions == 0
+                && r.metrics.final_goal_distance_m <= 0.15
+        );
         let file = dir.path().join(r.file.as_ref().unwrap());
         assert!(
             std::fs::metadata(&file).unwrap().len() > 1000,
@@ -283,11 +272,11 @@ fn demonstrator_runs_come_back_in_order_and_succeed() {
     let stats = ControllerStats::from_runs("demonstrator", &runs);
     assert_eq!((stats.runs, stats.successes, stats.collisions), (3, 3, 0));
     assert_eq!(stats.success_rate, 1.0);
-    let mean_len = runs.iter().map(|r| r.path_length_m).sum::<f64>() / 3.0;
+    let mean_len = runs.iter().map(|r| r.metrics.path_length_m).sum::<f64>() / 3.0;
     assert!((stats.path_length_m.unwrap() - mean_len).abs() < 1e-12);
     let worst = runs
         .iter()
-        .map(|r| r.min_clearance_m)
+        .map(|r| r.metrics.min_clearance_m)
         .fold(f64::INFINITY, f64::min);
     assert_eq!(stats.worst_clearance_m, Some(worst));
     // The same run again, alone, gives the same result bit for bit.
@@ -312,12 +301,14 @@ fn fake(outcome: Option<Outcome>, success: bool, collisions: u64, len: f64) -> R
         controller: "x".into(),
         outcome,
         error: outcome.is_none().then(|| "no path".to_string()),
-        success,
-        collisions,
-        min_clearance_m: len / 10.0,
-        path_length_m: len,
-        time_s: 2.0 * len,
-        final_goal_distance_m: 0.1,
+        metrics: RunMetrics {
+            success,
+            collisions,
+            min_clearance_m: len / 10.0,
+            path_length_m: len,
+            time_s: 2.0 * len,
+            final_goal_distance_m: 0.1,
+        },
         path: vec![],
         cmds: vec![],
         file: None,

@@ -13,7 +13,7 @@ use crate::episode::Outcome;
 use crate::error::{ControlError, Result};
 use crate::eval::cases::CaseParams;
 use crate::eval::tracking_experiment::TrackingMetrics;
-use crate::eval::{Case, RunResult, SuiteConfig};
+use crate::eval::{Case, RunMetrics, RunResult, SuiteConfig};
 
 /// Format tag of `report.json`.
 pub const FORMAT: &str = "gmrnav-track-report";
@@ -87,7 +87,7 @@ impl ControllerStats {
     /// Aggregates the runs of one controller.
     pub fn from_runs(controller: &str, runs: &[RunResult]) -> Self {
         let ran: Vec<&RunResult> = runs.iter().filter(|r| r.outcome.is_some()).collect();
-        let ok: Vec<&RunResult> = runs.iter().filter(|r| r.success).collect();
+        let ok: Vec<&RunResult> = runs.iter().filter(|r| r.metrics.success).collect();
         let successes = ok.len();
         Self {
             controller: controller.to_string(),
@@ -99,22 +99,22 @@ impl ControllerStats {
                 successes as f64 / runs.len() as f64
             },
             success_ci95: wilson_ci95(successes, runs.len()),
-            collisions: runs.iter().filter(|r| r.collisions > 0).count(),
-            contacts: runs.iter().map(|r| r.collisions).sum(),
+            collisions: runs.iter().filter(|r| r.metrics.collisions > 0).count(),
+            contacts: runs.iter().map(|r| r.metrics.collisions).sum(),
             timeouts: runs
                 .iter()
                 .filter(|r| r.outcome == Some(Outcome::TimedOut))
                 .count(),
             refused: runs.len() - ran.len(),
-            min_clearance_m: mean(ran.iter().map(|r| r.min_clearance_m)),
+            min_clearance_m: mean(ran.iter().map(|r| r.metrics.min_clearance_m)),
             worst_clearance_m: ran
                 .iter()
-                .map(|r| r.min_clearance_m)
+                .map(|r| r.metrics.min_clearance_m)
                 .filter(|c| c.is_finite())
                 .reduce(f64::min),
-            path_length_m: mean(ok.iter().map(|r| r.path_length_m)),
-            time_s: mean(ok.iter().map(|r| r.time_s)),
-            final_goal_distance_m: mean(ran.iter().map(|r| r.final_goal_distance_m)),
+            path_length_m: mean(ok.iter().map(|r| r.metrics.path_length_m)),
+            time_s: mean(ok.iter().map(|r| r.metrics.time_s)),
+            final_goal_distance_m: mean(ran.iter().map(|r| r.metrics.final_goal_distance_m)),
         }
     }
 }
@@ -132,18 +132,10 @@ pub struct RunEntry {
     pub goal: [f64; 2],
     /// "reached", "collided", "timed_out" or "refused".
     pub outcome: String,
-    /// Success.
-    pub success: bool,
-    /// Contacts.
-    pub collisions: u64,
-    /// Minimum clearance (m).
-    pub min_clearance_m: f64,
-    /// Path length (m).
-    pub path_length_m: f64,
-    /// Duration (s).
-    pub time_s: f64,
-    /// Distance from the goal at the end (m).
-    pub final_goal_distance_m: f64,
+    /// What the run measured (flattened: `success`, `collisions`,
+    /// `min_clearance_m`, `path_length_m`, `time_s`, `final_goal_distance_m`).
+    #[serde(flatten)]
+    pub metrics: RunMetrics,
     /// MCAP file, relative to the track folder.
     pub file: Option<String>,
     /// Why the run was refused.
@@ -160,12 +152,7 @@ impl RunEntry {
             start: [s.x, s.y, s.theta],
             goal: r.setup.map.goal,
             outcome: outcome_name(r).to_string(),
-            success: r.success,
-            collisions: r.collisions,
-            min_clearance_m: r.min_clearance_m,
-            path_length_m: r.path_length_m,
-            time_s: r.time_s,
-            final_goal_distance_m: r.final_goal_distance_m,
+            metrics: r.metrics,
             file: r.file.clone(),
             error: r.error.clone(),
         }

@@ -14,18 +14,9 @@ use crate::controller::Controller;
 use crate::episode::{EpisodeLimits, Outcome, run_episode};
 use crate::error::{ControlError, Result};
 
-/// What one run gave.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct RunResult {
-    /// The run's setup (map, start, seed).
-    pub setup: RunSetup,
-    /// The controller's name.
-    pub controller: String,
-    /// `None` when the controller refused the run (e.g. the demonstrator found
-    /// no path); then `error` says why.
-    pub outcome: Option<Outcome>,
-    /// Why the run did not take place.
-    pub error: Option<String>,
+/// What a run measured, as `report.json` lists it per run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RunMetrics {
     /// Success: within the goal tolerance, no contact, within the time limit.
     pub success: bool,
     /// Contacts during the run.
@@ -38,6 +29,23 @@ pub struct RunResult {
     pub time_s: f64,
     /// Distance from the goal at the end (m).
     pub final_goal_distance_m: f64,
+}
+
+/// What one run gave.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunResult {
+    /// The run's setup (map, start, seed).
+    pub setup: RunSetup,
+    /// The controller's name.
+    pub controller: String,
+    /// `None` when the controller refused the run (e.g. the demonstrator found
+    /// no path); then `error` says why.
+    pub outcome: Option<Outcome>,
+    /// Why the run did not take place.
+    pub error: Option<String>,
+    /// What the run measured.
+    #[serde(flatten)]
+    pub metrics: RunMetrics,
     /// Ground-truth path, for figures.
     pub path: Vec<[f64; 2]>,
     /// Commands issued.
@@ -121,12 +129,14 @@ pub fn run_one(
                 controller: name,
                 outcome: None,
                 error: Some(e.to_string()),
-                success: false,
-                collisions: 0,
-                min_clearance_m: start_clearance,
-                path_length_m: 0.0,
-                time_s: 0.0,
-                final_goal_distance_m: 0.0,
+                metrics: RunMetrics {
+                    success: false,
+                    collisions: 0,
+                    min_clearance_m: start_clearance,
+                    path_length_m: 0.0,
+                    time_s: 0.0,
+                    final_goal_distance_m: 0.0,
+                },
                 path: Vec::new(),
                 cmds: Vec::new(),
                 file: None,
@@ -135,15 +145,17 @@ pub fn run_one(
         Err(e) => return Err(e),
     };
     Ok(RunResult {
-        success: ep.outcome == Outcome::Reached,
+        metrics: RunMetrics {
+            success: ep.outcome == Outcome::Reached,
+            collisions: ep.collisions,
+            min_clearance_m: ep.min_clearance_m,
+            path_length_m: ep.path_length_m,
+            time_s: ep.time_s,
+            final_goal_distance_m: ep.final_goal_distance_m,
+        },
         controller: name,
         outcome: Some(ep.outcome),
         error: None,
-        collisions: ep.collisions,
-        min_clearance_m: ep.min_clearance_m,
-        path_length_m: ep.path_length_m,
-        time_s: ep.time_s,
-        final_goal_distance_m: ep.final_goal_distance_m,
         path: ep.poses.iter().map(|p| [p.x, p.y]).collect(),
         cmds: ep.cmds,
         file,

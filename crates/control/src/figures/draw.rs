@@ -914,7 +914,7 @@ pub fn eval_overview(
         let mut panels = Vec::with_capacity(cases.len());
         for ((name, runs), area) in cases.iter().zip(areas.iter()) {
             let Some(r0) = runs.first() else { continue };
-            let ok = runs.iter().filter(|r| r.success).count();
+            let ok = runs.iter().filter(|r| r.metrics.success).count();
             let caption = format!("{name}: {ok}/{} succeeded", runs.len());
             let panel = (|| {
                 let (mut chart, mut panel) = map_chart(area, &r0.setup.map, caption)?;
