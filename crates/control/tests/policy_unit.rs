@@ -95,6 +95,7 @@ fn model() -> PolicyModel {
                 gmm: g,
             })
             .collect(),
+        state: None,
     }
 }
 

@@ -18,8 +18,9 @@ type Ks = Vec<usize>;
 /// Fit the GMR policy model from recorded demonstrations.
 ///
 /// Reads RUNS/demos (the runs listed in its index.json), chooses K per
-/// variable by cross-validation over whole demonstrations, prints the
-/// selection tables and writes RUNS/model.json (the previous model is
+/// variable by cross-validation over whole demonstrations, fits the
+/// time-free state model (unless --no-state), prints the selection tables
+/// and writes RUNS/model.json (the previous model is
 /// replaced only by a complete one).
 #[derive(Debug, Parser)]
 #[command(version)]
@@ -48,6 +49,12 @@ struct Args {
     /// Output file (default RUNS/model.json).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Skip the time-free state model (the bundle's optional `state` section).
+    #[arg(long)]
+    no_state: bool,
+    /// Scan sectors of the state model's features (1 to 16).
+    #[arg(long, default_value_t = 3)]
+    state_sectors: usize,
 }
 
 fn main() -> ExitCode {
@@ -61,6 +68,8 @@ fn main() -> ExitCode {
         filter_window: args.filter_window,
         seed: args.seed,
         out: args.out,
+        state: !args.no_state,
+        state_sectors: args.state_sectors,
     };
     let result = with_bar(|progress| run(&opts, progress));
     if let Ok(out) = &result {

@@ -2,7 +2,9 @@
 //!
 //! Reads `RUNS/demos/*.mcap` (those listed in `index.json` when present),
 //! preprocesses them (trim, filter, unwrap, resample to T points), chooses
-//! K per variable by cross-validation over whole demonstrations, fits, and
+//! K per variable by cross-validation over whole demonstrations, fits, fits
+//! the time-free state model on the same runs' frames (unless
+//! [`Options::state`] is off; [`crate::learn::state_data`]), and
 //! writes the bundle atomically (an interrupted run leaves the previous
 //! model intact). The selection tables are in the [`Output`].
 
@@ -10,8 +12,9 @@ use std::path::PathBuf;
 
 use crate::ControlError;
 use crate::jobs::{Event, JobError, Progress};
-use crate::learn::dataset::{Dataset, Filter, PreprocessConfig, load_dataset};
+use crate::learn::dataset::{Dataset, Filter, PreprocessConfig, build_dataset, read_runs};
 use crate::learn::policy_model::PolicyModel;
+use crate::learn::state_data::{StateDataConfig, build_state_dataset, fit_state};
 use crate::learn::training::{self, TrainConfig, VariableFit, format_table};
 
 /// Options of [`run`] (the `train` binary's arguments).
@@ -33,6 +36,11 @@ pub struct Options {
     pub seed: u64,
     /// Output file (default `runs/model.json`).
     pub out: Option<PathBuf>,
+    /// Also fit the time-free state model (the bundle's `state` section;
+    /// default on).
+    pub state: bool,
+    /// Scan sectors of the state model's features (default 3).
+    pub state_sectors: usize,
 }
 
 impl Options {
@@ -48,6 +56,8 @@ impl Options {
             filter_window: 9,
             seed: 0,
             out: None,
+            state: true,
+            state_sectors: 3,
         }
     }
 }
@@ -58,7 +68,8 @@ pub struct Output {
     /// The training set's summary line (demonstrations, map, duration, T, N).
     pub dataset_summary: String,
     /// Per variable, its selection table (from [`format_table`]), followed
-    /// by a note when EM stopped without converging.
+    /// by a note when EM stopped without converging; the state model's
+    /// table last, when it was fitted.
     pub tables: Vec<String>,
     /// The model (also in `model_path`).
     pub model: PolicyModel,
@@ -154,7 +165,17 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
     };
     pre.validate().map_err(classify)?;
     cfg.validate().map_err(classify)?;
-    let dataset = load_dataset(&opts.runs, &pre).map_err(classify)?;
+    let state_cfg = StateDataConfig {
+        n_sectors: opts.state_sectors,
+        ..StateDataConfig::default()
+    };
+    if opts.state {
+        state_cfg.validate().map_err(classify)?;
+    }
+    // Read once: both the time-indexed dataset and the state rows come from
+    // the same runs.
+    let runs = read_runs(&opts.runs).map_err(classify)?;
+    let dataset = build_dataset(&runs, &pre).map_err(classify)?;
     let dataset_summary = summary(&dataset);
     let per_var = if cfg.forced_k.is_some() {
         1
@@ -163,7 +184,7 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
     };
     progress.event(Event::Begin {
         label: "train".into(),
-        total: 4 * per_var,
+        total: (4 + u64::from(opts.state)) * per_var,
         unit: "fits",
     });
     let fits = training::train(&dataset, &cfg, &mut |p| {
@@ -178,8 +199,22 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
         progress.event(Event::Step);
     })
     .map_err(classify)?;
-    let tables = fits.iter().map(table).collect();
-    let model = PolicyModel::from_training(&dataset, &cfg, fits);
+    let mut tables: Vec<String> = fits.iter().map(table).collect();
+    let mut model = PolicyModel::from_training(&dataset, &cfg, fits);
+    if opts.state {
+        let rows = build_state_dataset(&runs, &pre, &state_cfg).map_err(classify)?;
+        let state = fit_state(&rows, &cfg, &mut |k, is_final| {
+            progress.event(Event::Doing(if is_final {
+                format!("state K={k} (final fit)")
+            } else {
+                format!("state K={k} (cross-validation)")
+            }));
+            progress.event(Event::Step);
+        })
+        .map_err(classify)?;
+        tables.push(state.format_table());
+        model = model.with_state(state);
+    }
     let model_path = opts
         .out
         .clone()

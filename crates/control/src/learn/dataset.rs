@@ -312,6 +312,26 @@ pub fn read_runs(runs_dir: &Path) -> Result<Vec<(String, RecordedRun)>> {
         .collect()
 }
 
+/// The frames of `run` left after step 1 (the still head and tail trimmed
+/// by `cfg`'s wheel-speed threshold); `source` names the run in errors.
+pub fn moving_frames(
+    source: &str,
+    run: &RecordedRun,
+    cfg: &PreprocessConfig,
+) -> Result<std::ops::Range<usize>> {
+    let b = cfg.half_track;
+    let motion = DMatrix::from_fn(run.len(), 3, |i, j| {
+        let p = &run.odom[i].pose;
+        [p.x, p.y, b * p.theta][j]
+    });
+    trim_still(&run.t, &motion, cfg.speed_threshold).map_err(|e| {
+        data_err(
+            Path::new(source),
+            format!("trimming the still head and tail: {e}"),
+        )
+    })
+}
+
 /// A run after steps 1–4 (trimmed, unwrapped, filled, filtered) at its own frames.
 struct Cleaned {
     t: Vec<f64>,
@@ -343,13 +363,7 @@ fn clean_run(source: &str, run: &RecordedRun, cfg: &PreprocessConfig) -> Result<
             ));
         }
     }
-    let b = cfg.half_track;
-    let motion = DMatrix::from_fn(n, 3, |i, j| {
-        let p = &run.odom[i].pose;
-        [p.x, p.y, b * p.theta][j]
-    });
-    let keep = trim_still(&run.t, &motion, cfg.speed_threshold)
-        .map_err(|e| data_err(path, format!("trimming the still head and tail: {e}")))?;
+    let keep = moving_frames(source, run, cfg)?;
     let t: Vec<f64> = run.t[keep.clone()]
         .iter()
         .map(|v| v - run.t[keep.start])

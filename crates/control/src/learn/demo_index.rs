@@ -185,7 +185,9 @@ impl DemoIndex {
     pub fn from_json(text: &str, source: &Path) -> Result<Self> {
         let doc: serde_json::Value = serde_json::from_str(text)
             .map_err(|e| index_err(source, format!("not valid JSON (corrupt?): {e}")))?;
-        HEADER.check(&doc).map_err(|e| index_err(source, e.to_string()))?;
+        HEADER
+            .check(&doc)
+            .map_err(|e| index_err(source, e.to_string()))?;
         serde_json::from_value(doc).map_err(|e| {
             index_err(
                 source,

@@ -2,15 +2,23 @@
 //! needs, in one versioned JSON file.
 //!
 //! ```json
-//! {"format": "gmrnav-policy", "version": 1,
+//! {"format": "gmrnav-policy", "version": 2,
 //!  "map_name": "task1", "map_digest": "<sha256 of the map JSON>", "goal": [6, 3],
 //!  "t_points": 200, "mean_duration_s": 14.8, "dt_s": 0.05, "n_demos": 10,
 //!  "preprocess": {...}, "train": {"seed": 0, "n_folds": 5, ...},
 //!  "variables": [{"name": "x", "input_dims": [0], "output_dims": [1, 2],
 //!                 "chosen_k": 6, "forced_k": false, "reg_covar": 1e-6,
 //!                 "selection": [{"k": 1, "cv_loglik": .., "bic": ..}, ..],
-//!                 "gmm": {"format": "gmrnav-gmm", ...}}, ...]}
+//!                 "gmm": {"format": "gmrnav-gmm", ...}}, ...],
+//!  "state": {"columns": ["goal_distance_m", "goal_bearing_rad", "sector_0_min_range_m", ..,
+//!                        "v_mps", "omega_radps"],
+//!            "data": {"n_sectors": 3, "subsample": 1}, "n_rows": 3000, "chosen_k": 8, ...,
+//!            "gmm": {"format": "gmrnav-gmm", ...}}}
 //! ```
+//!
+//! `state` (version 2) is the optional time-free state model
+//! ([`crate::learn::state_data`]); it is absent when `train` did not fit
+//! one. A version 1 file is a version 2 file without it and is still read.
 //!
 //! The map digest is the SHA-256 of the map's JSON text
 //! ([`Map::to_json`]), so a model trained on another map (or an edited one)
@@ -30,12 +38,15 @@ use sim2d::Map;
 
 use crate::error::{ControlError, Result};
 use crate::learn::dataset::{Dataset, PreprocessConfig, Variable};
+use crate::learn::state_data::{StateDoc, StateModel};
 use crate::learn::training::{TrainConfig, VariableFit};
 
 /// The `format` tag.
 pub const FORMAT: &str = "gmrnav-policy";
-/// The version this code writes and reads.
-pub const VERSION: u64 = 1;
+/// The version this code writes (and reads, with [`OLD_VERSION`]).
+pub const VERSION: u64 = 2;
+/// The previous version, still read: the same bundle without `state`.
+pub const OLD_VERSION: u64 = 1;
 
 /// How a policy bundle's header is checked, and what a mismatch says.
 const HEADER: Header<'static> = Header {
@@ -122,6 +133,8 @@ pub struct PolicyModel {
     pub train: TrainRecord,
     /// x, θ, d_ro, d_rg, in that order.
     pub variables: Vec<VariableModel>,
+    /// The time-free state policy's model, when `train` fitted one.
+    pub state: Option<StateModel>,
 }
 
 /// The digest of a map: SHA-256 of [`Map::to_json`], lowercase hex.
@@ -158,6 +171,8 @@ struct Doc {
     preprocess: PreprocessConfig,
     train: TrainRecord,
     variables: Vec<VarDoc>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    state: Option<StateDoc>,
 }
 
 fn model_err(source: &str, reason: impl Into<String>) -> ControlError {
@@ -210,7 +225,14 @@ impl PolicyModel {
                 max_iter: cfg.max_iter,
             },
             variables,
+            state: None,
         }
+    }
+
+    /// The same bundle with the time-free state model `state`.
+    pub fn with_state(mut self, state: StateModel) -> Self {
+        self.state = Some(state);
+        self
     }
 
     /// The model of one variable.
@@ -268,18 +290,26 @@ impl PolicyModel {
                         .expect("gmm-core writes valid JSON"),
                 })
                 .collect(),
+            state: self.state.as_ref().map(StateModel::to_doc),
         };
         serde_json::to_string_pretty(&doc).expect("a model always serialises")
     }
 
     /// Parses and validates the JSON text; `source` names it in errors.
     pub fn from_json(s: &str, source: &str) -> Result<Self> {
-        let v: serde_json::Value = serde_json::from_str(s).map_err(|e| {
+        let mut v: serde_json::Value = serde_json::from_str(s).map_err(|e| {
             model_err(
                 source,
                 format!("not valid JSON (truncated or corrupt?): {e}"),
             )
         })?;
+        // Version 1 is version 2 without the optional `state` section.
+        if v.get("format").and_then(|f| f.as_str()) == Some(FORMAT)
+            && v.get("version").and_then(|x| x.as_u64()) == Some(OLD_VERSION)
+            && v.get("state").is_none()
+        {
+            v["version"] = VERSION.into();
+        }
         HEADER
             .check(&v)
             .map_err(|e| model_err(source, e.to_string()))?;
@@ -378,6 +408,11 @@ impl PolicyModel {
             preprocess: doc.preprocess,
             train: doc.train,
             variables,
+            state: doc
+                .state
+                .map(|d| StateModel::from_doc(d, "state"))
+                .transpose()
+                .map_err(|e| model_err(source, e))?,
         })
     }
 

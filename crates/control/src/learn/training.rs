@@ -152,17 +152,43 @@ pub fn em_params(cfg: &TrainConfig, data: &DMatrix<f64>, k: usize) -> GmmParams 
         .seed(cfg.seed)
 }
 
-/// Fits one variable (see the module docs).
-pub fn fit_variable(
-    dataset: &Dataset,
-    variable: Variable,
+/// A GMM fitted on one data matrix by [`fit_data`], and how its K was chosen.
+#[derive(Debug, Clone)]
+pub struct DataFit {
+    /// The mixture over the data's columns.
+    pub gmm: GaussianMixture,
+    /// The K of `gmm`.
+    pub chosen_k: usize,
+    /// Whether K was forced (then `selection` is empty).
+    pub forced: bool,
+    /// The sweep: K × (held-out log-likelihood, BIC).
+    pub selection: Vec<SelectionRow>,
+    /// The reg_covar used (absolute).
+    pub reg_covar: f64,
+    /// Whether the final EM fit converged within `max_iter`.
+    pub converged: bool,
+    /// Iterations of the final fit.
+    pub n_iter: usize,
+}
+
+/// Fits one GMM on `data` (rows labelled by demonstration in `groups`, `n`
+/// demonstrations), with K chosen as the module docs say; EM starts from K
+/// equal bins of column `bin_column`. `on_candidate(k, is_final)` is called
+/// before each candidate's cross-validation and before the final fit.
+///
+/// This is the one sweep behind every model of the bundle: the per-variable
+/// [t, v] fits ([`fit_variable`], bins of t) and the time-free state model
+/// (bins of the goal distance, [`crate::learn::state_data`]).
+pub fn fit_data(
+    data: &DMatrix<f64>,
+    groups: &[usize],
+    n: usize,
+    bin_column: usize,
     cfg: &TrainConfig,
-    progress: &mut dyn FnMut(Progress),
-) -> Result<VariableFit> {
+    on_candidate: &mut dyn FnMut(usize, bool),
+) -> Result<DataFit> {
     cfg.validate()?;
-    let data = dataset.data(variable);
-    let groups = dataset.groups();
-    let n = dataset.n_demos();
+    let params = |k| em_params(cfg, data, k).init(InitMethod::KBins { column: bin_column });
     let mut selection = Vec::new();
     let chosen_k = match cfg.forced_k {
         Some(k) => k,
@@ -179,9 +205,8 @@ pub fn fit_variable(
             // One candidate at a time (the folds depend only on the seed and
             // the labels, so this equals one sweep) to report progress.
             for &k in &cfg.ks {
-                progress(Progress::Candidate { variable, k });
-                let sel =
-                    select_n_components(&data, &groups, &[k], folds, &em_params(cfg, &data, k))?;
+                on_candidate(k, false);
+                let sel = select_n_components(data, groups, &[k], folds, &params(k))?;
                 selection.extend(sel.rows);
             }
             let mut best = 0;
@@ -193,15 +218,10 @@ pub fn fit_variable(
             selection[best].k
         }
     };
-    progress(Progress::Final {
-        variable,
-        k: chosen_k,
-    });
-    let params = em_params(cfg, &data, chosen_k);
-    let reg_covar = cfg.reg_covar_rel * mean_column_variance(&data);
-    let fit = params.fit(&data)?;
-    Ok(VariableFit {
-        variable,
+    on_candidate(chosen_k, true);
+    let reg_covar = cfg.reg_covar_rel * mean_column_variance(data);
+    let fit = params(chosen_k).fit(data)?;
+    Ok(DataFit {
         chosen_k,
         forced: cfg.forced_k.is_some(),
         selection,
@@ -209,6 +229,40 @@ pub fn fit_variable(
         converged: fit.converged(),
         n_iter: fit.n_iter(),
         gmm: fit.into_model(),
+    })
+}
+
+/// Fits one variable (see the module docs).
+pub fn fit_variable(
+    dataset: &Dataset,
+    variable: Variable,
+    cfg: &TrainConfig,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<VariableFit> {
+    let data = dataset.data(variable);
+    let fit = fit_data(
+        &data,
+        &dataset.groups(),
+        dataset.n_demos(),
+        0,
+        cfg,
+        &mut |k, is_final| {
+            progress(if is_final {
+                Progress::Final { variable, k }
+            } else {
+                Progress::Candidate { variable, k }
+            })
+        },
+    )?;
+    Ok(VariableFit {
+        variable,
+        gmm: fit.gmm,
+        chosen_k: fit.chosen_k,
+        forced: fit.forced,
+        selection: fit.selection,
+        reg_covar: fit.reg_covar,
+        converged: fit.converged,
+        n_iter: fit.n_iter,
     })
 }
 

@@ -1,0 +1,411 @@
+//! The time-free state policy (the paper's future work ii, METHOD §10): GMR
+//! from what the robot perceives to what it commands, with no clock.
+//!
+//! # Inputs (the features), and why
+//! Each control step the policy builds, from the [`SensorView`] alone
+//! (odometry pose, the latest scan, the goal it was told):
+//!
+//! | column | feature | unit |
+//! |---|---|---|
+//! | 0 | d_g, the goal's distance from the odometry position | m |
+//! | 1 | β_g, the goal's bearing in the body frame, wrap(atan2(o − x) − θ) ∈ (−π, π] | rad |
+//! | 2 … 1+S | the minimum range of each of S equal sectors of the scan (default S = 3, ≈ 19° each across the Kinect's 57° fan), right to left | m |
+//!
+//! - **Goal as (distance, bearing)**, not the world position: a moved goal
+//!   changes these inputs directly, so the policy steers to wherever the goal
+//!   is (the paper's time-indexed policy cannot: METHOD §8). Distance also
+//!   plays the role the clock played: it orders the motion (the EM start
+//!   bins it, as the time-indexed fits bin t) and tells the policy when to
+//!   slow down. The bearing's wrap at ±π is behind the robot, which the
+//!   demonstrations (starts facing +x, goal ahead) never visit.
+//! - **Scan-sector minima** rather than the single closest return's (range,
+//!   bearing): the closest return's bearing jumps from one side to the other
+//!   when two surfaces are equally close, and is undefined when nothing is
+//!   in range; sector minima are continuous in the robot's pose and always
+//!   defined. Three sectors say "ahead, left or right", which is what the
+//!   demonstrator's turn around the obstacle depends on; more sectors add
+//!   input dimensions (each costs data and K) for little more information in
+//!   a 57° fan.
+//! - **Always finite**: a beam with no return within range (+∞, or NaN)
+//!   counts as `range_max`; a beam closer than `range_min` (the simulator's
+//!   −∞: something is there, closer than the Kinect can measure) counts as
+//!   `range_min`. A sector with no beam (more sectors than beams) is
+//!   `range_max`.
+//!
+//! # Output
+//! The demonstrator's recorded command (v, ω): what the policy imitates is
+//! exactly what was commanded, with no differential-drive conversion to
+//! design (a body-frame velocity would need one, METHOD §8).
+//!
+//! # The command
+//! 1. **Stop** once the goal is within `stop_tolerance_m` of the odometry
+//!    position: (0, 0) from then on (latched), as the tracking policy does.
+//! 2. **Support check**: the features' squared Mahalanobis distance to the
+//!    nearest component's input marginal; beyond `support_gate` the query is
+//!    outside what the demonstrations covered, where GMR only extrapolates
+//!    one component's linear regression.
+//! 3. **GMR** (gmm-core's [`Gmr::predict_into`]): the conditional mean of
+//!    (v, ω) given the features.
+//! 4. **Fallback** when the query is outside the support, GMR fails (all
+//!    weights underflow) or its mean is not finite: turn toward the goal,
+//!    ω = `fallback_gain`·β_g, and creep, v = `fallback_v`·max(0, cos 2β_g)
+//!    (forward only within 45° of the goal), with v = 0 while any sector is
+//!    nearer than `fallback_clearance_m`. It is slow and never drives at a
+//!    seen obstacle; the count of such steps is [`StatePolicy::fallback_steps`].
+//! 5. **Saturate** to the robot's limits: v ∈ [0, max_v] (forward only: the
+//!    Kinect looks forward and the demonstrations never reverse), |ω| ≤
+//!    max_ω, and v ≤ √(2·`brake_decel`·d_g) so the latched stop does not
+//!    overshoot (as in the tracking policy).
+//!
+//! The policy is a [`SensorController`]: it never reads the ground-truth
+//! pose, the simulator's closest point or the map (see [`crate::controller`]).
+
+use gmm_core::gmr::{Gmr, GmrPrediction};
+use gmm_core::tracking::wrap_angle;
+use nalgebra::{DMatrix, DVector};
+use sim2d::world::WorldConfig;
+use sim2d::{LaserScan, Pose2, Twist};
+
+use crate::controller::{Access, Controller, SensorController, SensorView};
+use crate::error::{ControlError, Result, positive};
+use crate::learn::state_data::StateModel;
+
+/// Number of feature columns before the scan sectors (goal distance, bearing).
+pub const GOAL_FEATURES: usize = 2;
+
+/// The goal's (distance, bearing) from a robot at `pose`: the distance in m,
+/// the bearing in the body frame in (−π, π] rad (0 straight ahead, positive
+/// to the left).
+pub fn goal_polar(pose: &Pose2, goal: [f64; 2]) -> [f64; 2] {
+    let (dx, dy) = (goal[0] - pose.x, goal[1] - pose.y);
+    let d = dx.hypot(dy);
+    let bearing = if d > 0.0 {
+        wrap_angle(dy.atan2(dx) - pose.theta)
+    } else {
+        0.0
+    };
+    [d, bearing]
+}
+
+/// A beam's range as a finite feature: +∞ or NaN (nothing within range) is
+/// `range_max`, −∞ or anything closer than `range_min` is `range_min`.
+pub fn clamp_range(r: f64, range_min: f64, range_max: f64) -> f64 {
+    if r.is_nan() {
+        range_max
+    } else {
+        r.clamp(range_min, range_max)
+    }
+}
+
+/// The minimum (clamped, [`clamp_range`]) range of each of `out.len()` equal
+/// sectors of `scan`'s beams, in beam order (right to left): beam i is in
+/// sector ⌊i·S/n⌋. A sector with no beam is `range_max`.
+pub fn sector_minima(scan: &LaserScan, out: &mut [f64]) {
+    let s = out.len();
+    out.fill(scan.range_max);
+    let n = scan.ranges.len();
+    for (i, &r) in scan.ranges.iter().enumerate() {
+        let j = i * s / n;
+        out[j] = out[j].min(clamp_range(r, scan.range_min, scan.range_max));
+    }
+}
+
+/// The whole feature vector (module docs): `out` has 2 + S entries.
+pub fn features_into(pose: &Pose2, goal: [f64; 2], scan: &LaserScan, out: &mut [f64]) {
+    let [d, b] = goal_polar(pose, goal);
+    out[0] = d;
+    out[1] = b;
+    sector_minima(scan, &mut out[GOAL_FEATURES..]);
+}
+
+/// Parameters of the state policy.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StateConfig {
+    /// |v| limit (m/s).
+    pub max_v: f64,
+    /// |ω| limit (rad/s).
+    pub max_omega: f64,
+    /// Stop within this distance of the goal (m; default 0.05, as the tracking policy).
+    pub stop_tolerance_m: f64,
+    /// Braking deceleration of the goal slow-down (m/s²).
+    pub brake_decel: f64,
+    /// Squared Mahalanobis distance to the nearest component's input
+    /// marginal beyond which the features count as outside the training
+    /// support (default 25: the χ²₅ quantile 0.9999 is 25.7).
+    pub support_gate: f64,
+    /// Forward speed of the fallback (m/s; default 0.1·max_v).
+    pub fallback_v: f64,
+    /// Heading gain of the fallback, ω = gain·β_g (1/s; default 1.0).
+    pub fallback_gain: f64,
+    /// The fallback stands (v = 0, turning only) while any sector is nearer
+    /// than this (m; default 0.6, above the Kinect's 0.45 m range_min).
+    pub fallback_clearance_m: f64,
+}
+
+impl StateConfig {
+    /// Defaults matched to a world's robot limits (module docs).
+    pub fn for_world(world: &WorldConfig) -> Self {
+        Self {
+            max_v: world.robot.max_v,
+            max_omega: world.robot.max_omega,
+            stop_tolerance_m: 0.05,
+            brake_decel: 0.5 * world.robot.max_accel,
+            support_gate: 25.0,
+            fallback_v: 0.1 * world.robot.max_v,
+            fallback_gain: 1.0,
+            fallback_clearance_m: 0.6,
+        }
+    }
+
+    /// Checks every field.
+    pub fn validate(&self) -> Result<()> {
+        positive("StateConfig.max_v", self.max_v)?;
+        positive("StateConfig.max_omega", self.max_omega)?;
+        positive("StateConfig.stop_tolerance_m", self.stop_tolerance_m)?;
+        positive("StateConfig.brake_decel", self.brake_decel)?;
+        positive("StateConfig.support_gate", self.support_gate)?;
+        positive("StateConfig.fallback_gain", self.fallback_gain)?;
+        positive(
+            "StateConfig.fallback_clearance_m",
+            self.fallback_clearance_m,
+        )?;
+        if !(self.fallback_v.is_finite() && (0.0..=self.max_v).contains(&self.fallback_v)) {
+            return Err(ControlError::InvalidArgument {
+                name: "StateConfig.fallback_v",
+                reason: format!(
+                    "is {}; must be in [0, max_v = {}] m/s (e.g. 0.1·max_v)",
+                    self.fallback_v, self.max_v
+                ),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Why the last command was not the GMR mean.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Fallback {
+    /// The features were beyond `support_gate` of every component.
+    OutsideSupport,
+    /// GMR failed (every weight underflowed) or gave a non-finite mean.
+    GmrFailed,
+}
+
+/// What the policy computed at its last step (for plots and reports).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StateStep {
+    /// The features (module docs).
+    pub features: Vec<f64>,
+    /// The smallest squared Mahalanobis distance to a component's input marginal.
+    pub support_d2: f64,
+    /// The GMR mean (v, ω) before saturation (None when it fell back).
+    pub gmr_mean: Option<[f64; 2]>,
+    /// Why it fell back, if it did.
+    pub fallback: Option<Fallback>,
+    /// The command.
+    pub cmd: Twist,
+}
+
+/// The learned time-free state policy (module docs).
+#[derive(Debug, Clone)]
+pub struct StatePolicy {
+    model: StateModel,
+    config: StateConfig,
+    gmr: Gmr,
+    pred: GmrPrediction,
+    /// Per component: the input marginal's mean and lower Cholesky factor.
+    support: Vec<(DVector<f64>, DMatrix<f64>)>,
+    features: Vec<f64>,
+    scratch: DVector<f64>,
+    goal: Option<[f64; 2]>,
+    stopped: bool,
+    fallback_steps: usize,
+    last: Option<StateStep>,
+}
+
+impl StatePolicy {
+    /// A policy from a fitted state model (the `state` section of the
+    /// policy bundle, [`crate::learn::policy_model::PolicyModel::state`]).
+    ///
+    /// # Errors
+    /// A bad `config`, or a model whose GMM does not have 2 + S + 2 features
+    /// or whose input block is not positive definite.
+    pub fn new(model: StateModel, config: StateConfig) -> Result<Self> {
+        config.validate()?;
+        let d_in = model.n_inputs();
+        let gmm = &model.gmm;
+        if gmm.n_features() != d_in + 2 {
+            return Err(ControlError::InvalidArgument {
+                name: "StateModel.gmm",
+                reason: format!(
+                    "has {} features; a state model with {} sectors needs {} inputs + 2 outputs (v, ω); retrain",
+                    gmm.n_features(),
+                    model.config.n_sectors,
+                    d_in
+                ),
+            });
+        }
+        let input: Vec<usize> = (0..d_in).collect();
+        let gmr = Gmr::new(gmm, &input, &[d_in, d_in + 1])?;
+        let mut support = Vec::with_capacity(gmm.n_components());
+        for (mu, cov) in gmm.means().iter().zip(gmm.covariances()) {
+            let block = cov.view((0, 0), (d_in, d_in)).into_owned();
+            let chol = block
+                .cholesky()
+                .ok_or_else(|| ControlError::InvalidArgument {
+                    name: "StateModel.gmm",
+                    reason: "a component's input covariance is not positive definite; retrain"
+                        .into(),
+                })?;
+            support.push((mu.rows(0, d_in).into_owned(), chol.l()));
+        }
+        Ok(Self {
+            pred: gmr.new_prediction(),
+            gmr,
+            support,
+            features: vec![0.0; d_in],
+            scratch: DVector::zeros(d_in),
+            model,
+            config,
+            goal: None,
+            stopped: false,
+            fallback_steps: 0,
+            last: None,
+        })
+    }
+
+    /// The model.
+    pub fn model(&self) -> &StateModel {
+        &self.model
+    }
+
+    /// The parameters.
+    pub fn config(&self) -> &StateConfig {
+        &self.config
+    }
+
+    /// What the last step computed.
+    pub fn last_step(&self) -> Option<&StateStep> {
+        self.last.as_ref()
+    }
+
+    /// Steps of this episode that used the fallback instead of the GMR mean.
+    pub fn fallback_steps(&self) -> usize {
+        self.fallback_steps
+    }
+
+    /// The smallest squared Mahalanobis distance of `self.features` to a
+    /// component's input marginal.
+    fn support_distance(&mut self) -> f64 {
+        let mut best = f64::INFINITY;
+        for (mu, l) in &self.support {
+            for (i, s) in self.scratch.iter_mut().enumerate() {
+                *s = self.features[i] - mu[i];
+            }
+            // Solve L z = x − μ in place; ‖z‖² is the squared distance.
+            if l.solve_lower_triangular_mut(&mut self.scratch) {
+                best = best.min(self.scratch.norm_squared());
+            }
+        }
+        best
+    }
+
+    /// The fallback command (module docs, step 4).
+    fn fallback_command(&self) -> Twist {
+        let bearing = self.features[1];
+        let clear = self.features[GOAL_FEATURES..]
+            .iter()
+            .all(|&r| r >= self.config.fallback_clearance_m);
+        // cos 2β is 1 facing the goal and 0 at 45° off it; beyond, turn only.
+        let v = if clear && bearing.abs() < std::f64::consts::FRAC_PI_4 {
+            self.config.fallback_v * (2.0 * bearing).cos()
+        } else {
+            0.0
+        };
+        Twist {
+            v,
+            omega: self.config.fallback_gain * bearing,
+        }
+    }
+}
+
+impl Controller for StatePolicy {
+    fn name(&self) -> &str {
+        "state"
+    }
+
+    fn access(&mut self) -> Access<'_> {
+        Access::Sensors(self)
+    }
+}
+
+impl SensorController for StatePolicy {
+    fn reset(&mut self, view: &SensorView<'_>) -> Result<()> {
+        self.goal = Some(view.goal);
+        self.stopped = false;
+        self.fallback_steps = 0;
+        self.last = None;
+        Ok(())
+    }
+
+    fn command(&mut self, view: &SensorView<'_>) -> Result<Twist> {
+        let goal = self
+            .goal
+            .ok_or_else(|| ControlError::NotReset(self.name().into()))?;
+        let pose = view.odom.pose;
+        features_into(&pose, goal, view.scan, &mut self.features);
+        let d_goal = self.features[0];
+        if d_goal <= self.config.stop_tolerance_m {
+            self.stopped = true;
+        }
+        if self.stopped {
+            return Ok(Twist { v: 0.0, omega: 0.0 });
+        }
+        let support_d2 = self.support_distance();
+        let (raw, gmr_mean, fallback) = if !(support_d2 <= self.config.support_gate) {
+            (
+                self.fallback_command(),
+                None,
+                Some(Fallback::OutsideSupport),
+            )
+        } else {
+            match self.gmr.predict_into(&self.features, &mut self.pred) {
+                Ok(()) if self.pred.mean.iter().all(|m| m.is_finite()) => {
+                    let m = [self.pred.mean[0], self.pred.mean[1]];
+                    (
+                        Twist {
+                            v: m[0],
+                            omega: m[1],
+                        },
+                        Some(m),
+                        None,
+                    )
+                }
+                // Underflow of every weight (or a non-finite mean): the
+                // documented safe command, never an error that ends the run.
+                _ => (self.fallback_command(), None, Some(Fallback::GmrFailed)),
+            }
+        };
+        if fallback.is_some() {
+            self.fallback_steps += 1;
+        }
+        let v_cap = self
+            .config
+            .max_v
+            .min((2.0 * self.config.brake_decel * d_goal).sqrt());
+        let cmd = Twist {
+            v: raw.v.clamp(0.0, v_cap),
+            omega: raw
+                .omega
+                .clamp(-self.config.max_omega, self.config.max_omega),
+        };
+        self.last = Some(StateStep {
+            features: self.features.clone(),
+            support_d2,
+            gmr_mean,
+            fallback,
+            cmd,
+        });
+        Ok(cmd)
+    }
+}
