@@ -1,0 +1,307 @@
+//! The time-free state policy: its features by hand, its fallback outside
+//! the training support, the model file's `state` section, and the policy in
+//! closed loop (trained by the `train` job on demonstrations recorded by the
+//! `demo` job) from unseen in-region starts and with a moved goal.
+//!
+//! `GMRNAV_STATE_RUNS` sets the closed-loop runs per case (default 10).
+
+mod support;
+
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+
+use control::controller::{RobotSpec, SensorController, SensorView};
+use control::episode::{Episode, EpisodeLimits, Outcome, run_episode};
+use control::eval::cases::{Case, SuiteConfig, setup_run};
+use control::jobs::train;
+use control::learn::policy_model::PolicyModel;
+use control::learn::state_data::{StateDataConfig, StateModel};
+use control::policy::state::{
+    Fallback, StateConfig, StatePolicy, clamp_range, features_into, goal_polar, sector_minima,
+};
+use gmm_core::{CovarianceType, GaussianMixture};
+use nalgebra::{DMatrix, DVector};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use sim2d::world::{World, WorldConfig};
+use sim2d::{LaserScan, Map, Odometry, Pose2, Twist};
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() < 1e-12
+}
+
+fn scan(ranges: Vec<f64>) -> LaserScan {
+    LaserScan {
+        angle_min: -0.5,
+        angle_increment: 1.0 / (ranges.len() as f64 - 1.0),
+        range_min: 0.45,
+        range_max: 4.0,
+        ranges,
+        ..LaserScan::default()
+    }
+}
+
+#[test]
+fn goal_distance_and_bearing_are_in_the_body_frame() {
+    // Goal 3 m ahead and 4 m to the left of a robot facing +x: 5 m at atan2(4, 3).
+    let p = Pose2 {
+        x: 1.0,
+        y: 2.0,
+        theta: 0.0,
+    };
+    let [d, b] = goal_polar(&p, [4.0, 6.0]);
+    assert!(close(d, 5.0) && close(b, (4.0f64).atan2(3.0)), "{d} {b}");
+    // The same robot facing +y sees it 90° further right.
+    let [d2, b2] = goal_polar(&Pose2 { theta: FRAC_PI_2, ..p }, [4.0, 6.0]);
+    assert!(close(d2, 5.0) && close(b2, (4.0f64).atan2(3.0) - FRAC_PI_2));
+    // Behind and slightly right of a robot facing +x → close to −π, wrapped.
+    let [_, b3] = goal_polar(&p, [0.0, 2.0 - 1e-3]);
+    assert!(b3 < -PI + 0.01 && b3 >= -PI, "{b3}");
+    // Facing 350°: a goal at 10° is 20° to the left, not −340°.
+    let q = Pose2 {
+        x: 0.0,
+        y: 0.0,
+        theta: -10f64.to_radians(),
+    };
+    let g = [10f64.to_radians().cos(), 10f64.to_radians().sin()];
+    assert!((goal_polar(&q, g)[1] - 20f64.to_radians()).abs() < 1e-12);
+    // At the goal the bearing is 0, not NaN.
+    assert_eq!(goal_polar(&p, [1.0, 2.0]), [0.0, 0.0]);
+}
+
+#[test]
+fn sector_minima_are_finite_whatever_the_beams_report() {
+    assert_eq!(clamp_range(f64::INFINITY, 0.45, 4.0), 4.0);
+    assert_eq!(clamp_range(f64::NEG_INFINITY, 0.45, 4.0), 0.45);
+    assert_eq!(clamp_range(f64::NAN, 0.45, 4.0), 4.0);
+    assert_eq!(clamp_range(2.5, 0.45, 4.0), 2.5);
+    // 6 beams, 3 sectors of 2 beams, right to left.
+    let s = scan(vec![
+        f64::INFINITY,
+        3.0,
+        f64::INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        1.5,
+    ]);
+    let mut out = [0.0; 3];
+    sector_minima(&s, &mut out);
+    assert_eq!(out, [3.0, 4.0, 0.45]);
+    // More sectors than beams: the empty ones read range_max.
+    let mut many = [0.0; 8];
+    sector_minima(&s, &mut many);
+    assert!(many.iter().all(|v| v.is_finite() && (0.45..=4.0).contains(v)));
+    assert_eq!(many.iter().filter(|&&v| v == 4.0).count(), 5);
+    // The whole vector: goal first, then sectors.
+    let mut f = [0.0; 5];
+    features_into(
+        &Pose2 {
+            x: 0.0,
+            y: 0.0,
+            theta: 0.0,
+        },
+        [0.0, 2.0],
+        &s,
+        &mut f,
+    );
+    assert!(close(f[0], 2.0) && close(f[1], FRAC_PI_2));
+    assert_eq!(&f[2..], &[3.0, 4.0, 0.45]);
+}
+
+/// A one-component state model centred on "goal 3 m ahead, nothing seen,
+/// drive at 0.3 m/s".
+fn toy_model() -> StateModel {
+    let mean = DVector::from_vec(vec![3.0, 0.0, 4.0, 4.0, 4.0, 0.3, 0.0]);
+    let mut cov = DMatrix::identity(7, 7) * 0.01;
+    cov[(0, 5)] = 0.005; // v grows with the distance
+    cov[(5, 0)] = 0.005;
+    let gmm = GaussianMixture::from_params(
+        DVector::from_vec(vec![1.0]),
+        vec![mean],
+        vec![cov],
+        CovarianceType::Full,
+    )
+    .unwrap();
+    StateModel {
+        config: StateDataConfig::default(),
+        n_rows: 100,
+        chosen_k: 1,
+        forced_k: true,
+        reg_covar: 0.0,
+        selection: vec![],
+        converged: true,
+        n_iter: 1,
+        gmm,
+    }
+}
+
+fn command_at(policy: &mut StatePolicy, pose: Pose2, goal: [f64; 2], s: &LaserScan) -> Twist {
+    let spec = RobotSpec::from_world(&WorldConfig::default());
+    let view = SensorView {
+        t: 0.0,
+        odom: Odometry {
+            pose,
+            ..Odometry::default()
+        },
+        scan: s,
+        goal,
+        spec: &spec,
+    };
+    policy.reset(&view).unwrap();
+    policy.command(&view).unwrap()
+}
+
+#[test]
+fn inside_the_support_the_command_is_the_gmr_mean_and_outside_a_safe_turn() {
+    let cfg = StateConfig::for_world(&WorldConfig::default());
+    let mut policy = StatePolicy::new(toy_model(), cfg).unwrap();
+    let free = scan(vec![f64::INFINITY; 11]);
+    let origin = Pose2 {
+        x: 0.0,
+        y: 0.0,
+        theta: 0.0,
+    };
+    // At the component's mean: v = 0.3, ω = 0.
+    let c = command_at(&mut policy, origin, [3.0, 0.0], &free);
+    assert!(close(c.v, 0.3) && close(c.omega, 0.0), "{c:?}");
+    assert_eq!(policy.last_step().unwrap().fallback, None);
+    // 0.1 m further: the regression v = 0.3 + 0.5·0.1.
+    let c = command_at(&mut policy, origin, [3.1, 0.0], &free);
+    assert!((c.v - 0.35).abs() < 1e-9, "{c:?}");
+    // Goal 90° to the left: far outside the support (bearing σ = 0.1 rad).
+    let c = command_at(&mut policy, origin, [0.0, 3.0], &free);
+    let step = policy.last_step().unwrap();
+    assert_eq!(step.fallback, Some(Fallback::OutsideSupport), "{step:?}");
+    assert_eq!(c.v, 0.0, "beyond 45° off the goal the fallback only turns");
+    assert!(close(c.omega, (cfg.fallback_gain * FRAC_PI_2).min(cfg.max_omega)));
+    // Slightly off the goal, outside the support by distance: creeps toward it.
+    let c = command_at(&mut policy, origin, [30.0, 3.0], &free);
+    assert_eq!(
+        policy.last_step().unwrap().fallback,
+        Some(Fallback::OutsideSupport)
+    );
+    let b = (3.0f64).atan2(30.0);
+    assert!(close(c.v, cfg.fallback_v * (2.0 * b).cos()) && close(c.omega, b));
+    // ... but not with something close ahead.
+    let blocked = scan(vec![0.5; 11]);
+    let c = command_at(&mut policy, origin, [30.0, 3.0], &blocked);
+    assert_eq!(c.v, 0.0);
+    // A goal so far that every GMR weight would underflow: still a finite command.
+    let c = command_at(&mut policy, origin, [1e200, 1e200], &free);
+    assert!(c.v.is_finite() && c.omega.is_finite() && c.v >= 0.0, "{c:?}");
+    assert!(policy.last_step().unwrap().fallback.is_some());
+    assert!(policy.fallback_steps() >= 1);
+    // At the goal: stop.
+    let c = command_at(&mut policy, origin, [0.01, 0.0], &free);
+    assert_eq!((c.v, c.omega), (0.0, 0.0));
+    // The fallback's limits: facing 45° off is the last angle with v > 0... and 0 beyond.
+    let c = command_at(&mut policy, origin, [30.0, 30.0 * (FRAC_PI_4 + 0.01).tan()], &free);
+    assert_eq!(c.v, 0.0);
+}
+
+#[test]
+fn a_wrong_model_or_config_is_an_error_naming_it() {
+    let cfg = StateConfig::for_world(&WorldConfig::default());
+    let mut m = toy_model();
+    m.config.n_sectors = 4;
+    let e = StatePolicy::new(m, cfg).unwrap_err().to_string();
+    assert!(e.contains("StateModel.gmm") && e.contains("retrain"), "{e}");
+    let bad = StateConfig {
+        fallback_v: 10.0,
+        ..cfg
+    };
+    let e = StatePolicy::new(toy_model(), bad).unwrap_err().to_string();
+    assert!(e.contains("fallback_v"), "{e}");
+}
+
+fn runs() -> usize {
+    std::env::var("GMRNAV_STATE_RUNS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(10)
+}
+
+fn summarise(name: &str, eps: &[(Episode, usize)]) -> f64 {
+    let ok = eps
+        .iter()
+        .filter(|(e, _)| e.outcome == Outcome::Reached)
+        .count();
+    let coll = eps.iter().filter(|(e, _)| e.collisions > 0).count();
+    let fb: usize = eps.iter().map(|(_, f)| f).sum();
+    eprintln!(
+        "{name}: {ok}/{} reached, {coll} with contact, {fb} fallback steps in all",
+        eps.len()
+    );
+    for (e, f) in eps.iter().filter(|(e, _)| e.outcome != Outcome::Reached) {
+        eprintln!(
+            "  start {:?}: {:?}, {:.3} m from the goal after {:.1} s, {f} fallback steps",
+            e.start, e.outcome, e.final_goal_distance_m, e.time_s
+        );
+    }
+    ok as f64 / eps.len() as f64
+}
+
+fn run_state(model: &StateModel, map: &Map, start: Pose2, seed: u64) -> (Episode, usize) {
+    let wc = WorldConfig::default();
+    let mut world = World::new(map, wc).unwrap();
+    let mut policy = StatePolicy::new(model.clone(), StateConfig::for_world(&wc)).unwrap();
+    let ep = run_episode(
+        &mut world,
+        &mut policy,
+        start,
+        seed,
+        EpisodeLimits::default(),
+        None,
+    )
+    .unwrap();
+    (ep, policy.fallback_steps())
+}
+
+#[test]
+fn the_state_policy_reaches_the_goal_and_follows_a_moved_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = Map::builtin("task1").unwrap();
+    support::record_demos("task1", 10, dir.path());
+    // K by cross-validation for the state model; a short candidate list
+    // keeps the dev-profile test quick (`train`'s default is 1..=12).
+    let opts = train::Options {
+        ks: vec![4, 8, 12],
+        ..train::Options::new(dir.path())
+    };
+    let out = train::run(&opts, &mut ()).unwrap();
+    eprint!("{}", out.tables.last().unwrap());
+    // The section round-trips through model.json.
+    let loaded = PolicyModel::load(&out.model_path).unwrap();
+    let state = loaded.state.expect("train fits the state model");
+    assert_eq!(state.chosen_k, out.model.state.as_ref().unwrap().chosen_k);
+    assert!(state.selection.len() == 3 && !state.forced_k);
+    assert_eq!(state.gmm.n_features(), 7);
+
+    let n = runs();
+    let in_region: Vec<_> = (0..n as u64)
+        .into_par_iter()
+        .map(|k| {
+            // Seeds far from the demonstrations' 0..n: unseen starts.
+            let mut rng = ChaCha8Rng::seed_from_u64(10_000 + k);
+            run_state(&state, &map, map.sample_start(&mut rng), k)
+        })
+        .collect();
+    let rate = summarise("task1 in_region", &in_region);
+    assert!(rate >= 0.8, "in-region success rate {rate}");
+    assert!(
+        in_region.iter().all(|(e, _)| e.collisions == 0),
+        "a collision in-region"
+    );
+
+    // The suite's goal_moved case (goal within 0.5 m of the demonstrations').
+    let suite = SuiteConfig::default();
+    let moved: Vec<_> = (0..n)
+        .into_par_iter()
+        .map(|k| {
+            let s = setup_run(&map, Case::GoalMoved, k, &suite).unwrap();
+            run_state(&state, &s.map, s.start, s.seed)
+        })
+        .collect();
+    let rate = summarise("task1 goal_moved", &moved);
+    assert!(rate >= 0.8, "goal_moved success rate {rate}");
+}
