@@ -20,8 +20,8 @@ fn model(k: usize) -> StateModel {
     let means = (0..k)
         .map(|i| {
             let s = i as f64 / (k - 1) as f64;
-            let sector = 4.0 - 2.5 * (1.0 - (2.0 * s - 1.0).abs());
-            DVector::from_vec(vec![5.0 * (1.0 - s), 0.1, sector, sector, 4.0, 0.4, 0.1])
+            let sector = 1.5 - 1.0 * (1.0 - (2.0 * s - 1.0).abs());
+            DVector::from_vec(vec![5.0 * (1.0 - s), 0.1, sector, sector, 1.5, 0.4, 0.1])
         })
         .collect();
     let mut cov = DMatrix::identity(7, 7) * 0.05;
@@ -59,7 +59,13 @@ fn bench(c: &mut Criterion) {
         range_min: spec.sensor.range_min,
         range_max: spec.sensor.range_max,
         ranges: (0..n)
-            .map(|i| if i < n / 3 { f64::INFINITY } else { 1.5 + 0.01 * i as f64 })
+            .map(|i| {
+                if i < n / 3 {
+                    f64::INFINITY
+                } else {
+                    1.5 + 0.01 * i as f64
+                }
+            })
             .collect(),
         ..LaserScan::default()
     };

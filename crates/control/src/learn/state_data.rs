@@ -28,13 +28,16 @@ use crate::learn::training::{TrainConfig, fit_data};
 use crate::policy::state::{GOAL_FEATURES, features_into};
 
 /// How the rows are made.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StateDataConfig {
     /// Scan sectors S (default 3; see [`crate::policy::state`] for why).
     pub n_sectors: usize,
     /// Keep every `subsample`-th moving frame (default 1: all).
     pub subsample: usize,
+    /// Sector ranges are capped at this distance (m; see
+    /// [`crate::policy::state`]).
+    pub range_cap_m: f64,
 }
 
 impl Default for StateDataConfig {
@@ -42,6 +45,7 @@ impl Default for StateDataConfig {
         Self {
             n_sectors: 3,
             subsample: 1,
+            range_cap_m: 1.5,
         }
     }
 }
@@ -56,6 +60,15 @@ impl StateDataConfig {
                 format!(
                     "is {}; use 1 to 16 scan sectors (default 3)",
                     self.n_sectors
+                ),
+            );
+        }
+        if !(self.range_cap_m.is_finite() && self.range_cap_m > 0.0) {
+            return bad(
+                "StateDataConfig.range_cap_m",
+                format!(
+                    "is {}; must be finite and > 0 m (default 1.5)",
+                    self.range_cap_m
                 ),
             );
         }
@@ -145,6 +158,7 @@ pub fn build_state_dataset(
                 &run.odom[i].pose,
                 run.goal,
                 &run.scans[i],
+                cfg.range_cap_m,
                 &mut row[..cfg.n_inputs()],
             );
             row[width - 2] = run.cmd[i].v;
