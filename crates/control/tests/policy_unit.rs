@@ -6,6 +6,7 @@
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
+use base::angle::wrap_angle;
 use control::controller::{RobotSpec, SensorController, SensorView};
 use control::learn::dataset::{PreprocessConfig, Variable};
 use control::learn::policy_model::{PolicyModel, TrainRecord, VariableModel};
@@ -14,7 +15,6 @@ use control::policy::tracking::{
     fuse_heading,
 };
 use gmm_core::gmr::Gmr;
-use gmm_core::tracking::wrap_angle;
 use gmm_core::{CovarianceType, GaussianMixture};
 use nalgebra::{DMatrix, DVector, Matrix2, Vector2};
 use sim2d::map::Map;
@@ -141,7 +141,7 @@ fn config() -> PolicyConfig {
     }
 }
 
-/// The imitation metric P(x) of METHOD §8 with every constraint substituted:
+/// The imitation metric P(x) of docs/method.md §9 with every constraint substituted:
 /// −Σ_v (v(x) − v̂)ᵀ W_v (v(x) − v̂), x the next position.
 /// One term of the metric: v(x) = s·x + c, as (c, W, v̂, s).
 type Term = (Vector2<f64>, Matrix2<f64>, Vector2<f64>, f64);
@@ -421,6 +421,7 @@ fn straight_demo(n: usize, duration: f64) -> control::learn::dataset::Demo {
         seen: vec![true; n],
         x,
         d_rg,
+        goal,
     }
 }
 

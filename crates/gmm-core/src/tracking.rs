@@ -1,4 +1,4 @@
-//! The covariance-weighted tracking solve (METHOD §8, paper eqs. 16–22).
+//! The covariance-weighted tracking solve (docs/method.md §9, paper eqs. 16–22).
 //!
 //! Several Gaussian estimates v̂_i (precision W_i = Σ_i⁻¹) each describe a
 //! quantity v_i tied to the unknown x by an affine constraint. Maximising
@@ -26,8 +26,7 @@
 //! # Ok::<(), gmm_core::GmmError>(())
 //! ```
 
-use std::f64::consts::PI;
-
+use base::angle::wrap_angle;
 use nalgebra::{DMatrix, DVector, Matrix2, Vector2};
 
 use crate::checks;
@@ -40,7 +39,7 @@ const SYMMETRY_TOL: f64 = 1e-9;
 const SINGULAR_RCOND: f64 = 1e-12;
 
 /// A Gaussian estimate of a quantity: its mean and its precision (inverse
-/// covariance, the weight W of METHOD eq. 23).
+/// covariance, the weight W of docs/method.md §9, eq. 23).
 #[derive(Debug, Clone, PartialEq)]
 pub struct GaussianEstimate {
     /// Mean (length n).
@@ -112,7 +111,7 @@ impl GaussianEstimate {
 /// Each term enters the metric as (v_i − v̂_i)ᵀ W_i (v_i − v̂_i); with the
 /// constraint written as v_i = C_i x + c_i this contributes
 /// W̃_i = C_iᵀ W_i C_i and W̃_i m_i = C_iᵀ W_i (v̂_i − c_i). The constraint
-/// x = A_i v_i + b_i of METHOD §8 is the case C_i = A_i⁻¹, c_i = −A_i⁻¹ b_i,
+/// x = A_i v_i + b_i of docs/method.md §9 is the case C_i = A_i⁻¹, c_i = −A_i⁻¹ b_i,
 /// i.e. W̃_i = A_i⁻ᵀ W_i A_i⁻¹ and m_i = A_i v̂_i + b_i.
 #[derive(Debug, Clone)]
 pub struct ConstrainedFusion {
@@ -256,7 +255,7 @@ fn singular_total() -> GmmError {
     }
 }
 
-/// The paper's solve (METHOD §8) for a planar robot, with a fixed control
+/// The paper's solve (docs/method.md §9) for a planar robot, with a fixed control
 /// period. Cheap: a handful of 2×2 operations, no allocation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrackingSolve {
@@ -396,12 +395,6 @@ pub fn weight_from_covariance(covariance: &Matrix2<f64>) -> Result<Matrix2<f64>>
     Ok(chol.inverse())
 }
 
-/// Wraps an angle to (−π, π].
-pub fn wrap_angle(a: f64) -> f64 {
-    let w = (a + PI).rem_euclid(2.0 * PI) - PI;
-    if w == -PI { PI } else { w }
-}
-
 fn check_weight2(name: &'static str, w: &Matrix2<f64>) -> Result<()> {
     checks::finite_in(name, w.as_slice(), 2)?;
     let scale = w.amax();
@@ -452,15 +445,7 @@ fn check_symmetric(name: &'static str, m: &DMatrix<f64>) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn wrap_angle_is_in_half_open_interval() {
-        assert_eq!(wrap_angle(PI), PI);
-        assert_eq!(wrap_angle(-PI), PI);
-        assert!((wrap_angle(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-15);
-        assert!((wrap_angle(-7.0) - (-7.0 + 2.0 * PI)).abs() < 1e-15);
-        assert_eq!(wrap_angle(0.25), 0.25);
-    }
+    use std::f64::consts::PI;
 
     #[test]
     fn equal_weights_average_the_targets() {

@@ -67,7 +67,7 @@ impl RecordedRun {
 /// Reads the run recorded at `path` by [`Recorder`](crate::record::Recorder).
 pub fn read_run(path: &Path) -> Result<RecordedRun> {
     let bytes = std::fs::read(path).map_err(|source| SimError::Io {
-        path: path.display().to_string(),
+        path: path.to_path_buf(),
         source,
     })?;
     read_run_bytes(&bytes, &path.display().to_string())
@@ -76,7 +76,7 @@ pub fn read_run(path: &Path) -> Result<RecordedRun> {
 /// [`read_run`] on the bytes of a file; `source` names it in errors.
 pub fn read_run_bytes(bytes: &[u8], source: &str) -> Result<RecordedRun> {
     let err = |reason: String| SimError::Recording {
-        path: source.to_string(),
+        path: source.into(),
         reason,
     };
     let raw = scan_records(bytes).map_err(err)?;
@@ -256,15 +256,12 @@ fn missing(i: usize, field: &str) -> String {
 
 fn assemble(raw: RawFile) -> std::result::Result<RecordedRun, String> {
     let run_meta = raw.meta(schema::META_RUN)?;
-    let format = meta_value(run_meta, schema::META_RUN, "format")?;
-    let version = meta_value(run_meta, schema::META_RUN, "version")?;
-    if format != schema::FORMAT || version != schema::FORMAT_VERSION {
-        return Err(format!(
-            "format {format:?} version {version:?}; this reader reads {:?} version {}",
-            schema::FORMAT,
-            schema::FORMAT_VERSION
-        ));
-    }
+    schema::HEADER
+        .check_fields(
+            run_meta.get("format").map(String::as_str),
+            run_meta.get("version").and_then(|v| v.parse().ok()),
+        )
+        .map_err(|e| format!("metadata {}: {e}", schema::META_RUN))?;
     let map_name = meta_value(run_meta, schema::META_RUN, "map_name")?.to_string();
     let map: Map = serde_json::from_str(meta_value(run_meta, schema::META_RUN, "map_json")?)
         .map_err(|e| format!("metadata {}.map_json is not a map: {e}", schema::META_RUN))?;

@@ -1,4 +1,4 @@
-//! The generalisation suite (METHOD §9): seeded closed-loop runs of any
+//! The generalisation suite (docs/method.md §11): seeded closed-loop runs of any
 //! [`Controller`](crate::episode::Controller) on the cases the paper claims but does not measure.
 //!
 //! # Cases
@@ -42,9 +42,9 @@ use crate::demonstrator::grid::OccupancyGrid;
 use crate::demonstrator::planner::plan;
 use crate::episode::EpisodeLimits;
 use crate::error::{ControlError, Result, non_negative, positive};
+use crate::sampling::{self, draw_disc, draw_range, is_free, moved_shape, shape_inside};
 
-/// At most this many draws per start, goal or obstacle move before giving up.
-pub const MAX_DRAWS: usize = 10_000;
+pub use crate::sampling::MAX_DRAWS;
 
 /// One case of the suite.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
@@ -177,14 +177,9 @@ impl SuiteConfig {
 /// The seed of run `k` of `case` (SplitMix64 of the three): distinct from the
 /// `demo` binary's run seeds (a different salt), so the starts are unseen.
 pub fn run_seed(seed: u64, case: Case, k: usize) -> u64 {
-    fn mix(mut z: u64) -> u64 {
-        z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
+    use base::seed::splitmix64;
     const SALT: u64 = 0x7472_6163_6b00_0000; // "track"
-    mix(mix(seed ^ SALT) ^ mix((case.index() << 32) ^ k as u64))
+    splitmix64(splitmix64(seed ^ SALT) ^ splitmix64((case.index() << 32) ^ k as u64))
 }
 
 /// One prepared run: the map it runs on, its start and its world seed.
@@ -203,34 +198,14 @@ pub struct RunSetup {
 }
 
 fn too_many(what: &'static str) -> ControlError {
-    ControlError::InvalidArgument {
-        name: what,
-        reason: format!(
-            "no valid draw in {MAX_DRAWS} tries: the map leaves no free space for it; lower SuiteConfig.min_clearance_m or check the map"
-        ),
-    }
-}
-
-fn draw(rng: &mut impl Rng, [lo, hi]: [f64; 2]) -> f64 {
-    lo + (hi - lo) * rng.random::<f64>()
-}
-
-/// A point drawn uniformly from the disc of radius `r` round the origin.
-fn draw_disc(rng: &mut impl Rng, r: f64) -> [f64; 2] {
-    let rho = r * rng.random::<f64>().sqrt();
-    let a = std::f64::consts::TAU * rng.random::<f64>();
-    [rho * a.cos(), rho * a.sin()]
-}
-
-fn free(map: &Map, p: [f64; 2], clearance: f64) -> bool {
-    map.distance_to_obstacles(p) >= clearance
+    sampling::too_many(what, "SuiteConfig.min_clearance_m")
 }
 
 /// A start drawn from the region (rejecting starts closer than the clearance).
 fn start_in_region(map: &Map, rng: &mut impl Rng, clearance: f64) -> Result<Pose2> {
     for _ in 0..MAX_DRAWS {
         let s = map.sample_start(rng);
-        if free(map, [s.x, s.y], clearance) {
+        if is_free(map, [s.x, s.y], clearance) {
             return Ok(s);
         }
     }
@@ -243,29 +218,35 @@ fn start_beyond(map: &Map, rng: &mut impl Rng, grow: f64, clearance: f64) -> Res
     let gx = [(r.x[0] - grow).max(0.0), (r.x[1] + grow).min(map.size[0])];
     let gy = [(r.y[0] - grow).max(0.0), (r.y[1] + grow).min(map.size[1])];
     for _ in 0..MAX_DRAWS {
-        let (x, y, theta) = (draw(rng, gx), draw(rng, gy), draw(rng, r.theta));
+        let (x, y, theta) = (
+            draw_range(rng, gx),
+            draw_range(rng, gy),
+            draw_range(rng, r.theta),
+        );
         let inside = x >= r.x[0] && x <= r.x[1] && y >= r.y[0] && y <= r.y[1];
-        if !inside && free(map, [x, y], clearance) {
+        if !inside && is_free(map, [x, y], clearance) {
             return Ok(Pose2 { x, y, theta });
         }
     }
     Err(too_many("start"))
 }
 
-/// `shape` translated by `d`; a box is then clipped to the map.
-fn moved_shape(shape: &Shape, d: [f64; 2], size: [f64; 2]) -> Shape {
-    match shape.translated(d[0], d[1]) {
-        Shape::Box([x0, y0, x1, y1]) => {
-            Shape::Box([x0.max(0.0), y0.max(0.0), x1.min(size[0]), y1.min(size[1])])
-        }
-        other => other,
-    }
-}
-
-fn shape_inside(shape: &Shape, size: [f64; 2]) -> bool {
-    let [x0, y0, x1, y1] = shape.bounds();
-    x0 >= 0.0 && y0 >= 0.0 && x1 <= size[0] && y1 <= size[1] && x1 > x0 && y1 > y0
-}
+/// Clearance (m) the crossing obstacle keeps from the static geometry beyond
+/// its own radius, so that it never grazes a wall or an obstacle on its track.
+const CROSSING_KEEP_M: f64 = 0.05;
+/// Half the arc-length baseline (m) over which the plan's tangent is measured
+/// at a candidate crossing point: long enough to smooth the plan's 5 cm legs.
+const CROSSING_TANGENT_HALF_BASE_M: f64 = 0.1;
+/// Step (m) of the walk out along the normal that finds each end of the track.
+const CROSSING_REACH_STEP_M: f64 = 0.01;
+/// The first candidate crossing point, as a fraction of the plan's length:
+/// past half way, so the robot has left the start region when it meets the
+/// obstacle.
+const CROSSING_FIRST_FRACTION: f64 = 0.55;
+/// Spacing of the candidate crossing points (fraction of the plan's length).
+const CROSSING_FRACTION_STEP: f64 = 0.05;
+/// Candidates after the first (55 % … 85 % with the two constants above).
+const CROSSING_MORE_CANDIDATES: u32 = 6;
 
 /// The moving obstacle of [`Case::MovingObstacle`] on `map`: a circle of
 /// `cfg.moving_radius_m` shuttling at `cfg.moving_speed_mps` along a straight
@@ -281,26 +262,26 @@ pub fn crossing_obstacle(map: &Map, cfg: &SuiteConfig, phase: f64) -> Result<Mov
     let grid = OccupancyGrid::from_map(map, &dconf.grid)?;
     let c = map.start_centre();
     let path = plan(&grid, [c.x, c.y], map.goal, &dconf.planner)?;
-    let keep = cfg.moving_radius_m + 0.05;
+    let keep = cfg.moving_radius_m + CROSSING_KEEP_M;
     // The track through the point at fraction `f` of the plan, perpendicular to it.
     let track_at = |f: f64| {
         let s = f * path.length();
         let p = path.point_at(s);
-        let a = path.point_at((s - 0.1).max(0.0));
-        let b = path.point_at((s + 0.1).min(path.length()));
+        let a = path.point_at((s - CROSSING_TANGENT_HALF_BASE_M).max(0.0));
+        let b = path.point_at((s + CROSSING_TANGENT_HALF_BASE_M).min(path.length()));
         let (tx, ty) = (b[0] - a[0], b[1] - a[1]);
         let norm = tx.hypot(ty).max(1e-12);
         let n = [-ty / norm, tx / norm];
         let reach = |sign: f64| {
             // Walk out along the normal until the circle would come too close to the geometry.
             let mut d = 0.0;
-            let step = 0.01;
+            let step = CROSSING_REACH_STEP_M;
             while d + step <= cfg.moving_half_track_m {
                 let q = [
                     p[0] + sign * (d + step) * n[0],
                     p[1] + sign * (d + step) * n[1],
                 ];
-                if !free(map, q, keep) {
+                if !is_free(map, q, keep) {
                     break;
                 }
                 d += step;
@@ -312,9 +293,9 @@ pub fn crossing_obstacle(map: &Map, cfg: &SuiteConfig, phase: f64) -> Result<Mov
     let len = |(e0, e1): ([f64; 2], [f64; 2])| (e1[0] - e0[0]).hypot(e1[1] - e0[1]);
     // Where the free space across the path is widest (first maximum), so the
     // obstacle crosses the path rather than plugging a gap.
-    let mut best = track_at(0.55);
-    for i in 1..=6 {
-        let t = track_at(0.55 + 0.05 * i as f64);
+    let mut best = track_at(CROSSING_FIRST_FRACTION);
+    for i in 1..=CROSSING_MORE_CANDIDATES {
+        let t = track_at(CROSSING_FIRST_FRACTION + CROSSING_FRACTION_STEP * f64::from(i));
         if len(t) > len(best) + 1e-9 {
             best = t;
         }
@@ -350,7 +331,7 @@ pub fn setup_run(base: &Map, case: Case, k: usize, cfg: &SuiteConfig) -> Result<
             for _ in 0..MAX_DRAWS {
                 let d = draw_disc(&mut rng, cfg.goal_shift_m);
                 let g = [base.goal[0] + d[0], base.goal[1] + d[1]];
-                if free(&map, g, clearance) {
+                if is_free(&map, g, clearance) {
                     goal = Some(g);
                     break;
                 }
@@ -376,7 +357,7 @@ pub fn setup_run(base: &Map, case: Case, k: usize, cfg: &SuiteConfig) -> Result<
                 let shape = moved_shape(&base.obstacles[i].shape, d, map.size);
                 let mut m = base.clone();
                 m.obstacles[i].shape = shape;
-                if shape_inside(&m.obstacles[i].shape, m.size) && free(&m, m.goal, clearance) {
+                if shape_inside(&m.obstacles[i].shape, m.size) && is_free(&m, m.goal, clearance) {
                     moved = Some(m);
                     break;
                 }

@@ -30,8 +30,8 @@
 
 use std::path::Path;
 
+use base::file::{Header, write_atomic};
 use gmm_core::GaussianMixture;
-use gmm_core::model_file::{Header, write_atomic};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use sim2d::Map;
@@ -44,9 +44,9 @@ use crate::learn::training::{TrainConfig, VariableFit};
 /// The `format` tag.
 pub const FORMAT: &str = "gmrnav-policy";
 /// The version this code writes (and reads, with [`OLD_VERSION`]).
-pub const VERSION: u64 = 2;
+pub const VERSION: u32 = 2;
 /// The previous version, still read: the same bundle without `state`.
-pub const OLD_VERSION: u64 = 1;
+pub const OLD_VERSION: u32 = 1;
 
 /// How a policy bundle's header is checked, and what a mismatch says.
 const HEADER: Header<'static> = Header {
@@ -160,7 +160,7 @@ struct VarDoc {
 #[serde(deny_unknown_fields)]
 struct Doc {
     format: String,
-    version: u64,
+    version: u32,
     map_name: String,
     map_digest: String,
     goal: [f64; 2],
@@ -177,7 +177,7 @@ struct Doc {
 
 fn model_err(source: &str, reason: impl Into<String>) -> ControlError {
     ControlError::Model {
-        path: source.to_string(),
+        path: source.into(),
         reason: reason.into(),
     }
 }
@@ -305,14 +305,14 @@ impl PolicyModel {
         })?;
         // Version 1 is version 2 without the optional `state` section.
         if v.get("format").and_then(|f| f.as_str()) == Some(FORMAT)
-            && v.get("version").and_then(|x| x.as_u64()) == Some(OLD_VERSION)
+            && v.get("version").and_then(|x| x.as_u64()) == Some(u64::from(OLD_VERSION))
             && v.get("state").is_none()
         {
             v["version"] = VERSION.into();
         }
         HEADER
             .check(&v)
-            .map_err(|e| model_err(source, e.to_string()))?;
+            .map_err(|reason| model_err(source, reason.to_string()))?;
         let doc: Doc = serde_json::from_value(v).map_err(|e| model_err(source, e.to_string()))?;
         let pos = |name: &str, x: f64| -> Result<()> {
             if x.is_finite() && x > 0.0 {
@@ -419,7 +419,7 @@ impl PolicyModel {
     /// Writes the bundle atomically.
     pub fn save(&self, path: &Path) -> Result<()> {
         write_atomic(path, format!("{}\n", self.to_json()).as_bytes())
-            .map_err(|e| model_err(&path.display().to_string(), format!("cannot write: {e}")))
+            .map_err(|e| model_err(&path.display().to_string(), e.reason()))
     }
 
     /// Reads and validates a bundle.

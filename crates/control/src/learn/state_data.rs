@@ -110,7 +110,7 @@ pub struct StateDataset {
 
 fn data_err(source: &str, reason: String) -> ControlError {
     ControlError::Dataset {
-        path: source.to_string(),
+        path: source.into(),
         reason,
     }
 }

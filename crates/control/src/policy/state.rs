@@ -71,7 +71,7 @@
 //! pose, the simulator's closest point or the map (see [`crate::controller`]).
 
 use gmm_core::gmr::{Gmr, GmrPrediction};
-use gmm_core::tracking::wrap_angle;
+use base::angle::wrap_angle;
 use nalgebra::{DMatrix, DVector};
 use sim2d::world::WorldConfig;
 use sim2d::{LaserScan, Pose2, Twist};
