@@ -70,8 +70,8 @@
 //! The policy is a [`SensorController`]: it never reads the ground-truth
 //! pose, the simulator's closest point or the map (see [`crate::controller`]).
 
-use gmm_core::gmr::{Gmr, GmrPrediction};
 use base::angle::wrap_angle;
+use gmm_core::gmr::{Gmr, GmrPrediction};
 use nalgebra::{DMatrix, DVector};
 use sim2d::world::WorldConfig;
 use sim2d::{LaserScan, Pose2, Twist};
