@@ -62,7 +62,7 @@ fn goal_distance_and_bearing_are_in_the_body_frame() {
     assert!(close(d2, 5.0) && close(b2, (4.0f64).atan2(3.0) - FRAC_PI_2));
     // Behind and slightly right of a robot facing +x → close to −π, wrapped.
     let [_, b3] = goal_polar(&p, [0.0, 2.0 - 1e-3]);
-    assert!(b3 < -PI + 0.01 && b3 >= -PI, "{b3}");
+    assert!((-PI..-PI + 0.01).contains(&b3), "{b3}");
     // Facing 350°: a goal at 10° is 20° to the left, not −340°.
     let q = Pose2 {
         x: 0.0,

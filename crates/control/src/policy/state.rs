@@ -383,7 +383,9 @@ impl SensorController for StatePolicy {
             return Ok(Twist { v: 0.0, omega: 0.0 });
         }
         let support_d2 = self.support_distance();
-        let (raw, gmr_mean, fallback) = if !(support_d2 <= self.config.support_gate) {
+        // False for NaN too: anything not provably inside falls back.
+        let inside = support_d2 <= self.config.support_gate;
+        let (raw, gmr_mean, fallback) = if !inside {
             (
                 self.fallback_command(),
                 None,
