@@ -46,10 +46,14 @@ fn train_writes_the_model_and_prints_the_selection_tables() {
         out.contains("cv loglik/sample") && out.contains("BIC"),
         "{out}"
     );
+    assert!(
+        out.contains("state (5 inputs"),
+        "state table missing in:\n{out}"
+    );
     assert_eq!(
         out.matches("  * ").count(),
-        4,
-        "one chosen K per table:\n{out}"
+        5,
+        "one chosen K per table (4 variables and the state model):\n{out}"
     );
     let model = PolicyModel::load(&runs.join("model.json")).unwrap();
     assert_eq!(model.n_demos, 3);
@@ -60,6 +64,8 @@ fn train_writes_the_model_and_prints_the_selection_tables() {
         assert_eq!(v.selection.len(), 3);
         assert!(out.contains(&format!("K = {}", v.chosen_k)));
     }
+    let state = model.state.as_ref().expect("train fits the state model");
+    assert_eq!(state.selection.len(), 3);
 
     // --k forces K, --out elsewhere.
     let other = dir.path().join("forced.json");
