@@ -463,7 +463,6 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
         vec![Case::InRegion]
     };
     let staged = Staged::new(&out_dir).map_err(staging_err)?;
-    let pconf = PolicyConfig::for_world(&suite_world);
     let kinds = opts.policy.kinds();
     let dconf = DemonstratorConfig::for_world(&suite_world);
     let make_demo =
@@ -490,7 +489,7 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
         report_event(Event::Doing(case.name().to_string()));
         let mut per = Vec::new();
         for &kind in &kinds {
-            let make = || kind.make(&model, pconf);
+            let make = || kind.make(&model, &suite_world);
             let runs = run_case(&map, case, &suite, &make, &suite_world, Some(&rec), &tick)?;
             per.push((kind.name().to_string(), runs));
         }

@@ -6,27 +6,34 @@
 //! `state`) is a variant here, its name, and its arm in `make`: the job, the
 //! report and the figures take the list from [`PolicySelection::kinds`].
 
+use sim2d::world::WorldConfig;
+
 use crate::controller::Controller;
 use crate::error::{ControlError, Result};
 use crate::learn::policy_model::PolicyModel;
+use crate::policy::state::{StateConfig, StatePolicy};
 use crate::policy::tracking::{PolicyConfig, TrackingPolicy};
 
 /// One learned policy.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum PolicyKind {
-    /// The paper's GMR tracking policy (METHOD §8), [`TrackingPolicy`].
+    /// The paper's GMR tracking policy (docs/method.md §9–10), [`TrackingPolicy`].
     Paper,
+    /// The time-free state policy, [`StatePolicy`]: GMR from the goal's
+    /// distance and bearing and the scan's sector minima to (v, ω).
+    State,
 }
 
 impl PolicyKind {
     /// Every policy, in report order.
-    pub const ALL: [PolicyKind; 1] = [PolicyKind::Paper];
+    pub const ALL: [PolicyKind; 2] = [PolicyKind::Paper, PolicyKind::State];
 
     /// The name in reports, file names and `--policy` (the controller's
     /// [`Controller::name`]).
     pub fn name(self) -> &'static str {
         match self {
             PolicyKind::Paper => "paper",
+            PolicyKind::State => "state",
         }
     }
 
@@ -35,13 +42,34 @@ impl PolicyKind {
         PolicyKind::ALL.into_iter().find(|k| k.name() == name)
     }
 
-    /// A fresh controller of this kind from the trained `model`.
+    /// A fresh controller of this kind from the trained `model`, with the
+    /// defaults matched to `world` (its robot limits and control period).
     ///
     /// # Errors
-    /// The model or the configuration is unusable for this policy.
-    pub fn make(self, model: &PolicyModel, config: PolicyConfig) -> Result<Box<dyn Controller>> {
+    /// The model or the configuration is unusable for this policy (e.g. a
+    /// bundle trained with `train --no-state` has no state model).
+    pub fn make(self, model: &PolicyModel, world: &WorldConfig) -> Result<Box<dyn Controller>> {
         match self {
-            PolicyKind::Paper => Ok(Box::new(TrackingPolicy::new(model.clone(), config)?)),
+            PolicyKind::Paper => Ok(Box::new(TrackingPolicy::new(
+                model.clone(),
+                PolicyConfig::for_world(world),
+            )?)),
+            PolicyKind::State => {
+                let state = model
+                    .state
+                    .clone()
+                    .ok_or_else(|| ControlError::InvalidArgument {
+                        name: "--policy",
+                        reason:
+                            "the model has no state policy (trained with `train --no-state`?): \
+                             retrain without --no-state, or choose --policy paper"
+                                .into(),
+                    })?;
+                Ok(Box::new(StatePolicy::new(
+                    state,
+                    StateConfig::for_world(world),
+                )?))
+            }
         }
     }
 }
