@@ -1,4 +1,4 @@
-//! The time-free state policy (the paper's future work ii, METHOD §10): GMR
+//! The time-free state policy (the paper's future work ii, docs/method.md §15): GMR
 //! from what the robot perceives to what it commands, with no clock.
 //!
 //! # Inputs (the features), and why
@@ -13,7 +13,7 @@
 //!
 //! - **Goal as (distance, bearing)**, not the world position: a moved goal
 //!   changes these inputs directly, so the policy steers to wherever the goal
-//!   is (the paper's time-indexed policy cannot: METHOD §8). Distance also
+//!   is (the paper's time-indexed policy cannot: docs/method.md §14.2). Distance also
 //!   plays the role the clock played: it orders the motion (the EM start
 //!   bins it, as the time-indexed fits bin t) and tells the policy when to
 //!   slow down. The bearing's wrap at ±π is behind the robot, which the
@@ -43,7 +43,7 @@
 //! # Output
 //! The demonstrator's recorded command (v, ω): what the policy imitates is
 //! exactly what was commanded, with no differential-drive conversion to
-//! design (a body-frame velocity would need one, METHOD §8).
+//! design (a body-frame velocity would need one, docs/method.md §10).
 //!
 //! # The command
 //! 1. **Stop** once the goal is within `stop_tolerance_m` of the odometry
