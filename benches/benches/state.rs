@@ -34,17 +34,7 @@ fn model(k: usize) -> StateModel {
         CovarianceType::Full,
     )
     .unwrap();
-    StateModel {
-        config: StateDataConfig::default(),
-        n_rows: 3000,
-        chosen_k: k,
-        forced_k: true,
-        reg_covar: 0.0,
-        selection: vec![],
-        converged: true,
-        n_iter: 1,
-        gmm,
-    }
+    StateModel::from_gmm(gmm, StateDataConfig::default(), 3000)
 }
 
 fn bench(c: &mut Criterion) {

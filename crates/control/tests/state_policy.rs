@@ -132,17 +132,7 @@ fn toy_model() -> StateModel {
         CovarianceType::Full,
     )
     .unwrap();
-    StateModel {
-        config: StateDataConfig::default(),
-        n_rows: 100,
-        chosen_k: 1,
-        forced_k: true,
-        reg_covar: 0.0,
-        selection: vec![],
-        converged: true,
-        n_iter: 1,
-        gmm,
-    }
+    StateModel::from_gmm(gmm, StateDataConfig::default(), 100)
 }
 
 fn command_at(policy: &mut StatePolicy, pose: Pose2, goal: [f64; 2], s: &LaserScan) -> Twist {
@@ -262,6 +252,30 @@ fn summarise(name: &str, eps: &[(Episode, usize)]) -> f64 {
     ok as f64 / eps.len() as f64
 }
 
+/// `n` runs from unseen starts in the map's start region (seeds far from
+/// the demonstrations' 0..n).
+fn in_region_runs(state: &StateModel, map: &Map, n: usize) -> Vec<(Episode, usize)> {
+    (0..n as u64)
+        .into_par_iter()
+        .map(|k| {
+            let mut rng = ChaCha8Rng::seed_from_u64(10_000 + k);
+            run_state(state, map, map.sample_start(&mut rng), k)
+        })
+        .collect()
+}
+
+/// `n` runs of the suite's goal_moved_0.5 case.
+fn goal_moved_runs(state: &StateModel, map: &Map, n: usize) -> Vec<(Episode, usize)> {
+    let suite = SuiteConfig::default();
+    (0..n)
+        .into_par_iter()
+        .map(|k| {
+            let s = setup_run(map, Case::GoalMoved05, k, &suite).unwrap();
+            run_state(state, &s.map, s.start, s.seed)
+        })
+        .collect()
+}
+
 fn run_state(model: &StateModel, map: &Map, start: Pose2, seed: u64) -> (Episode, usize) {
     let wc = WorldConfig::default();
     let mut world = World::new(map, wc).unwrap();
@@ -303,14 +317,7 @@ fn the_state_policy_reaches_the_goal_and_follows_a_moved_one() {
     assert_eq!(state.gmm.n_features(), 7);
 
     let n = runs();
-    let in_region: Vec<_> = (0..n as u64)
-        .into_par_iter()
-        .map(|k| {
-            // Seeds far from the demonstrations' 0..n: unseen starts.
-            let mut rng = ChaCha8Rng::seed_from_u64(10_000 + k);
-            run_state(&state, &map, map.sample_start(&mut rng), k)
-        })
-        .collect();
+    let in_region = in_region_runs(&state, &map, n);
     let rate = summarise("task1 in_region", &in_region);
     // Measured 10/10, 46/50 with GMRNAV_STATE_RUNS=50 (the K sweep and EM
     // are deterministic given the seed, so these are reproducible).
@@ -321,14 +328,7 @@ fn the_state_policy_reaches_the_goal_and_follows_a_moved_one() {
     );
 
     // The suite's goal_moved case (goal within 0.5 m of the demonstrations').
-    let suite = SuiteConfig::default();
-    let moved: Vec<_> = (0..n)
-        .into_par_iter()
-        .map(|k| {
-            let s = setup_run(&map, Case::GoalMoved05, k, &suite).unwrap();
-            run_state(&state, &s.map, s.start, s.seed)
-        })
-        .collect();
+    let moved = goal_moved_runs(&state, &map, n);
     let rate = summarise("task1 goal_moved", &moved);
     // Measured 6/10 (24/50 with GMRNAV_STATE_RUNS=50; 0/10 here with
     // uncapped sector ranges). The failures time out near
@@ -364,22 +364,9 @@ fn with_varied_goal_demonstrations_the_state_policy_follows_a_moved_goal() {
     eprint!("{}", out.tables.last().unwrap());
     let state = out.model.state.expect("train fits the state model");
     let n = runs();
-    let suite = SuiteConfig::default();
-    let in_region: Vec<_> = (0..n as u64)
-        .into_par_iter()
-        .map(|k| {
-            let mut rng = ChaCha8Rng::seed_from_u64(10_000 + k);
-            run_state(&state, &map, map.sample_start(&mut rng), k)
-        })
-        .collect();
+    let in_region = in_region_runs(&state, &map, n);
     let r_in = summarise("task1 varied-goal demos, in_region", &in_region);
-    let moved: Vec<_> = (0..n)
-        .into_par_iter()
-        .map(|k| {
-            let s = setup_run(&map, Case::GoalMoved05, k, &suite).unwrap();
-            run_state(&state, &s.map, s.start, s.seed)
-        })
-        .collect();
+    let moved = goal_moved_runs(&state, &map, n);
     let r_moved = summarise("task1 varied-goal demos, goal_moved", &moved);
     // Measured 10/10 and 10/10; 48/50 and 49/50 with GMRNAV_STATE_RUNS=50.
     assert!(r_in >= 0.9, "in-region success rate {r_in}");

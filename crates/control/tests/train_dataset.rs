@@ -102,7 +102,8 @@ fn training_selects_k_by_cross_validation_and_is_deterministic() {
     };
     let fits = train(&ds, &tc, &mut |_| {}).unwrap();
     assert_eq!(fits.len(), 4);
-    for f in &fits {
+    for vf in &fits {
+        let f = &vf.fit;
         assert_eq!(f.selection.len(), 4);
         let best = f
             .selection
@@ -111,12 +112,12 @@ fn training_selects_k_by_cross_validation_and_is_deterministic() {
             .unwrap();
         assert_eq!(f.chosen_k, best.k);
         assert_eq!(f.gmm.n_components(), f.chosen_k);
-        let table = format_table(f);
+        let table = format_table(vf);
         assert!(table.contains(&format!("*   {}", f.chosen_k)), "{table}");
     }
     // x and d_rg = o − x are the same data up to a reflection and a shift:
     // identical likelihoods, so identical tables.
-    for (a, b) in fits[0].selection.iter().zip(&fits[3].selection) {
+    for (a, b) in fits[0].fit.selection.iter().zip(&fits[3].fit.selection) {
         assert!((a.cv_loglik - b.cv_loglik).abs() < 1e-6 * a.cv_loglik.abs().max(1.0));
     }
     let model = PolicyModel::from_training(&ds, &tc, fits);

@@ -127,10 +127,10 @@ fn summary(dataset: &Dataset) -> String {
 /// A variable's selection table, and a note when EM did not converge.
 fn table(fit: &VariableFit) -> String {
     let mut text = format_table(fit);
-    if !fit.converged {
+    if !fit.fit.converged {
         text += &format!(
             "  note: EM stopped at max_iter ({} iterations) without converging\n",
-            fit.n_iter
+            fit.fit.n_iter
         );
     }
     text

@@ -40,6 +40,7 @@ use crate::error::{ControlError, Result};
 use crate::learn::dataset::{Dataset, PreprocessConfig, Variable};
 use crate::learn::state_data::{StateDoc, StateModel};
 use crate::learn::training::{TrainConfig, VariableFit};
+use gmm_core::selection::SelectionRow;
 
 /// The `format` tag.
 pub const FORMAT: &str = "gmrnav-policy";
@@ -67,6 +68,16 @@ pub struct SelectionEntry {
     pub cv_loglik: f64,
     /// BIC of the fit on all data.
     pub bic: f64,
+}
+
+impl From<&SelectionRow> for SelectionEntry {
+    fn from(r: &SelectionRow) -> Self {
+        SelectionEntry {
+            k: r.k,
+            cv_loglik: r.cv_loglik,
+            bic: r.bic,
+        }
+    }
 }
 
 /// The GMM of one variable and how it was chosen.
@@ -191,19 +202,11 @@ impl PolicyModel {
                 variable: f.variable,
                 input_dims: vec![0],
                 output_dims: (1..=f.variable.dim()).collect(),
-                chosen_k: f.chosen_k,
-                forced_k: f.forced,
-                reg_covar: f.reg_covar,
-                selection: f
-                    .selection
-                    .iter()
-                    .map(|r| SelectionEntry {
-                        k: r.k,
-                        cv_loglik: r.cv_loglik,
-                        bic: r.bic,
-                    })
-                    .collect(),
-                gmm: f.gmm,
+                chosen_k: f.fit.chosen_k,
+                forced_k: f.fit.forced,
+                reg_covar: f.fit.reg_covar,
+                selection: f.fit.selection.iter().map(SelectionEntry::from).collect(),
+                gmm: f.fit.gmm,
             })
             .collect();
         PolicyModel {

@@ -209,6 +209,23 @@ pub struct StateModel {
 }
 
 impl StateModel {
+    /// A state model from a mixture made elsewhere (by hand, or fitted
+    /// outside `train`) over `n_rows` rows made as `config` says: its K
+    /// counts as forced, with no selection sweep behind it.
+    pub fn from_gmm(gmm: GaussianMixture, config: StateDataConfig, n_rows: usize) -> Self {
+        StateModel {
+            config,
+            n_rows,
+            chosen_k: gmm.n_components(),
+            forced_k: true,
+            reg_covar: 0.0,
+            selection: vec![],
+            converged: true,
+            n_iter: 1,
+            gmm,
+        }
+    }
+
     /// Number of input columns, 2 + S.
     pub fn n_inputs(&self) -> usize {
         self.config.n_inputs()
@@ -260,15 +277,7 @@ pub fn fit_state(
         chosen_k: fit.chosen_k,
         forced_k: fit.forced,
         reg_covar: fit.reg_covar,
-        selection: fit
-            .selection
-            .iter()
-            .map(|r| SelectionEntry {
-                k: r.k,
-                cv_loglik: r.cv_loglik,
-                bic: r.bic,
-            })
-            .collect(),
+        selection: fit.selection.iter().map(SelectionEntry::from).collect(),
         converged: fit.converged,
         n_iter: fit.n_iter,
         gmm: fit.gmm,

@@ -97,20 +97,8 @@ impl TrainConfig {
 pub struct VariableFit {
     /// The variable.
     pub variable: Variable,
-    /// The mixture over [t, v].
-    pub gmm: GaussianMixture,
-    /// The K of `gmm`.
-    pub chosen_k: usize,
-    /// Whether K was forced (then `selection` is empty).
-    pub forced: bool,
-    /// The sweep: K × (held-out log-likelihood, BIC).
-    pub selection: Vec<SelectionRow>,
-    /// The reg_covar used (absolute).
-    pub reg_covar: f64,
-    /// Whether the final EM fit converged within `max_iter`.
-    pub converged: bool,
-    /// Iterations of the final fit.
-    pub n_iter: usize,
+    /// Its mixture over [t, v] and how K was chosen.
+    pub fit: DataFit,
 }
 
 /// What [`train`] reports while it works.
@@ -254,16 +242,7 @@ pub fn fit_variable(
             })
         },
     )?;
-    Ok(VariableFit {
-        variable,
-        gmm: fit.gmm,
-        chosen_k: fit.chosen_k,
-        forced: fit.forced,
-        selection: fit.selection,
-        reg_covar: fit.reg_covar,
-        converged: fit.converged,
-        n_iter: fit.n_iter,
-    })
+    Ok(VariableFit { variable, fit })
 }
 
 /// Fits all four variables, in the order of [`Variable::ALL`].
@@ -280,11 +259,12 @@ pub fn train(
 
 /// The selection table of one variable as text: K, held-out log-likelihood
 /// per sample, BIC, with the chosen K marked `*`.
-pub fn format_table(fit: &VariableFit) -> String {
+pub fn format_table(vf: &VariableFit) -> String {
+    let fit = &vf.fit;
     let mut s = format!(
         "{} ({} dims + t): K = {}{}\n",
-        fit.variable.name(),
-        fit.variable.dim(),
+        vf.variable.name(),
+        vf.variable.dim(),
         fit.chosen_k,
         if fit.forced { " (forced)" } else { "" }
     );
