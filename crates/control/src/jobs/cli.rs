@@ -3,13 +3,11 @@
 //! [`Event`]s.
 //!
 //! # Choices
-//! A map file without a `name` is named after its file stem when it is
-//! loaded ([`load_map`]), rather than labelled at each place that prints
-//! it: the name then reaches every output the same way (messages, figure
-//! titles, the MCAP metadata, `index.json`, `report.json`, the model's
-//! `map_name`). A model's map digest covers the name, so a model trained
-//! on `foo.json` through the binaries matches `--map foo.json` of `track`,
-//! but not the same file read with `Map::load` directly.
+//! A map file without a `name` is named after its file stem by
+//! [`Map::load`], so the name reaches every output the same way (messages,
+//! figure titles, the MCAP metadata, `index.json`, `report.json`, the
+//! model's `map_name`, its map digest), whether the map was read by a job
+//! or by the Python bindings.
 
 use std::path::Path;
 use std::process::ExitCode;
@@ -48,12 +46,7 @@ pub fn load_map(arg: &str) -> Result<Map, JobError> {
     let path = Path::new(arg);
     let looks_like_path = arg.ends_with(".json") || arg.contains('/') || path.exists();
     let map = if looks_like_path {
-        Map::load(path).map(|mut m| {
-            if m.name.is_empty() {
-                m.name = map_label(path);
-            }
-            m
-        })
+        Map::load(path)
     } else {
         Map::builtin(arg)
     };
@@ -63,15 +56,6 @@ pub fn load_map(arg: &str) -> Result<Map, JobError> {
             Map::BUILTIN.join(", ")
         ))
     })
-}
-
-/// The name of a map file without a `name`: its file stem (`maps/corridor.json`
-/// → `corridor`), or the whole path when it has none.
-pub fn map_label(path: &Path) -> String {
-    path.file_stem().map_or_else(
-        || path.display().to_string(),
-        |s| s.to_string_lossy().into_owned(),
-    )
 }
 
 /// A [`Progress`] that draws a job's events as a terminal progress bar on

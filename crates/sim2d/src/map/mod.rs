@@ -175,13 +175,24 @@ impl Map {
         Ok(map)
     }
 
-    /// Reads, parses and validates a map file.
+    /// Reads, parses and validates a map file. A file without a `name` is
+    /// named after its file stem (`maps/corridor.json` → `corridor`), here
+    /// rather than where the name is printed, so that every reader (the
+    /// jobs, the Python bindings) gives the same map the same name, and so
+    /// the same map digest.
     pub fn load(path: &Path) -> Result<Map> {
         let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
             path: path.to_path_buf(),
             source,
         })?;
-        Map::from_json(&text, &path.display().to_string())
+        let mut map = Map::from_json(&text, &path.display().to_string())?;
+        if map.name.is_empty() {
+            map.name = path.file_stem().map_or_else(
+                || path.display().to_string(),
+                |s| s.to_string_lossy().into_owned(),
+            );
+        }
+        Ok(map)
     }
 
     /// One of the maps shipped with the crate (`"task1"`, `"task2"`, the
