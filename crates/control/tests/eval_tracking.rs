@@ -104,3 +104,40 @@ fn banded_and_same_clock_correlations_see_the_delay() {
         c.corr
     );
 }
+
+#[test]
+fn mean_commands_are_the_advance_along_the_heading_and_the_turn_rate() {
+    use control::eval::tracking_experiment::mean_commands;
+    // 0.1 m per 0.05 s along x facing +x: v = 2 m/s, ω = 0; then facing
+    // +y while moving along x: no advance along the heading; a turn of
+    // 0.1 rad in 0.05 s is ω = 2 rad/s.
+    let path = [[0.0, 0.0], [0.1, 0.0], [0.2, 0.0]];
+    let c = mean_commands(&path, &[0.0, 0.0, 0.0], 0.05).unwrap();
+    assert_eq!(c.len(), 2);
+    assert!((c[0][0] - 2.0).abs() < 1e-12 && c[0][1] == 0.0, "{c:?}");
+    let c = mean_commands(
+        &path,
+        &[
+            std::f64::consts::FRAC_PI_2,
+            1.670_796_326_794_896_6,
+            1.670_796_326_794_896_6,
+        ],
+        0.05,
+    )
+    .unwrap();
+    assert!(c[0][0].abs() < 1e-12, "{c:?}");
+    assert!((c[0][1] - 2.0).abs() < 1e-9, "{c:?}");
+    // Wrapped across ±π: a small turn, not a full one.
+    let c = mean_commands(&path[..2], &[3.1, -3.1], 0.05).unwrap();
+    assert!(
+        (c[0][1] - (2.0 * std::f64::consts::PI - 6.2) / 0.05).abs() < 1e-9,
+        "{c:?}"
+    );
+    // Bad input is named.
+    let e = mean_commands(&path, &[0.0], 0.05).unwrap_err().to_string();
+    assert!(e.contains("mean path") && e.contains("headings"), "{e}");
+    let e = mean_commands(&path, &[0.0; 3], 0.0)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("dt"), "{e}");
+}

@@ -322,8 +322,8 @@ impl Report {
         }
         if !self.tracking.is_empty() {
             s.push_str(&format!(
-                "\ntracking experiment, the model's own (the policy following its GMR mean; corr. of v, ω):\n{:<13} {:>11} {:>13} {:>15} {:>17} {:>15}\n",
-                "controller", "path RMSE m", "from x̂(0) m", "banded 10 %", "same clock", "unbanded DTW"
+                "\ntracking experiment, the model's own (the policy following its GMR mean from x̂(0); corr. of v, ω with the mean's own profile):\n{:<13} {:>11} {:>15} {:>17} {:>15}   from demo start: {:>11} {:>15}\n",
+                "controller", "path RMSE m", "banded 10 %", "same clock", "unbanded DTW", "path RMSE m", "banded 10 %"
             ));
             let pair = |a: Option<f64>, b: Option<f64>| format!("{}/{}", f(a, 3), f(b, 3));
             for t in self
@@ -332,13 +332,17 @@ impl Report {
                 .filter(|t| t.model_path_rmse_m.is_some())
             {
                 s.push_str(&format!(
-                    "{:<13} {:>11} {:>13} {:>15} {:>17} {:>15}\n",
+                    "{:<13} {:>11} {:>15} {:>17} {:>15}                    {:>11} {:>15}\n",
                     t.controller,
                     f(t.model_path_rmse_m, 4),
-                    f(t.model_path_rmse_from_mean_start_m, 4),
                     pair(t.model_banded_corr_v, t.model_banded_corr_omega),
                     pair(t.model_same_clock_corr_v, t.model_same_clock_corr_omega),
                     pair(t.model_corr_v, t.model_corr_omega),
+                    f(t.model_from_demo_start_path_rmse_m, 4),
+                    pair(
+                        t.model_from_demo_start_banded_corr_v,
+                        t.model_from_demo_start_banded_corr_omega
+                    ),
                 ));
             }
             s.push_str(&format!(

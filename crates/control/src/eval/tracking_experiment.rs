@@ -32,9 +32,16 @@
 //! - `same_clock_corr_*`: Pearson correlation sample by sample on the common
 //!   clock, no warping at all (over the shorter series' length).
 //! - The `model_*` fields are the model's own tracking (the policy following
-//!   its GMR mean x̂(t), not a demonstration's rows); the unprefixed ones are
-//!   the replay of the followed demonstration's own rows, a check of the
-//!   controller rather than of the model.
+//!   its GMR mean x̂(t) from the mean's own start, not a demonstration's
+//!   rows). Its commands are compared with the command profile the mean
+//!   itself implies ([`mean_commands`]): whether the executed motion is the
+//!   model's motion, in path and in velocities. `model_from_demo_start_*` is
+//!   the same policy started at the followed demonstration's start, its
+//!   commands compared with that demonstration's (the paper's comparison;
+//!   it mixes the model's tracking with how far that one demonstration is
+//!   from the mean). The unprefixed fields are the replay of the followed
+//!   demonstration's own rows, a check of the controller rather than of the
+//!   model.
 //! - v is compared as computed u_x against the recorded commanded v, ω as the
 //!   issued ω against the recorded commanded ω. u_y is reported for the
 //!   figure (it stays near 0 for a differential drive's policy).
@@ -104,6 +111,47 @@ pub fn path_rmse(expected: &[[f64; 2]], actual: &[[f64; 2]]) -> Result<f64> {
     Ok((s / (expected.len() + actual.len()) as f64).sqrt())
 }
 
+/// The command profile (v, ω) that a path x̂(t), θ̂(t) sampled every `dt`
+/// implies for a differential drive: v_k = (x̂_{k+1} − x̂_k)·(cos θ̂_k, sin θ̂_k)/Δt
+/// (the advance along the heading) and ω_k = wrap(θ̂_{k+1} − θ̂_k)/Δt, for
+/// k = 0 … n−2. The model's own tracking compares the policy's commands with
+/// this: the motion the GMR mean describes, in the same units as a
+/// demonstration's recorded commands.
+///
+/// # Errors
+/// Fewer than 2 samples, lengths that differ, a non-finite value, or
+/// `dt ≤ 0`.
+pub fn mean_commands(path: &[[f64; 2]], theta: &[f64], dt: f64) -> Result<Vec<[f64; 2]>> {
+    check_path("mean path", path)?;
+    if path.len() != theta.len() || path.len() < 2 {
+        return Err(ControlError::InvalidArgument {
+            name: "mean path",
+            reason: format!(
+                "{} positions and {} headings: need the same number, at least 2",
+                path.len(),
+                theta.len()
+            ),
+        });
+    }
+    if !(dt > 0.0 && dt.is_finite()) || theta.iter().any(|t| !t.is_finite()) {
+        return Err(ControlError::InvalidArgument {
+            name: "mean path",
+            reason: format!("need a finite heading series and dt > 0 (dt = {dt})"),
+        });
+    }
+    Ok((0..path.len() - 1)
+        .map(|k| {
+            let (s, c) = theta[k].sin_cos();
+            let dx = path[k + 1][0] - path[k][0];
+            let dy = path[k + 1][1] - path[k][1];
+            [
+                (dx * c + dy * s) / dt,
+                base::angle::wrap_angle(theta[k + 1] - theta[k]) / dt,
+            ]
+        })
+        .collect())
+}
+
 /// The Sakoe–Chiba band of the banded correlations, as a fraction of the
 /// longer series' length.
 pub const BAND_FRACTION: f64 = 0.1;
@@ -169,25 +217,40 @@ pub struct TrackingMetrics {
     pub controller: String,
     /// The demonstration followed (its file name).
     pub demo: String,
-    /// The model's own tracking, from the GMR mean's own start (x̂(0),
-    /// θ̂(0)): symmetric path RMSE vs x̂(t) (m; set by the caller, `null` for
-    /// the demonstrator).
-    pub model_path_rmse_from_mean_start_m: Option<f64>,
     /// The model's own tracking (the policy following its GMR mean x̂(t)
-    /// from the demonstration's start): symmetric path RMSE vs x̂(t) (m).
+    /// from the mean's own start (x̂(0), θ̂(0))): symmetric path RMSE vs
+    /// x̂(t) (m; set by the caller, `null` for the demonstrator).
     pub model_path_rmse_m: Option<f64>,
-    /// The model's own tracking: correlation of u_x and v_rec after banded DTW.
+    /// The model's own tracking: correlation of the issued v with the mean's
+    /// own command profile ([`mean_commands`]) after banded DTW.
     pub model_banded_corr_v: Option<f64>,
-    /// The model's own tracking: correlation of ω and ω_rec after banded DTW.
+    /// The model's own tracking: the same for ω.
     pub model_banded_corr_omega: Option<f64>,
-    /// The model's own tracking: correlation of u_x and v_rec on the same clock.
+    /// The model's own tracking: correlation of v with the mean's profile
+    /// on the same clock.
     pub model_same_clock_corr_v: Option<f64>,
-    /// The model's own tracking: correlation of ω and ω_rec on the same clock.
+    /// The model's own tracking: the same for ω.
     pub model_same_clock_corr_omega: Option<f64>,
-    /// The model's own tracking: correlation of u_x and v_rec after unconstrained DTW.
+    /// The model's own tracking: correlation of v with the mean's profile
+    /// after unconstrained DTW.
     pub model_corr_v: Option<f64>,
-    /// The model's own tracking: correlation of ω and ω_rec after unconstrained DTW.
+    /// The model's own tracking: the same for ω.
     pub model_corr_omega: Option<f64>,
+    /// The same policy following x̂(t), started at the followed
+    /// demonstration's start instead: symmetric path RMSE vs x̂(t) (m). The
+    /// clock-indexed mean does not know that start, so this includes the
+    /// offset between the two starts.
+    pub model_from_demo_start_path_rmse_m: Option<f64>,
+    /// That run's issued v against the demonstration's recorded v, after
+    /// banded DTW.
+    pub model_from_demo_start_banded_corr_v: Option<f64>,
+    /// That run's issued ω against the demonstration's recorded ω, after
+    /// banded DTW.
+    pub model_from_demo_start_banded_corr_omega: Option<f64>,
+    /// That run's v against the demonstration's, on the same clock.
+    pub model_from_demo_start_same_clock_corr_v: Option<f64>,
+    /// That run's ω against the demonstration's, on the same clock.
+    pub model_from_demo_start_same_clock_corr_omega: Option<f64>,
     /// The replay check (the policy following the demonstration's own rows):
     /// symmetric path RMSE, expected vs actual (m).
     pub path_rmse_m: f64,
@@ -275,7 +338,6 @@ impl TrackingRun {
             controller: controller.to_string(),
             demo: reference.name.clone(),
             path_rmse_m: rmse,
-            model_path_rmse_from_mean_start_m: None,
             model_path_rmse_m: None,
             model_banded_corr_v: None,
             model_banded_corr_omega: None,
@@ -283,6 +345,11 @@ impl TrackingRun {
             model_same_clock_corr_omega: None,
             model_corr_v: None,
             model_corr_omega: None,
+            model_from_demo_start_path_rmse_m: None,
+            model_from_demo_start_banded_corr_v: None,
+            model_from_demo_start_banded_corr_omega: None,
+            model_from_demo_start_same_clock_corr_v: None,
+            model_from_demo_start_same_clock_corr_omega: None,
             demo_path_rmse_m: demo_rmse,
             with_obstacle_path_rmse_m: None,
             with_obstacle_corr_v: None,

@@ -27,7 +27,7 @@ use crate::demonstrator::{Demonstrator, DemonstratorConfig};
 use crate::episode::Controller;
 use crate::error::ControlError;
 use crate::eval::report::{CaseReport, FORMAT, Report, SuiteSection, VERSION};
-use crate::eval::tracking_experiment::{DemoReference, TrackingRun, run_tracking};
+use crate::eval::tracking_experiment::{DemoReference, TrackingRun, mean_commands, run_tracking};
 use crate::eval::{Case, RecordTo, RunResult, SuiteConfig, run_case};
 use crate::jobs::cli::load_map;
 use crate::jobs::staging::{Staged, StagingError};
@@ -258,18 +258,38 @@ fn tracking(
         limits,
         probe,
     )?;
-    let gmr = run_tracking(
+    // The model's own tracking: the policy following its GMR mean from the
+    // mean's own start (x̂(0), θ̂(0)), its commands against the command
+    // profile the mean implies.
+    let theta_gmr = Gmr::new(&model.variable(Variable::Theta).gmm, &[0], &[1])?;
+    let dt = policy.config().dt;
+    let d = model.mean_duration;
+    let theta = (0..expected.len())
+        .map(|i| Ok(theta_gmr.predict(&[(i as f64 * dt).min(d)])?.mean[0]))
+        .collect::<Result<Vec<f64>, ControlError>>()?;
+    let own = DemoReference {
+        name: "GMR mean".into(),
+        start: sim2d::Pose2 {
+            x: expected[0][0],
+            y: expected[0][1],
+            theta: theta[0],
+        },
+        recorded: mean_commands(&expected, &theta, dt)?,
+        path: expected.clone(),
+        ..reference.clone()
+    };
+    let m = run_tracking(
         &mut world,
         &mut policy,
-        reference,
+        &own,
         expected.clone(),
         limits,
         probe,
-    )?;
+    )?
+    .metrics;
     out.metrics.with_obstacle_path_rmse_m = Some(obs_run.metrics.path_rmse_m);
     out.metrics.with_obstacle_corr_v = obs_run.metrics.corr_v;
     out.metrics.with_obstacle_corr_omega = obs_run.metrics.corr_omega;
-    let m = &gmr.metrics;
     out.metrics.model_path_rmse_m = Some(m.path_rmse_m);
     out.metrics.model_corr_v = m.corr_v;
     out.metrics.model_corr_omega = m.corr_omega;
@@ -277,27 +297,22 @@ fn tracking(
     out.metrics.model_banded_corr_omega = m.banded_corr_omega;
     out.metrics.model_same_clock_corr_v = m.same_clock_corr_v;
     out.metrics.model_same_clock_corr_omega = m.same_clock_corr_omega;
-    // The same from the expected path's own start: the tracking error alone.
-    let theta0 = Gmr::new(&model.variable(Variable::Theta).gmm, &[0], &[1])?
-        .predict(&[0.0])?
-        .mean[0];
-    let own = DemoReference {
-        start: sim2d::Pose2 {
-            x: expected[0][0],
-            y: expected[0][1],
-            theta: theta0,
-        },
-        ..reference.clone()
-    };
-    let from_start = run_tracking(
+    // The same from the demonstration's start, against its commands (the
+    // paper's comparison): the mean does not know that start.
+    let m = run_tracking(
         &mut world,
         &mut policy,
-        &own,
+        reference,
         expected.clone(),
         limits,
         probe,
-    )?;
-    out.metrics.model_path_rmse_from_mean_start_m = Some(from_start.metrics.path_rmse_m);
+    )?
+    .metrics;
+    out.metrics.model_from_demo_start_path_rmse_m = Some(m.path_rmse_m);
+    out.metrics.model_from_demo_start_banded_corr_v = m.banded_corr_v;
+    out.metrics.model_from_demo_start_banded_corr_omega = m.banded_corr_omega;
+    out.metrics.model_from_demo_start_same_clock_corr_v = m.same_clock_corr_v;
+    out.metrics.model_from_demo_start_same_clock_corr_omega = m.same_clock_corr_omega;
     let mut demo = Demonstrator::new(DemonstratorConfig::for_world(world_config))?;
     let dem = run_tracking(
         &mut world,
