@@ -143,7 +143,7 @@ fn demo_train_track_on_task1() {
         );
     }
     // Figures.
-    assert_eq!(out.figures.len(), 9, "{:?}", out.figures);
+    assert_eq!(out.figures.len(), 11, "{:?}", out.figures);
     for f in &out.figures {
         let len = std::fs::metadata(f).unwrap().len();
         assert!(len > 10_000, "{} is only {len} bytes", f.display());

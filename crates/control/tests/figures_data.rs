@@ -262,7 +262,7 @@ fn velocity_series_pairs_along_the_dtw_path() {
     assert!(uy.iter().all(|p| *p == [0.01, 0.0]));
     let dir = tempfile::tempdir().unwrap();
     let f = dir.path().join("fig12.png");
-    let fig = velocities(&f, "test", &run).unwrap();
+    let fig = velocities(&f, "test", "recorded (demonstration)", &run).unwrap();
     assert!(std::fs::metadata(&f).unwrap().len() > 20_000);
     assert_eq!((fig.path.as_path(), fig.size_px), (f.as_path(), (900, 780)));
     let img = image_of(&fig);
@@ -297,7 +297,7 @@ fn velocity_series_pairs_along_the_dtw_path() {
 
     let map = Map::builtin("task1").unwrap();
     let f = dir.path().join("fig11.png");
-    let fig = tracking_paths(&f, &map, &run).unwrap();
+    let fig = tracking_paths(&f, &map, "test", &run).unwrap();
     assert!(std::fs::metadata(&f).unwrap().len() > 10_000);
     let img = image_of(&fig);
     assert_eq!(fig.panels.len(), 1);

@@ -752,17 +752,15 @@ pub fn variable_figure(
     })
 }
 
-/// Fig. 11: expected (the desired trajectory) and actual path of the
-/// tracking experiment, on the map (series "expected (desired
-/// trajectory)" and "actual", each a [`thick_path`]).
-pub fn tracking_paths(path: &Path, map: &Map, run: &TrackingRun) -> Result<Figure> {
+/// Fig. 11: expected (the desired trajectory) and actual path of a
+/// tracking run, on the map (series "expected (desired trajectory)" and
+/// "actual", each a [`thick_path`]), titled `title` and the run's path RMSE
+/// (say in `title` which run it is: the model's own or the replay check).
+pub fn tracking_paths(path: &Path, map: &Map, title: &str, run: &TrackingRun) -> Result<Figure> {
     create_parent(path)?;
     let size_px = px(map, 120.0);
     render_figure(path, size_px, None, |root| {
-        let title = format!(
-            "{}: tracking {} — path RMSE {:.3} m",
-            map.name, run.metrics.demo, run.metrics.path_rmse_m
-        );
+        let title = format!("{title} — path RMSE {:.3} m", run.metrics.path_rmse_m);
         let panel = (|| {
             let (mut chart, mut panel) = map_chart(root, map, title)?;
             add_legend_line(
@@ -797,8 +795,9 @@ pub fn tracking_paths(path: &Path, map: &Map, run: &TrackingRun) -> Result<Figur
 /// Fig. 12: computed vs recorded u_x, u_y and ω after DTW, against the
 /// alignment step: three panels (u_x with the recorded v, u_y with 0, ω
 /// with the recorded ω), each with the series "computed (policy)" and
-/// "recorded (demonstration)" of [`velocity_series`].
-pub fn velocities(path: &Path, title: &str, run: &TrackingRun) -> Result<Figure> {
+/// `recorded` (what the run's reference commands are, e.g. "recorded
+/// (demonstration)") of [`velocity_series`].
+pub fn velocities(path: &Path, title: &str, recorded: &str, run: &TrackingRun) -> Result<Figure> {
     create_parent(path)?;
     let series = velocity_series(run);
     let size_px = (900, 780);
@@ -853,7 +852,7 @@ pub fn velocities(path: &Path, title: &str, run: &TrackingRun) -> Result<Figure>
                 add_legend_line(
                     &mut chart,
                     &mut panel,
-                    "recorded (demonstration)",
+                    recorded,
                     2,
                     Colour::from_plotters(&RGBColor(230, 120, 20)),
                     s.iter()

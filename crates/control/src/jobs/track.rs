@@ -210,7 +210,7 @@ fn tracking(
     reference: &DemoReference,
     desired: &crate::learn::dataset::Demo,
     limits: crate::episode::EpisodeLimits,
-) -> Result<Vec<TrackingRun>, ControlError> {
+) -> Result<(Vec<TrackingRun>, TrackingRun), ControlError> {
     let pconf = PolicyConfig::for_world(world_config);
     let recorded = std::sync::Arc::new(RecordedReference::from_demo(desired, model.mean_duration)?);
     let desired_path = recorded.path();
@@ -278,15 +278,15 @@ fn tracking(
         path: expected.clone(),
         ..reference.clone()
     };
-    let m = run_tracking(
+    let own_run = run_tracking(
         &mut world,
         &mut policy,
         &own,
         expected.clone(),
         limits,
         probe,
-    )?
-    .metrics;
+    )?;
+    let m = &own_run.metrics;
     out.metrics.with_obstacle_path_rmse_m = Some(obs_run.metrics.path_rmse_m);
     out.metrics.with_obstacle_corr_v = obs_run.metrics.corr_v;
     out.metrics.with_obstacle_corr_omega = obs_run.metrics.corr_omega;
@@ -322,7 +322,7 @@ fn tracking(
         limits,
         |_, cmd| [cmd.v, 0.0, cmd.omega],
     )?;
-    Ok(vec![out, dem])
+    Ok((vec![out, dem], own_run))
 }
 
 /// Names of a variable's components for the figures.
@@ -344,6 +344,7 @@ fn draw_figures(
     model: &PolicyModel,
     demos: Option<(&[(String, RecordedRun)], &Dataset)>,
     tracking: &[TrackingRun],
+    model_run: Option<&TrackingRun>,
     cases: &[CaseRuns],
 ) -> Result<Vec<PathBuf>, ControlError> {
     use crate::figures;
@@ -368,12 +369,32 @@ fn draw_figures(
             out.push(p);
         }
     }
+    // The model's own tracking first (the policy following its GMR mean),
+    // then the replay check of the controller, labelled as such.
+    if let Some(own) = model_run {
+        let p = dir.join("fig11_model_tracking_path.png");
+        let title = format!(
+            "{}: the model's own tracking (the policy following its GMR mean, from its start)",
+            map.name
+        );
+        figures::tracking_paths(&p, map, &title, own)?;
+        out.push(p);
+        let p = dir.join("fig12_model_velocities.png");
+        let title = format!("{}: the model's own tracking", map.name);
+        figures::velocities(&p, &title, "the GMR mean's own profile", own)?;
+        out.push(p);
+    }
     if let Some(gmr) = tracking.first() {
         let p = dir.join("fig11_tracking_path.png");
-        figures::tracking_paths(&p, map, gmr)?;
+        let title = format!(
+            "{}: replay check of the controller, following {}",
+            map.name, gmr.metrics.demo
+        );
+        figures::tracking_paths(&p, map, &title, gmr)?;
         out.push(p);
         let p = dir.join("fig12_velocities.png");
-        figures::velocities(&p, &format!("{} {}", map.name, gmr.metrics.demo), gmr)?;
+        let title = format!("{}: replay check, {}", map.name, gmr.metrics.demo);
+        figures::velocities(&p, &title, "recorded (demonstration)", gmr)?;
         out.push(p);
     }
     let names: Vec<&str> = PolicyKind::ALL
@@ -416,6 +437,7 @@ fn draw_figures(
     _model: &PolicyModel,
     _demos: Option<(&[(String, RecordedRun)], &Dataset)>,
     _tracking: &[TrackingRun],
+    _model_run: Option<&TrackingRun>,
     _cases: &[CaseRuns],
 ) -> Result<Vec<PathBuf>, ControlError> {
     Err(ControlError::InvalidArgument {
@@ -528,19 +550,22 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
             None
         }
     };
-    let tracking_runs = match demos.as_ref().and_then(|(runs, ds)| {
+    let (tracking_runs, model_run) = match demos.as_ref().and_then(|(runs, ds)| {
         let i = reference_index(runs)?;
         Some((reference_demo(runs, opts.seed)?, ds.demos.get(i)?))
     }) {
-        Some((reference, desired)) => tracking(
-            &map,
-            &model,
-            &world_config,
-            &reference,
-            desired,
-            suite.limits,
-        )?,
-        None => Vec::new(),
+        Some((reference, desired)) => {
+            let (runs, own) = tracking(
+                &map,
+                &model,
+                &world_config,
+                &reference,
+                desired,
+                suite.limits,
+            )?;
+            (runs, Some(own))
+        }
+        None => (Vec::new(), None),
     };
     let report = Report {
         format: FORMAT,
@@ -565,6 +590,7 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
             &model,
             demos.as_ref().map(|(r, d)| (r.as_slice(), d)),
             &tracking_runs,
+            model_run.as_ref(),
             &results,
         )?;
         fig_staged.commit().map_err(staging_err)?;
