@@ -14,6 +14,7 @@ use control::episode::{Controller as RsController, EpisodeLimits, Outcome, run_e
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use crate::byo::PyController;
 use crate::conv::{rows_out, vec_out, vector_len};
 use crate::errors::{IntoPyResult, ParameterError, guard, lock};
 use crate::sim::{World, pose_in};
@@ -22,7 +23,7 @@ use crate::sim::{World, pose_in};
 pub type BoxedController = Box<dyn RsController + Send>;
 
 /// A controller for `run_episode` (base class of Demonstrator and TrackingPolicy).
-#[pyclass(module = "gmrnav._gmrnav", subclass)]
+#[pyclass(module = "gmrnav._gmrnav", subclass, frozen)]
 pub struct Controller {
     /// The Rust controller.
     pub inner: Mutex<BoxedController>,
@@ -46,7 +47,7 @@ impl Controller {
 
 /// The planner-and-follower demonstrator, with defaults matched to `world`
 /// (its robot, sensor and control rate) or to the default world when None.
-#[pyclass(module = "gmrnav._gmrnav", extends = Controller)]
+#[pyclass(module = "gmrnav._gmrnav", extends = Controller, frozen)]
 pub struct Demonstrator;
 
 #[pymethods]
@@ -66,6 +67,53 @@ impl Demonstrator {
     }
 }
 
+/// A controller argument: a built-in controller or a Python object with
+/// `reset(view, obs)` and `command(obs)` (see `byo.rs`).
+pub enum AnyController<'a> {
+    /// A `Controller` (the demonstrator, a learned policy).
+    Builtin(&'a Controller),
+    /// A Python object.
+    Python(PyController),
+}
+
+impl<'a> AnyController<'a> {
+    /// Reads `obj`, or says what a controller must be.
+    pub fn from_py(obj: &'a Bound<'_, PyAny>) -> PyResult<Self> {
+        if let Ok(c) = obj.cast::<Controller>() {
+            return Ok(AnyController::Builtin(c.get()));
+        }
+        match PyController::new(obj)? {
+            Some(p) => Ok(AnyController::Python(p)),
+            // A wrong type is a TypeError, as pyo3's own argument checks.
+            None => Err(pyo3::exceptions::PyTypeError::new_err(format!(
+                "controller is a {}: pass a gmrnav.control.Controller (Demonstrator, TrackingPolicy) \
+                 or an object with methods reset(view, obs) and command(obs) -> (v, omega)",
+                obj.get_type().qualname()?
+            ))),
+        }
+    }
+
+    /// Runs `f` on the Rust controller (the built-in one locked).
+    pub fn with<T>(&mut self, f: impl FnOnce(&mut dyn RsController) -> PyResult<T>) -> PyResult<T> {
+        match self {
+            AnyController::Builtin(c) => {
+                let mut g = lock(&c.inner, "controller")?;
+                f(g.as_mut())
+            }
+            AnyController::Python(p) => f(p),
+        }
+    }
+
+    /// Turns a failed call into the Python controller's own error when
+    /// the failure was its exception.
+    pub fn explain<T>(&mut self, py: Python<'_>, r: PyResult<T>) -> PyResult<T> {
+        match (r, self) {
+            (Err(e), AnyController::Python(p)) => Err(p.take_error(py).unwrap_or(e)),
+            (r, _) => r,
+        }
+    }
+}
+
 fn outcome_name(o: Outcome) -> &'static str {
     match o {
         Outcome::Reached => "reached",
@@ -76,6 +124,8 @@ fn outcome_name(o: Outcome) -> &'static str {
 
 /// Runs `controller` in `world` until the goal is reached or `max_time`
 /// passes; records to the world's recording when one is in progress.
+/// `controller` is a built-in `Controller` or any object with
+/// `reset(view, obs)` and `command(obs) -> (v, omega)` (see `byo.rs`).
 /// Returns a dict: outcome, reached, t, pose (n, 3), cmd (n, 2), and the
 /// episode's metrics.
 #[pyfunction]
@@ -85,7 +135,7 @@ fn outcome_name(o: Outcome) -> &'static str {
 pub fn run_episode<'py>(
     py: Python<'py>,
     world: &World,
-    controller: &Controller,
+    controller: &Bound<'py, PyAny>,
     max_time: f64,
     start: Option<&Bound<'py, PyAny>>,
     seed: u64,
@@ -99,28 +149,21 @@ pub fn run_episode<'py>(
         goal_tolerance_m: goal_tolerance,
         stop_speed_mps: stop_speed,
     };
+    let mut ctl = AnyController::from_py(controller)?;
     // Locks are taken without the GIL (see World.reset).
     let ep = py.detach(|| {
         guard(|| {
             let mut s = lock(&world.state, "World")?;
-            let mut c = lock(&controller.inner, "controller")?;
             let start = start.unwrap_or_else(|| {
                 s.world
                     .map()
                     .sample_start(&mut rand_chacha::ChaCha8Rng::seed_from_u64(seed))
             });
             let s = &mut *s;
-            run(
-                &mut s.world,
-                c.as_mut(),
-                start,
-                seed,
-                limits,
-                s.recorder.as_mut(),
-            )
-            .py()
+            ctl.with(|c| run(&mut s.world, c, start, seed, limits, s.recorder.as_mut()).py())
         })
-    })?;
+    });
+    let ep = ctl.explain(py, ep)?;
     let d = PyDict::new(py);
     d.set_item("controller", &ep.controller)?;
     d.set_item("outcome", outcome_name(ep.outcome))?;
@@ -145,7 +188,7 @@ pub fn run_episode<'py>(
 
 /// The GMR tracking policy of a trained policy model file (written by the
 /// `train` binary or `train_policy`), with defaults matched to `world`.
-#[pyclass(module = "gmrnav._gmrnav", extends = Controller)]
+#[pyclass(module = "gmrnav._gmrnav", extends = Controller, frozen)]
 pub struct TrackingPolicy {
     map_name: String,
     goal: [f64; 2],

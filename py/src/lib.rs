@@ -2,10 +2,12 @@
 //! lives in the Rust crates. The Python package `gmrnav` (in `python/`)
 //! wraps this extension module, `gmrnav._gmrnav`.
 
+pub mod byo;
 pub mod control;
 pub mod conv;
 pub mod errors;
 pub mod gmm;
+pub mod gym;
 pub mod preprocess;
 pub mod sim;
 
@@ -33,5 +35,8 @@ fn _gmrnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<control::TrackingPolicy>()?;
     m.add_function(wrap_pyfunction!(control::run_episode, m)?)?;
     m.add_function(wrap_pyfunction!(control::train_policy, m)?)?;
+    m.add_class::<byo::SensorView>()?;
+    m.add_class::<gym::EnvState>()?;
+    m.add_class::<gym::VecEnvState>()?;
     Ok(())
 }

@@ -363,7 +363,8 @@ impl Observation {
 /// Wheel odometry: pose (x, y, theta) and twist (v, omega).
 #[pyclass(module = "gmrnav._gmrnav", frozen)]
 pub struct Odometry {
-    inner: sim2d::Odometry,
+    /// The odometry.
+    pub inner: sim2d::Odometry,
 }
 
 #[pymethods]
@@ -392,7 +393,8 @@ impl Odometry {
 /// (robot frame, counter-clockwise), +inf where there is no return.
 #[pyclass(module = "gmrnav._gmrnav", frozen)]
 pub struct LaserScan {
-    inner: SimScan,
+    /// The scan.
+    pub inner: SimScan,
 }
 
 #[pymethods]

@@ -52,3 +52,18 @@ def test_policy_errors(task1_model, tmp_path):
         train_policy(tmp_path, tmp_path / "p.json", k=0)
     with pytest.raises(errors.GmrnavError, match=str(tmp_path.name)):
         train_policy(tmp_path, tmp_path / "p.json", k=2)
+
+
+def test_policy_acts_in_the_gym_env(task1_model):
+    import gmrnav.gym as gg
+
+    path, _ = task1_model
+    env = gg.NavEnv("task1")
+    obs, _ = env.reset(seed=100)
+    agent = gg.ControllerAgent(TrackingPolicy(path), env)
+    for _ in range(1200):
+        obs, r, term, trunc, info = env.step(agent.act(obs))
+        if term or trunc:
+            break
+    # The same run as run_episode's (seed 100 draws the same start).
+    assert term and info["reached"] and info["contact_count"] == 0

@@ -32,6 +32,9 @@ __all__ = [
     "TrackingPolicy",
     "run_episode",
     "train_policy",
+    "SensorView",
+    "EnvState",
+    "VecEnvState",
 ]
 
 _Path = Union[str, "os.PathLike[str]"]
@@ -242,7 +245,7 @@ class Demonstrator(Controller):
 
 def run_episode(
     world: World,
-    controller: Controller,
+    controller: Any,
     max_time: float = 60.0,
     *,
     start: Optional[_Array] = None,
@@ -272,3 +275,95 @@ def train_policy(
     n_folds: int = 5,
     seed: int = 0,
 ) -> Dict[str, Dict[str, Any]]: ...
+
+@final
+class SensorView:
+    """What a Python controller is given at reset: clock, odometry, scan, goal, robot spec."""
+
+    @property
+    def t(self) -> float: ...
+    @property
+    def odom(self) -> Odometry: ...
+    @property
+    def scan(self) -> LaserScan: ...
+    @property
+    def goal(self) -> _F64: ...
+    @property
+    def control_dt(self) -> float: ...
+    @property
+    def radius(self) -> float: ...
+    @property
+    def max_v(self) -> float: ...
+    @property
+    def max_omega(self) -> float: ...
+    @property
+    def max_accel(self) -> float: ...
+    @property
+    def max_alpha(self) -> float: ...
+    @property
+    def mount_offset(self) -> float: ...
+
+_Obs = Dict[str, npt.NDArray[np.float32]]
+
+@final
+class EnvState:
+    """The Rust side of one gmrnav.gym environment."""
+
+    def __new__(
+        cls,
+        world: World,
+        *,
+        reward_progress: float = 1.0,
+        reward_collision: float = ...,  # -10.0 (pyo3 shows no negative default)
+        reward_goal: float = 10.0,
+        reward_time: float = 0.1,
+        terminate_on_collision: bool = True,
+        max_time: float = 60.0,
+        goal_tolerance: float = 0.10,
+        stop_speed: float = 0.02,
+        record_dir: Optional[_Path] = None,
+    ) -> "EnvState": ...
+    def reset(self, seed: Optional[int] = None, start: Optional[_Array] = None) -> _Obs: ...
+    def step(self, v: float, omega: float) -> Tuple[_Obs, float, bool, bool]: ...
+    def info(self) -> Dict[str, Any]: ...
+    def render(self, scale: float = 64.0) -> npt.NDArray[np.uint8]: ...
+    def controller_reset(self, controller: Any) -> None: ...
+    def controller_command(self, controller: Any) -> Tuple[float, float]: ...
+    def close(self) -> None: ...
+    @property
+    def n_beams(self) -> int: ...
+    @property
+    def limits(self) -> Tuple[float, float]: ...
+    @property
+    def range_max(self) -> float: ...
+    @property
+    def control_hz(self) -> float: ...
+
+_Flags = npt.NDArray[np.bool_]
+
+@final
+class VecEnvState:
+    """N gmrnav.gym environments stepped in parallel in Rust."""
+
+    def __new__(
+        cls,
+        world: World,
+        num_envs: int,
+        *,
+        num_threads: Optional[int] = None,
+        reward_progress: float = 1.0,
+        reward_collision: float = ...,  # -10.0 (pyo3 shows no negative default)
+        reward_goal: float = 10.0,
+        reward_time: float = 0.1,
+        terminate_on_collision: bool = True,
+        max_time: float = 60.0,
+        goal_tolerance: float = 0.10,
+        stop_speed: float = 0.02,
+    ) -> "VecEnvState": ...
+    def reset(self, seeds: Optional[Sequence[Optional[int]]] = None) -> _Obs: ...
+    def step(
+        self, actions: _Array
+    ) -> Tuple[_Obs, _F64, _Flags, _Flags, _Flags, _Flags]: ...
+    def __len__(self) -> int: ...
+    @property
+    def num_threads(self) -> int: ...
