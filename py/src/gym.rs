@@ -1,6 +1,6 @@
 //! The reinforcement-learning environment behind `gmrnav.gym`: one
 //! [`EnvCore`] (a world, the reward and the episode's end) for the
-//! single `gymnasium.Env`, and [`VecEnv`], N cores stepped in parallel over
+//! single `gymnasium.Env`, and [`VecEnvState`], N cores stepped in parallel over
 //! rayon with the GIL released, for `gmrnav.gym.VectorEnv`.
 //!
 //! # Rules
