@@ -18,6 +18,18 @@
 //!   that is not two finite numbers.
 //! - The controller must not use the world it is driving (its lock is held
 //!   for the episode).
+//!
+//! # Choices
+//! - **A control-crate [`RsController`]**, not a special case of the
+//!   episode loop: anything that takes a boxed controller (the evaluation's
+//!   per-run factories, a later `gmrnav.scale.evaluate(...,
+//!   controllers=[...])`) takes a Python one the same way. A factory there
+//!   would give each run its own object (`copy.deepcopy` of the one given),
+//!   since a controller keeps state between steps; the GIL serialises the
+//!   Python calls, so such runs are correct on rayon but gain little from it.
+//! - **The error is kept aside** and raised by the binding after the loop
+//!   returns: the control crate's error type stays free of Python, and the
+//!   original exception survives as `__cause__` with its traceback.
 
 use control::ControlError;
 use control::controller::{
