@@ -16,8 +16,10 @@
 //!   raised as `ControllerError` naming the controller, the method and the
 //!   time, with the original exception as its `__cause__`; so is a command
 //!   that is not two finite numbers.
-//! - The controller must not use the world it is driving (its lock is held
-//!   for the episode).
+//! - The controller must not use the world it is driving: the episode holds
+//!   its lock on the controller's own thread, so the world refuses every
+//!   call meanwhile (a `ControllerError`, raised through the controller)
+//!   instead of deadlocking.
 //!
 //! # Choices
 //! - **A control-crate [`RsController`]**, not a special case of the

@@ -3,6 +3,7 @@
 
 use std::path::PathBuf;
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use control::learn::dataset::{PreprocessConfig, load_dataset};
 use control::learn::policy_model::PolicyModel;
@@ -56,7 +57,7 @@ impl Demonstrator {
     #[pyo3(signature = (world_map = None))]
     fn new(world_map: Option<&World>) -> PyResult<PyClassInitializer<Self>> {
         let cfg = match world_map {
-            Some(w) => DemonstratorConfig::for_world(lock(&w.state, "World")?.world.config()),
+            Some(w) => DemonstratorConfig::for_world(w.lock()?.world.config()),
             None => DemonstratorConfig::default(),
         };
         let d = guard(|| RsDemonstrator::new(cfg).py())?;
@@ -114,6 +115,22 @@ impl<'a> AnyController<'a> {
     }
 }
 
+/// Marks a world busy until dropped (also on a panic caught by `guard`).
+struct Busy<'a>(&'a AtomicBool);
+
+impl<'a> Busy<'a> {
+    fn set(flag: &'a AtomicBool) -> Self {
+        flag.store(true, Ordering::Release);
+        Busy(flag)
+    }
+}
+
+impl Drop for Busy<'_> {
+    fn drop(&mut self) {
+        self.0.store(false, Ordering::Release);
+    }
+}
+
 fn outcome_name(o: Outcome) -> &'static str {
     match o {
         Outcome::Reached => "reached",
@@ -153,13 +170,15 @@ pub fn run_episode<'py>(
     // Locks are taken without the GIL (see World.reset).
     let ep = py.detach(|| {
         guard(|| {
-            let mut s = lock(&world.state, "World")?;
+            let mut s = world.lock()?;
             let start = start.unwrap_or_else(|| {
                 s.world
                     .map()
                     .sample_start(&mut rand_chacha::ChaCha8Rng::seed_from_u64(seed))
             });
             let s = &mut *s;
+            // A Python controller runs on this thread, which holds the lock.
+            let _busy = matches!(ctl, AnyController::Python(_)).then(|| Busy::set(&world.busy));
             ctl.with(|c| run(&mut s.world, c, start, seed, limits, s.recorder.as_mut()).py())
         })
     });
@@ -210,7 +229,7 @@ impl TrackingPolicy {
         let goal = goal.map(|g| vector_len(g, "goal", 2)).transpose()?;
         let (cfg, map) = match world {
             Some(w) => {
-                let s = lock(&w.state, "World")?;
+                let s = w.lock()?;
                 (
                     PolicyConfig::for_world(s.world.config()),
                     Some(s.world.map().clone()),

@@ -436,7 +436,7 @@ impl EnvState {
             goal_tolerance,
             stop_speed,
         );
-        let s = lock(&world.state, "World")?;
+        let s = world.lock()?;
         let mut core = guard(|| EnvCore::new(s.world.map(), &s.world, cfg))?;
         if let Some(dir) = record_dir {
             if !dir.is_dir() {
@@ -518,10 +518,7 @@ impl EnvState {
     /// Resets `controller` (a `Controller` or a Python controller) on the
     /// current observation: call it after `reset`.
     fn controller_reset(&self, py: Python<'_>, controller: &Bound<'_, PyAny>) -> PyResult<()> {
-        let mut ctl = AnyController::from_py(controller)?;
-        let c = lock(&self.core, "environment")?;
-        let r = guard(|| ctl.with(|k| drive(&c, k, true).py()));
-        ctl.explain(py, r).map(|_| ())
+        self.drive_controller(py, controller, true).map(|_| ())
     }
 
     /// The command (v, omega) of `controller` for the current observation.
@@ -530,10 +527,7 @@ impl EnvState {
         py: Python<'_>,
         controller: &Bound<'_, PyAny>,
     ) -> PyResult<(f64, f64)> {
-        let mut ctl = AnyController::from_py(controller)?;
-        let c = lock(&self.core, "environment")?;
-        let r = guard(|| ctl.with(|k| drive(&c, k, false).py()));
-        let t = ctl.explain(py, r)?;
+        let t = self.drive_controller(py, controller, false)?;
         Ok((t.v, t.omega))
     }
 
@@ -574,21 +568,46 @@ impl EnvState {
     }
 }
 
-/// Resets `controller` (when `reset`) or asks it for a command, on the
-/// env's current observation with what its access allows (as the episode
-/// loop: a sensor view, plus map and ground-truth localisation for a
-/// map-aware one).
-fn drive(core: &EnvCore, controller: &mut dyn RsController, reset: bool) -> control::Result<Twist> {
-    let obs = core.world.observation();
-    let map = core.world.map();
-    let spec = RobotSpec::from_world(core.world.config());
-    let view = RsView::from_observation(obs, map.goal, &spec);
+/// Resets `controller` (when `reset`) or asks it for a command, on
+/// `obs` with what its access allows (as the episode loop: a sensor view,
+/// plus the map and a ground-truth localisation for a map-aware one).
+fn drive(
+    obs: &SimObs,
+    map: &Map,
+    spec: &RobotSpec,
+    controller: &mut dyn RsController,
+    reset: bool,
+) -> control::Result<Twist> {
+    let view = RsView::from_observation(obs, map.goal, spec);
     let loc = Localisation::ground_truth(obs);
     match (controller.access(), reset) {
         (Access::Sensors(c), true) => c.reset(&view).map(|_| Twist::default()),
         (Access::Sensors(c), false) => c.command(&view),
         (Access::MapAware(c), true) => c.reset(map, &view, &loc).map(|_| Twist::default()),
         (Access::MapAware(c), false) => c.command(&view, &loc),
+    }
+}
+
+impl EnvState {
+    fn drive_controller(
+        &self,
+        py: Python<'_>,
+        controller: &Bound<'_, PyAny>,
+        reset: bool,
+    ) -> PyResult<Twist> {
+        let mut ctl = AnyController::from_py(controller)?;
+        // A copy, and the lock released: a Python controller may call the
+        // env back without deadlocking on it.
+        let (obs, map, spec) = {
+            let c = lock(&self.core, "environment")?;
+            (
+                c.world.observation().clone(),
+                c.world.map().clone(),
+                RobotSpec::from_world(c.world.config()),
+            )
+        };
+        let r = guard(|| ctl.with(|k| drive(&obs, &map, &spec, k, reset).py()));
+        ctl.explain(py, r)
     }
 }
 
@@ -730,7 +749,7 @@ impl VecEnvState {
             goal_tolerance,
             stop_speed,
         );
-        let s = lock(&world.state, "World")?;
+        let s = world.lock()?;
         let envs = guard(|| {
             (0..n)
                 .map(|_| EnvCore::new(s.world.map(), &s.world, cfg))

@@ -2,7 +2,8 @@
 //! reading a recording back as numpy arrays.
 
 use std::path::PathBuf;
-use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Mutex, MutexGuard};
 
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1};
@@ -17,7 +18,7 @@ use sim2d::world::{World as SimWorld, WorldConfig};
 use sim2d::{LaserScan as SimScan, Observation as SimObs, Pose2, Twist};
 
 use crate::conv::{rows_out, vec_out, vector_len};
-use crate::errors::{IntoPyResult, ParameterError, RecordingError, guard, lock};
+use crate::errors::{ControllerError, IntoPyResult, ParameterError, RecordingError, guard, lock};
 
 /// A world and the recording in progress, if any.
 pub struct WorldState {
@@ -32,6 +33,10 @@ pub struct WorldState {
 pub struct World {
     /// The state; a mutex so that heavy calls can run without the GIL.
     pub state: Mutex<WorldState>,
+    /// Set while `run_episode` drives a Python controller in this world:
+    /// the controller runs on the thread that holds the lock, so its use of
+    /// the world must be an error, not a deadlock.
+    pub busy: AtomicBool,
 }
 
 fn config(
@@ -69,8 +74,23 @@ impl World {
                     world,
                     recorder: None,
                 }),
+                busy: AtomicBool::new(false),
             })
         })
+    }
+}
+
+impl World {
+    /// Locks the state, or refuses while a Python controller drives this
+    /// world (see `busy`).
+    pub fn lock(&self) -> PyResult<MutexGuard<'_, WorldState>> {
+        if self.busy.load(Ordering::Acquire) {
+            return Err(ControllerError::new_err(
+                "this World is in use by run_episode: a controller must not use the world it drives \
+                 (it sees the world through its view and observation)",
+            ));
+        }
+        lock(&self.state, "World")
     }
 }
 
@@ -157,7 +177,7 @@ impl World {
         // waiting for it while holding the GIL cannot deadlock with us.
         let obs = py.detach(|| {
             guard(|| {
-                let mut s = lock(&self.state, "World")?;
+                let mut s = self.lock()?;
                 let pose = pose.unwrap_or_else(|| {
                     s.world
                         .map()
@@ -176,7 +196,7 @@ impl World {
         let cmd = Twist { v, omega };
         let obs = py.detach(|| {
             guard(|| {
-                let mut s = lock(&self.state, "World")?;
+                let mut s = self.lock()?;
                 let s = &mut *s;
                 if let Some(rec) = s.recorder.as_mut() {
                     let goal = s.world.map().goal;
@@ -192,7 +212,7 @@ impl World {
     /// Starts recording every following `step` to the MCAP file `path`
     /// (written as `path.partial` until `finish_recording`).
     fn record(&self, path: PathBuf) -> PyResult<()> {
-        let mut s = lock(&self.state, "World")?;
+        let mut s = self.lock()?;
         if let Some(r) = &s.recorder {
             return Err(RecordingError::new_err(format!(
                 "already recording to {}; call finish_recording() first",
@@ -206,7 +226,7 @@ impl World {
 
     /// Finishes the recording; returns the path of the complete file.
     fn finish_recording(&self) -> PyResult<PathBuf> {
-        let mut s = lock(&self.state, "World")?;
+        let mut s = self.lock()?;
         let rec = s
             .recorder
             .take()
@@ -217,19 +237,19 @@ impl World {
     /// Whether a recording is in progress.
     #[getter]
     fn recording(&self) -> PyResult<bool> {
-        Ok(lock(&self.state, "World")?.recorder.is_some())
+        Ok(self.lock()?.recorder.is_some())
     }
 
     /// Simulated time (s).
     #[getter]
     fn time(&self) -> PyResult<f64> {
-        Ok(lock(&self.state, "World")?.world.time())
+        Ok(self.lock()?.world.time())
     }
 
     /// Ground-truth pose (x, y, theta).
     #[getter]
     fn pose<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let p = lock(&self.state, "World")?.world.pose();
+        let p = self.lock()?.world.pose();
         Ok(vec_out(py, &[p.x, p.y, p.theta]))
     }
 
@@ -237,59 +257,56 @@ impl World {
     #[getter]
     fn observation(&self) -> PyResult<Observation> {
         Ok(Observation {
-            inner: lock(&self.state, "World")?.world.observation().clone(),
+            inner: self.lock()?.world.observation().clone(),
         })
     }
 
     /// Contacts started since the last reset.
     #[getter]
     fn contact_count(&self) -> PyResult<u64> {
-        Ok(lock(&self.state, "World")?.world.contact_count())
+        Ok(self.lock()?.world.contact_count())
     }
 
     /// The map's name.
     #[getter]
     fn map_name(&self) -> PyResult<String> {
-        Ok(lock(&self.state, "World")?.world.map().name.clone())
+        Ok(self.lock()?.world.map().name.clone())
     }
 
     /// The map's goal (x, y).
     #[getter]
     fn goal<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let g = lock(&self.state, "World")?.world.map().goal;
+        let g = self.lock()?.world.map().goal;
         Ok(vec_out(py, &g))
     }
 
     /// The map's size (width, height) in m.
     #[getter]
     fn size<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let g = lock(&self.state, "World")?.world.map().size;
+        let g = self.lock()?.world.map().size;
         Ok(vec_out(py, &g))
     }
 
     /// The map as JSON text (the map file format).
     #[getter]
     fn map_json(&self) -> PyResult<String> {
-        Ok(lock(&self.state, "World")?.world.map().to_json())
+        Ok(self.lock()?.world.map().to_json())
     }
 
     /// The robot's radius (m).
     #[getter]
     fn robot_radius(&self) -> PyResult<f64> {
-        Ok(lock(&self.state, "World")?.world.config().robot.radius)
+        Ok(self.lock()?.world.config().robot.radius)
     }
 
     /// Exact distance (m) from point (x, y) to the nearest static obstacle or wall.
     fn distance_to_obstacles(&self, point: &Bound<'_, PyAny>) -> PyResult<f64> {
         let p = vector_len(point, "point", 2)?;
-        Ok(lock(&self.state, "World")?
-            .world
-            .map()
-            .distance_to_obstacles([p[0], p[1]]))
+        Ok(self.lock()?.world.map().distance_to_obstacles([p[0], p[1]]))
     }
 
     fn __repr__(&self) -> PyResult<String> {
-        let s = lock(&self.state, "World")?;
+        let s = self.lock()?;
         let p = s.world.pose();
         Ok(format!(
             "World(map={:?}, t={:.2}, pose=({:.3}, {:.3}, {:.3}))",

@@ -120,6 +120,24 @@ def test_an_exception_in_it_is_a_clear_error_naming_it():
     assert run_episode(world, GoToGoal(), 1.0, seed=0)["outcome"] == "timed_out"
 
 
+class Peeks(GoToGoal):
+    """Reads the ground truth from the world it drives: refused, not a deadlock."""
+
+    def __init__(self, world):
+        super().__init__()
+        self.world = world
+
+    def command(self, obs):
+        return self.world.pose[:2]
+
+
+def test_a_controller_using_its_world_is_refused_not_deadlocked():
+    world = World.from_map("task1")
+    with pytest.raises(errors.ControllerError, match=r"controller `go_to_goal`: command\(\).*in use by run_episode"):
+        run_episode(world, Peeks(world), 5.0, seed=0)
+    assert world.time >= 0.0  # usable again
+
+
 def test_it_acts_in_the_gym_env_through_the_agent():
     env = gg.NavEnv("task1")
     obs, _ = env.reset(seed=2)

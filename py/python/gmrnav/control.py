@@ -13,7 +13,8 @@ frame), so a controller written for `gmrnav.gym` runs here unchanged. Each
 command lasts `view.control_dt`. An exception inside it stops the episode
 with a `ControllerError` that names the controller (its `name` attribute,
 else its class), the method and the time; the exception is its `__cause__`.
-The controller must not use the world it is driving.
+The controller must not use the world it is driving (the world raises
+`ControllerError` meanwhile).
 """
 
 from __future__ import annotations
