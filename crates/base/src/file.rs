@@ -89,6 +89,41 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
     })
 }
 
+/// Removes the temporary files [`write_atomic`] of another process left
+/// next to `path` when it was killed between creating and renaming one
+/// (`.<name>.tmp<pid>`), and returns how many it removed. Best-effort: a
+/// file that cannot be removed is left. For a caller that is the one writer
+/// of `path` (a job's output), as [`write_atomic`] itself must not assume:
+/// it would remove a concurrent writer's file.
+pub fn remove_atomic_leftovers(path: &Path) -> usize {
+    let (Some(name), Some(dir)) = (path.file_name(), path.parent()) else {
+        return 0;
+    };
+    let dir = if dir.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        dir
+    };
+    let mut prefix = std::ffi::OsString::from(".");
+    prefix.push(name);
+    prefix.push(".tmp");
+    let prefix = prefix.to_string_lossy().into_owned();
+    let own = std::process::id().to_string();
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return 0;
+    };
+    entries
+        .flatten()
+        .filter(|e| {
+            let n = e.file_name().to_string_lossy().into_owned();
+            n.strip_prefix(&prefix).is_some_and(|pid| {
+                !pid.is_empty() && pid != own && pid.bytes().all(|b| b.is_ascii_digit())
+            })
+        })
+        .filter(|e| std::fs::remove_file(e.path()).is_ok())
+        .count()
+}
+
 /// The `format` and `version` a versioned gmrnav file declares at its top
 /// level, and how to tell the user when a file declares others.
 #[derive(Debug, Clone, Copy)]
@@ -204,6 +239,38 @@ impl Header<'_> {
 mod tests {
     use super::*;
     use serde_json::json;
+
+    #[test]
+    fn atomic_leftovers_of_other_processes_are_removed_and_nothing_else() {
+        let dir = tempfile::tempdir().unwrap();
+        let target = dir.path().join("model.json");
+        write_atomic(&target, b"good").unwrap();
+        let own = format!(".model.json.tmp{}", std::process::id());
+        for n in [".model.json.tmp12", ".model.json.tmp999999", own.as_str()] {
+            std::fs::write(dir.path().join(n), "half").unwrap();
+        }
+        // Not write_atomic's: a user's file, another target's leftover.
+        for n in [".model.json.tmpx", ".other.json.tmp12", "model.json.tmp12"] {
+            std::fs::write(dir.path().join(n), "keep").unwrap();
+        }
+        assert_eq!(remove_atomic_leftovers(&target), 2);
+        let mut left: Vec<String> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        left.sort();
+        let mut want = vec![
+            ".model.json.tmpx".to_string(),
+            ".other.json.tmp12".into(),
+            own,
+            "model.json".into(),
+            "model.json.tmp12".into(),
+        ];
+        want.sort();
+        assert_eq!(left, want);
+        assert_eq!(std::fs::read(&target).unwrap(), b"good");
+        assert_eq!(remove_atomic_leftovers(Path::new("/")), 0);
+    }
 
     #[test]
     fn header_check_names_the_mismatch_with_the_callers_hints() {

@@ -10,7 +10,8 @@
 //! `dir/.name.tmp-<pid>` and the previous output is moved aside to
 //! `dir/.name.old-<pid>` during the swap. The next [`Staged::new`] of the
 //! same destination removes such leftovers of interrupted (killed) runs
-//! (one writer per destination is assumed).
+//! (one writer per destination is assumed), after putting back a previous
+//! output a run killed mid-swap left moved aside.
 
 use std::path::{Path, PathBuf};
 
@@ -121,8 +122,22 @@ impl Drop for Staged {
 fn fresh_tmp(dest: &Path) -> Result<PathBuf, StagingError> {
     let (parent, name) = split(dest)?;
     std::fs::create_dir_all(parent).map_err(fail("cannot create the folder", parent))?;
+    let prefix = format!(".{name}.");
+    // A run killed between the two renames of its swap left the previous
+    // output moved aside and no destination: that output is put back, not
+    // removed with the leftovers.
+    if !dest.exists()
+        && let Ok(entries) = std::fs::read_dir(parent)
+    {
+        let old = format!("{prefix}old-");
+        if let Some(e) = entries
+            .flatten()
+            .find(|e| e.file_name().to_string_lossy().starts_with(&old))
+        {
+            std::fs::rename(e.path(), dest).map_err(fail("cannot restore", &e.path()))?;
+        }
+    }
     if let Ok(entries) = std::fs::read_dir(parent) {
-        let prefix = format!(".{name}.");
         for e in entries.flatten() {
             if e.file_name().to_string_lossy().starts_with(&prefix) {
                 let _ = std::fs::remove_dir_all(e.path());
@@ -206,6 +221,26 @@ mod tests {
         assert!(!tmp.exists());
         assert_eq!(names(dir.path()), ["out"]);
         assert_eq!(names(&dest), ["old.txt"]);
+        assert_eq!(
+            std::fs::read_to_string(dest.join("old.txt")).unwrap(),
+            "old"
+        );
+    }
+
+    #[test]
+    fn a_swap_killed_between_its_renames_gets_the_previous_output_back() {
+        let dir = tempfile::tempdir().unwrap();
+        let dest = dir.path().join("out");
+        // What a kill between `rename(dest, old)` and `rename(tmp, dest)`
+        // leaves: the previous output aside, a complete staged folder.
+        std::fs::create_dir(dir.path().join(".out.old-7")).unwrap();
+        std::fs::write(dir.path().join(".out.old-7/old.txt"), "old").unwrap();
+        std::fs::create_dir(dir.path().join(".out.tmp-7")).unwrap();
+        let staged = Staged::new(&dest).unwrap();
+        assert_eq!(names(&dest), ["old.txt"]);
+        assert_eq!(names(dir.path()).len(), 2, "{:?}", names(dir.path()));
+        drop(staged);
+        assert_eq!(names(dir.path()), ["out"]);
         assert_eq!(
             std::fs::read_to_string(dest.join("old.txt")).unwrap(),
             "old"

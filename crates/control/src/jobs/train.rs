@@ -6,7 +6,7 @@
 //! the time-free state model on the same runs' frames (unless
 //! [`Options::state`] is off; [`crate::learn::state_data`]), and
 //! writes the bundle atomically (an interrupted run leaves the previous
-//! model intact). The selection tables are in the [`Output`].
+//! model intact, and the next run removes the temporary file it left). The selection tables are in the [`Output`].
 
 use std::path::PathBuf;
 
@@ -219,6 +219,8 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
         .out
         .clone()
         .unwrap_or_else(|| opts.runs.join("model.json"));
+    // A run killed while writing left its temporary file next to the model.
+    base::file::remove_atomic_leftovers(&model_path);
     model
         .save(&model_path)
         .map_err(|e| JobError::bad(format!("--out {}: {e}", model_path.display())))?;
