@@ -189,7 +189,7 @@ impl Recorder {
         let path_buf = path.to_path_buf();
         let write_err = |e: mcap::McapError| SimError::Recording {
             path: partial.clone(),
-            reason: format!("cannot write MCAP: {e}"),
+            reason: format!("cannot write MCAP: {}", mcap_reason(&e)),
         };
         let opts = mcap::WriteOptions::new()
             .profile("")
@@ -425,7 +425,10 @@ impl Recorder {
                 self.abandon();
                 return Err(SimError::Recording {
                     path,
-                    reason: format!("cannot write frame {seq}: {e}; the partial file was removed"),
+                    reason: format!(
+                        "cannot write frame {seq}: {}; the partial file was removed",
+                        mcap_reason(&e)
+                    ),
                 });
             }
         }
@@ -470,7 +473,7 @@ impl Recorder {
                 metadata: summary,
             })
             .and_then(|()| writer.finish().map(|_| ()))
-            .map_err(|e| fail(format!("cannot finalise MCAP: {e}")))?;
+            .map_err(|e| fail(format!("cannot finalise MCAP: {}", mcap_reason(&e))))?;
         let file = writer
             .into_inner()
             .into_inner()
@@ -513,5 +516,15 @@ impl Drop for Recorder {
     /// panic) deletes its partial file; the final path is never touched.
     fn drop(&mut self) {
         self.abandon();
+    }
+}
+
+/// An mcap error with its cause: mcap's own message for an I/O error
+/// ("I/O error from writing, or reading a compression stream") does not say
+/// which (e.g. "No space left on device").
+fn mcap_reason(e: &mcap::McapError) -> String {
+    match std::error::Error::source(e) {
+        Some(cause) => format!("{e}: {cause}"),
+        None => e.to_string(),
     }
 }
