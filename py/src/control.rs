@@ -14,7 +14,7 @@ use control::episode::{Controller as RsController, EpisodeLimits, Outcome, run_e
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::conv::{rows_out, vec_out, vector_len};
+use crate::conv::{Int, Seed, rows_out, vec_out, vector_len};
 use crate::errors::{IntoPyResult, ParameterError, guard, lock};
 use crate::sim::{World, pose_in};
 
@@ -79,8 +79,9 @@ fn outcome_name(o: Outcome) -> &'static str {
 /// Returns a dict: outcome, reached, t, pose (n, 3), cmd (n, 2), and the
 /// episode's metrics.
 #[pyfunction]
-#[pyo3(signature = (world, controller, max_time = 60.0, *, start = None, seed = 0,
-    goal_tolerance = 0.10, stop_speed = 0.02))]
+#[pyo3(signature = (world, controller, max_time = 60.0, *, start = None, seed = Seed(0),
+    goal_tolerance = 0.10, stop_speed = 0.02),
+    text_signature = "(world, controller, max_time=60.0, *, start=None, seed=0, goal_tolerance=0.10, stop_speed=0.02)")]
 #[allow(clippy::too_many_arguments)]
 pub fn run_episode<'py>(
     py: Python<'py>,
@@ -88,10 +89,11 @@ pub fn run_episode<'py>(
     controller: &Controller,
     max_time: f64,
     start: Option<&Bound<'py, PyAny>>,
-    seed: u64,
+    seed: Seed,
     goal_tolerance: f64,
     stop_speed: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let Seed(seed) = seed;
     use rand::SeedableRng;
     let start = start.map(|p| pose_in(p, "start")).transpose()?;
     let limits = EpisodeLimits {
@@ -231,16 +233,18 @@ impl TrackingPolicy {
 /// `runs_dir/demos/` (as the `train` binary) and saves it to `path`.
 /// Returns a dict per variable: chosen k and the selection table.
 #[pyfunction]
-#[pyo3(signature = (runs_dir, path, *, k = None, ks = None, n_folds = 5, seed = 0))]
+#[pyo3(signature = (runs_dir, path, *, k = None, ks = None, n_folds = Int(5), seed = Seed(0)),
+    text_signature = "(runs_dir, path, *, k=None, ks=None, n_folds=5, seed=0)")]
 pub fn train_policy<'py>(
     py: Python<'py>,
     runs_dir: PathBuf,
     path: PathBuf,
-    k: Option<i64>,
-    ks: Option<Vec<i64>>,
-    n_folds: i64,
-    seed: u64,
+    k: Option<Int>,
+    ks: Option<Vec<Int>>,
+    n_folds: Int,
+    seed: Seed,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let Seed(seed) = seed;
     let mut cfg = TrainConfig {
         forced_k: k.map(|k| crate::gmm::count("k", k, 1)).transpose()?,
         n_folds: crate::gmm::count("n_folds", n_folds, 2)?,

@@ -11,7 +11,58 @@ use numpy::{
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::errors::{DTypeError, NonFiniteError, ShapeError};
+use crate::errors::{DTypeError, NonFiniteError, ParameterError, ShapeError};
+
+/// A `seed` argument: an integer in [0, 2**64). Anything else is a
+/// `ParameterError` naming the seed; pyo3's own `u64` conversion raises
+/// `OverflowError` (-1, 2**64) or `TypeError`, which are not gmrnav's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Seed(pub u64);
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Seed {
+    type Error = PyErr;
+
+    fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        obj.extract::<u64>().map(Seed).map_err(|_| {
+            let shown = obj
+                .repr()
+                .map_or_else(|_| "an object".to_string(), |r| r.to_string());
+            ParameterError::new_err(format!(
+                "seed is {shown}; it must be an integer in [0, 2**64)"
+            ))
+        })
+    }
+}
+
+/// An integer argument of any size: pyo3's own `i64` conversion raises
+/// `OverflowError` from 2**63 on, and `TypeError` for a non-integer, which
+/// are not gmrnav's errors. The range checks ([`crate::gmm::count`]) then
+/// name the argument; beyond ±2**127 (no argument's range) the value is
+/// refused here.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Int(pub i128);
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Int {
+    type Error = PyErr;
+
+    fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        if let Ok(v) = obj.extract::<i128>() {
+            return Ok(Int(v));
+        }
+        let shown = obj
+            .repr()
+            .map_or_else(|_| "an object".to_string(), |r| r.to_string());
+        Err(ParameterError::new_err(
+            if obj.is_instance_of::<pyo3::types::PyInt>() {
+                format!(
+                    "an integer argument is {shown}; no argument of gmrnav takes one beyond ±2**127"
+                )
+            } else {
+                format!("an integer argument is {shown}; it must be an integer")
+            },
+        ))
+    }
+}
 
 /// An f64 copy of an input array of any real dtype, with its shape.
 pub struct F64Array {

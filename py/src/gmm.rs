@@ -15,17 +15,40 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
-use crate::conv::{array, dvec_out, indices, mat_out, matrix, matrix_cols, mats_out, vector_len};
+use crate::conv::{
+    Int, Seed, array, dvec_out, indices, mat_out, matrix, matrix_cols, mats_out, vector_len,
+};
 use crate::errors::{IntoPyResult, ParameterError, ShapeError, guard};
 
 /// An integer parameter that must be ≥ `min`, named in the error.
-pub fn count(name: &str, v: i64, min: i64) -> PyResult<usize> {
-    if v < min {
+pub fn count(name: &str, v: Int, min: i64) -> PyResult<usize> {
+    let Int(v) = v;
+    if v < i128::from(min) {
         return Err(ParameterError::new_err(format!(
             "{name} is {v}; it must be an integer >= {min}"
         )));
     }
-    Ok(v as usize)
+    usize::try_from(v).map_err(|_| {
+        ParameterError::new_err(format!(
+            "{name} is {v}; it must be an integer in [{min}, 2**64)"
+        ))
+    })
+}
+
+/// The most rows an output array may have ([`rows`]): an allocation that
+/// fails aborts the process instead of raising, so a request far beyond
+/// any memory is refused first.
+pub const MAX_ROWS: usize = 100_000_000;
+
+/// A count of output rows: [`count`], and at most [`MAX_ROWS`].
+pub fn rows(name: &str, v: Int, min: i64) -> PyResult<usize> {
+    let n = count(name, v, min)?;
+    if n > MAX_ROWS {
+        return Err(ParameterError::new_err(format!(
+            "{name} is {n}; at most {MAX_ROWS} rows are made at once: ask for fewer"
+        )));
+    }
+    Ok(n)
 }
 
 /// A seed: a non-negative integer below 2**64.
@@ -238,8 +261,9 @@ impl Mixture {
     }
 
     /// `n` samples and their component labels, from `seed`.
-    fn sample<'py>(&self, py: Python<'py>, n: i64, seed: u64) -> PyResult<Bound<'py, PyTuple>> {
-        let n = count("n_samples", n, 1)?;
+    fn sample<'py>(&self, py: Python<'py>, n: Int, seed: Seed) -> PyResult<Bound<'py, PyTuple>> {
+        let Seed(seed) = seed;
+        let n = rows("n_samples", n, 1)?;
         let (x, labels) = py.detach(|| guard(|| Ok(self.inner.sample(n, seed))))?;
         let labels = Array1::from_iter(labels.into_iter().map(|c| c as i64)).into_pyarray(py);
         PyTuple::new(py, [mat_out(py, &x).into_any(), labels.into_any()])
@@ -377,14 +401,14 @@ fn query_matrix(obj: &Bound<'_, PyAny>, d_in: usize) -> PyResult<DMatrix<f64>> {
 /// The estimator's parameters as a `GmmParams` (checked by gmm-core at fit).
 #[allow(clippy::too_many_arguments)]
 fn gmm_params(
-    n_components: i64,
+    n_components: Int,
     covariance_type: &str,
     tol: f64,
     reg_covar: f64,
-    max_iter: i64,
-    n_init: i64,
+    max_iter: Int,
+    n_init: Int,
     init_params: &str,
-    kbins_column: i64,
+    kbins_column: Int,
     seed: u64,
 ) -> PyResult<GmmParams> {
     let init = match init_params {
@@ -417,14 +441,14 @@ fn gmm_params(
 pub fn fit<'py>(
     py: Python<'py>,
     x: &Bound<'py, PyAny>,
-    n_components: i64,
+    n_components: Int,
     covariance_type: &str,
     tol: f64,
     reg_covar: f64,
-    max_iter: i64,
-    n_init: i64,
+    max_iter: Int,
+    n_init: Int,
     init_params: &str,
-    kbins_column: i64,
+    kbins_column: Int,
     weights_init: Option<&Bound<'py, PyAny>>,
     means_init: Option<&Bound<'py, PyAny>>,
     covariances_init: Option<&Bound<'py, PyAny>>,
@@ -489,15 +513,15 @@ pub fn select_n_components<'py>(
     py: Python<'py>,
     x: &Bound<'py, PyAny>,
     groups: Vec<usize>,
-    ks: Vec<i64>,
-    n_folds: i64,
+    ks: Vec<Int>,
+    n_folds: Int,
     covariance_type: &str,
     tol: f64,
     reg_covar: f64,
-    max_iter: i64,
-    n_init: i64,
+    max_iter: Int,
+    n_init: Int,
     init_params: &str,
-    kbins_column: i64,
+    kbins_column: Int,
     seed: u64,
 ) -> PyResult<(Bound<'py, PyDict>, usize)> {
     let data = matrix(x, "X")?;
@@ -507,7 +531,7 @@ pub fn select_n_components<'py>(
         .collect::<PyResult<Vec<_>>>()?;
     let n_folds = count("n_folds", n_folds, 2)?;
     let params = gmm_params(
-        1,
+        Int(1),
         covariance_type,
         tol,
         reg_covar,

@@ -11,6 +11,14 @@ pub mod sim;
 
 use pyo3::prelude::*;
 
+/// Test-only, not part of the API: panics inside Rust with `message`, at
+/// the boundary every function has, so that the test suite sees a real
+/// panic reach Python as `InternalError` (no input makes gmrnav panic).
+#[pyfunction]
+fn _panic_for_tests(message: &str) -> PyResult<()> {
+    errors::guard(|| panic!("{message}"))
+}
+
 /// The extension module.
 #[pymodule]
 fn _gmrnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -33,5 +41,6 @@ fn _gmrnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<control::TrackingPolicy>()?;
     m.add_function(wrap_pyfunction!(control::run_episode, m)?)?;
     m.add_function(wrap_pyfunction!(control::train_policy, m)?)?;
+    m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     Ok(())
 }

@@ -10,7 +10,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
-use crate::conv::{array, mat_out, vec_out, vector};
+use crate::conv::{Int, array, mat_out, vec_out, vector};
 use crate::errors::{IntoPyResult, ShapeError, guard};
 use crate::gmm::count;
 
@@ -51,7 +51,7 @@ pub fn dtw<'py>(
     py: Python<'py>,
     a: &Bound<'py, PyAny>,
     b: &Bound<'py, PyAny>,
-    band: Option<i64>,
+    band: Option<Int>,
 ) -> PyResult<Bound<'py, PyTuple>> {
     let band = band.map(|w| count("band", w, 0)).transpose()?;
     let (a, a1) = series(a, "a")?;
@@ -88,7 +88,7 @@ pub fn trim_still_range(
 pub fn moving_average<'py>(
     py: Python<'py>,
     x: &Bound<'py, PyAny>,
-    window: i64,
+    window: Int,
 ) -> PyResult<Bound<'py, PyAny>> {
     let window = count("window", window, 1)?;
     let (m, one) = series(x, "x")?;
@@ -101,8 +101,8 @@ pub fn moving_average<'py>(
 pub fn savitzky_golay<'py>(
     py: Python<'py>,
     x: &Bound<'py, PyAny>,
-    window: i64,
-    polyorder: i64,
+    window: Int,
+    polyorder: Int,
 ) -> PyResult<Bound<'py, PyAny>> {
     let window = count("window", window, 1)?;
     let polyorder = count("polyorder", polyorder, 0)?;
@@ -121,14 +121,14 @@ pub fn unwrap<'py>(py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py
 
 /// Linear resampling onto `n_points` uniform times: (t_new, values_new).
 #[pyfunction]
-#[pyo3(signature = (t, values, n_points = 200))]
+#[pyo3(signature = (t, values, n_points = Int(200)), text_signature = "(t, values, n_points=200)")]
 pub fn resample<'py>(
     py: Python<'py>,
     t: &Bound<'py, PyAny>,
     values: &Bound<'py, PyAny>,
-    n_points: i64,
+    n_points: Int,
 ) -> PyResult<Bound<'py, PyTuple>> {
-    let n_points = count("n_points", n_points, 0)?;
+    let n_points = crate::gmm::rows("n_points", n_points, 0)?;
     let t = vector(t, "t")?;
     let (v, one) = series(values, "values")?;
     let (tn, vn) = guard(|| resample_uniform(&t, &v, n_points).py())?;

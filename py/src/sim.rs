@@ -16,7 +16,7 @@ use sim2d::sensor::SensorConfig;
 use sim2d::world::{World as SimWorld, WorldConfig};
 use sim2d::{LaserScan as SimScan, Observation as SimObs, Pose2, Twist};
 
-use crate::conv::{rows_out, vec_out, vector_len};
+use crate::conv::{Seed, rows_out, vec_out, vector_len};
 use crate::errors::{IntoPyResult, ParameterError, RecordingError, guard, lock};
 
 /// A world and the recording in progress, if any.
@@ -145,13 +145,14 @@ impl World {
 
     /// Puts the robot at `pose` (x, y, theta) at rest, or, when `pose` is
     /// None, at a start drawn from the map's start region with `seed`.
-    #[pyo3(signature = (pose = None, seed = 0))]
+    #[pyo3(signature = (pose = None, seed = Seed(0)), text_signature = "(self, pose=None, seed=0)")]
     fn reset(
         &self,
         py: Python<'_>,
         pose: Option<&Bound<'_, PyAny>>,
-        seed: u64,
+        seed: Seed,
     ) -> PyResult<Observation> {
+        let Seed(seed) = seed;
         let pose = pose.map(|p| pose_in(p, "pose")).transpose()?;
         // The lock is taken and released without the GIL, so that a thread
         // waiting for it while holding the GIL cannot deadlock with us.

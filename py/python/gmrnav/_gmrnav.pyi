@@ -32,6 +32,7 @@ __all__ = [
     "TrackingPolicy",
     "run_episode",
     "train_policy",
+    "_panic_for_tests",
 ]
 
 _Path = Union[str, "os.PathLike[str]"]
@@ -272,3 +273,9 @@ def train_policy(
     n_folds: int = 5,
     seed: int = 0,
 ) -> Dict[str, Dict[str, Any]]: ...
+
+def _panic_for_tests(message: str) -> None:
+    """Test-only, not part of the API: panics inside Rust with `message`; the
+    panic is caught at the boundary and raised as `gmrnav.errors.InternalError`
+    (the test suite checks that a real panic reaches Python that way)."""
+    ...
