@@ -35,6 +35,7 @@ __all__ = [
     "SensorView",
     "EnvState",
     "VecEnvState",
+    "_panic_for_tests",
 ]
 
 _Path = Union[str, "os.PathLike[str]"]
@@ -367,3 +368,8 @@ class VecEnvState:
     def __len__(self) -> int: ...
     @property
     def num_threads(self) -> int: ...
+def _panic_for_tests(message: str) -> None:
+    """Test-only, not part of the API: panics inside Rust with `message`; the
+    panic is caught at the boundary and raised as `gmrnav.errors.InternalError`
+    (the test suite checks that a real panic reaches Python that way)."""
+    ...

@@ -34,7 +34,7 @@ use crate::jobs::staging::{Staged, StagingError};
 use crate::jobs::{Event, JobError, Progress};
 use crate::learn::dataset::{Dataset, Variable, build_dataset, read_runs};
 use crate::learn::policy_model::PolicyModel;
-use crate::policy::kind::{PolicyKind, PolicySelection};
+use crate::policy::kind::PolicySelection;
 use crate::policy::reference::RecordedReference;
 use crate::policy::tracking::{PolicyConfig, TrackingPolicy};
 
@@ -397,7 +397,7 @@ fn draw_figures(
         figures::velocities(&p, &title, "recorded (demonstration)", gmr)?;
         out.push(p);
     }
-    let names: Vec<&str> = PolicyKind::ALL
+    let names: Vec<&str> = crate::policy::kind::PolicyKind::ALL
         .iter()
         .map(|k| k.name())
         .chain(["demonstrator"])
