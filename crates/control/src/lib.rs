@@ -9,6 +9,8 @@
 //! - [`policy`]: the learned controllers;
 //! - [`perception`]: obstacle memory, clusters and tracks from the scan and
 //!   odometry, for local planners;
+//! - [`safety`]: a safety layer that wraps any controller and changes its
+//!   command minimally to keep a predicted clearance;
 //! - [`eval`]: the generalisation suite's cases and runs, the paper's tracking
 //!   experiment, `report.json`;
 //! - [`figures`]: the paper's figures (drawing behind the `figures` feature);
@@ -27,6 +29,7 @@ pub mod jobs;
 pub mod learn;
 pub mod perception;
 pub mod policy;
+pub mod safety;
 pub mod sampling;
 
 pub use error::{ControlError, Result};

@@ -136,7 +136,11 @@ fn case_names_carry_the_radius() {
             "goal_moved_1.0",
             "obstacle_moved_0.2",
             "obstacle_moved_0.4",
-            "moving_obstacle"
+            "moving_obstacle",
+            "moving_crossing",
+            "moving_head_on",
+            "moving_two",
+            "moving_from_behind"
         ]
     );
     for c in Case::ALL {
@@ -377,5 +381,95 @@ fn the_moving_obstacle_crosses_the_nominal_path() {
         );
         // Phase 0.25 starts half-way along e0 → e1.
         assert!((m.path[0][0] - 0.5 * (e0[0] + e1[0])).abs() < 1e-12);
+    }
+}
+
+/// The seeded dynamic cases: each run draws its own tracks, phases and
+/// speeds (within the configured range), the worlds accept the start, the
+/// obstacles stay off the static geometry, and each case puts its
+/// obstacles where it says (across the path, along it, two of them, or
+/// out of the shadow of a static obstacle).
+#[test]
+fn the_seeded_dynamic_cases_draw_what_they_say() {
+    use control::demonstrator::grid::OccupancyGrid;
+    use control::demonstrator::planner::plan;
+    use control::eval::tracking_experiment::distance_to_polyline;
+    let dyn_cases = [
+        Case::MovingCrossing,
+        Case::MovingHeadOn,
+        Case::MovingTwo,
+        Case::MovingFromBehind,
+    ];
+    for name in Map::BUILTIN {
+        let map = Map::builtin(name).unwrap();
+        let c = cfg(12);
+        let d = DemonstratorConfig::default();
+        let grid = OccupancyGrid::from_map(&map, &d.grid).unwrap();
+        let sc = map.start_centre();
+        let path = plan(&grid, [sc.x, sc.y], map.goal, &d.planner).unwrap();
+        for case in dyn_cases {
+            assert!(case.is_dynamic());
+            let mut speeds = std::collections::BTreeSet::new();
+            for k in 0..12 {
+                let s = setup_run(&map, case, k, &c).unwrap();
+                let want = if case == Case::MovingTwo { 2 } else { 1 };
+                assert_eq!(s.map.moving.len(), want, "{name} {case:?} {k}");
+                // The world takes the start with the obstacles where they begin.
+                let mut w = sim2d::world::World::new(&s.map, WorldConfig::default()).unwrap();
+                w.reset(s.start, s.seed).unwrap();
+                for m in &s.map.moving {
+                    assert!(m.speed >= c.dynamic_speed_mps[0] && m.speed <= c.dynamic_speed_mps[1]);
+                    speeds.insert(m.speed.to_bits());
+                    for p in &m.path {
+                        assert!(
+                            map.distance_to_obstacles(*p) >= c.moving_radius_m + 0.049,
+                            "{name} {case:?} {k}: waypoint {p:?} grazes the geometry"
+                        );
+                    }
+                    // The track meets the nominal path.
+                    let mut closed = m.path.clone();
+                    closed.push(m.path[0]);
+                    let closest = path
+                        .points()
+                        .iter()
+                        .map(|p| distance_to_polyline(*p, &closed))
+                        .fold(f64::INFINITY, f64::min);
+                    assert!(
+                        closest < 0.06,
+                        "{name} {case:?} {k}: {closest} m off the path"
+                    );
+                }
+                if case == Case::MovingHeadOn {
+                    // Along the path: every waypoint is on it.
+                    for p in &s.map.moving[0].path {
+                        let off = distance_to_polyline(*p, path.points());
+                        assert!(off < 0.02, "{name} head-on waypoint {off} m off the path");
+                    }
+                }
+                if case == Case::MovingFromBehind {
+                    // One end of the track is beside a static obstacle.
+                    let m = &s.map.moving[0];
+                    let near = |p: [f64; 2]| {
+                        map.obstacles
+                            .iter()
+                            .map(|o| o.shape.distance(p))
+                            .fold(f64::INFINITY, f64::min)
+                    };
+                    let ends = m
+                        .path
+                        .iter()
+                        .map(|p| near(*p))
+                        .fold(f64::INFINITY, f64::min);
+                    assert!(
+                        ends < c.moving_radius_m + 0.07,
+                        "{name}: nearest end {ends} m off the obstacle"
+                    );
+                }
+            }
+            assert!(
+                speeds.len() > 5,
+                "{name} {case:?}: speeds not drawn per run"
+            );
+        }
     }
 }

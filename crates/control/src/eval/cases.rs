@@ -86,6 +86,14 @@ pub enum Case {
     ObstacleMoved04,
     /// A moving obstacle crossing the path.
     MovingObstacle,
+    /// A moving obstacle crossing at a random point of the path, at a random speed.
+    MovingCrossing,
+    /// A moving obstacle shuttling along the path, meeting the robot head-on.
+    MovingHeadOn,
+    /// Two obstacles crossing the path at once.
+    MovingTwo,
+    /// An obstacle coming out from behind a static obstacle across the path.
+    MovingFromBehind,
 }
 
 impl Serialize for Case {
@@ -96,7 +104,7 @@ impl Serialize for Case {
 
 impl Case {
     /// All the cases, in report order.
-    pub const ALL: [Case; 7] = [
+    pub const ALL: [Case; 11] = [
         Case::InRegion,
         Case::BeyondRegion,
         Case::GoalMoved05,
@@ -104,6 +112,10 @@ impl Case {
         Case::ObstacleMoved02,
         Case::ObstacleMoved04,
         Case::MovingObstacle,
+        Case::MovingCrossing,
+        Case::MovingHeadOn,
+        Case::MovingTwo,
+        Case::MovingFromBehind,
     ];
 
     /// The case's name in reports and file names.
@@ -116,6 +128,10 @@ impl Case {
             Case::ObstacleMoved02 => "obstacle_moved_0.2",
             Case::ObstacleMoved04 => "obstacle_moved_0.4",
             Case::MovingObstacle => "moving_obstacle",
+            Case::MovingCrossing => "moving_crossing",
+            Case::MovingHeadOn => "moving_head_on",
+            Case::MovingTwo => "moving_two",
+            Case::MovingFromBehind => "moving_from_behind",
         }
     }
 
@@ -162,13 +178,29 @@ impl Case {
                 "a circular obstacle (radius {} m, {} m/s) shuttling across the path",
                 cfg.moving_radius_m, cfg.moving_speed_mps
             ),
+            Case::MovingCrossing => format!(
+                "a circular obstacle (radius {} m, {}–{} m/s) shuttling across the path at a random point of it",
+                cfg.moving_radius_m, cfg.dynamic_speed_mps[0], cfg.dynamic_speed_mps[1]
+            ),
+            Case::MovingHeadOn => format!(
+                "a circular obstacle (radius {} m, {}–{} m/s) shuttling along the path, first towards the robot",
+                cfg.moving_radius_m, cfg.dynamic_speed_mps[0], cfg.dynamic_speed_mps[1]
+            ),
+            Case::MovingTwo => format!(
+                "two circular obstacles (radius {} m, {}–{} m/s each) shuttling across the path at two random points",
+                cfg.moving_radius_m, cfg.dynamic_speed_mps[0], cfg.dynamic_speed_mps[1]
+            ),
+            Case::MovingFromBehind => format!(
+                "a circular obstacle (radius {} m, {}–{} m/s) coming out from behind the static obstacle the path passes nearest, across the path",
+                cfg.moving_radius_m, cfg.dynamic_speed_mps[0], cfg.dynamic_speed_mps[1]
+            ),
         }
     }
 
     /// The index that salts the case's run seeds. The five cases the suite
     /// had before the far radii keep their indices (0–4), so their runs
     /// (starts, moved goals and obstacles, world seeds) are the same as
-    /// before; the far cases take 5 and 6.
+    /// before; the far cases take 5 and 6, the seeded dynamic cases 7–10.
     fn seed_index(self) -> u64 {
         match self {
             Case::InRegion => 0,
@@ -178,7 +210,23 @@ impl Case {
             Case::MovingObstacle => 4,
             Case::GoalMoved10 => 5,
             Case::ObstacleMoved04 => 6,
+            Case::MovingCrossing => 7,
+            Case::MovingHeadOn => 8,
+            Case::MovingTwo => 9,
+            Case::MovingFromBehind => 10,
         }
+    }
+
+    /// Whether the case adds moving obstacles.
+    pub fn is_dynamic(self) -> bool {
+        matches!(
+            self,
+            Case::MovingObstacle
+                | Case::MovingCrossing
+                | Case::MovingHeadOn
+                | Case::MovingTwo
+                | Case::MovingFromBehind
+        )
     }
 }
 
@@ -267,6 +315,10 @@ pub struct SuiteConfig {
     pub moving_speed_mps: f64,
     /// Half-length of the moving obstacle's track, each side of the path (m).
     pub moving_half_track_m: f64,
+    /// `[lo, hi]` of the speed the seeded dynamic cases (`moving_crossing`,
+    /// `moving_head_on`, `moving_two`, `moving_from_behind`) draw uniformly
+    /// per obstacle (m/s).
+    pub dynamic_speed_mps: [f64; 2],
     /// Clearance every drawn start and goal keeps from the static geometry (m).
     pub min_clearance_m: f64,
     /// Episode limits; success = within `goal_tolerance_m` (0.15) of the goal,
@@ -286,6 +338,7 @@ impl Default for SuiteConfig {
             moving_radius_m: 0.15,
             moving_speed_mps: 0.2,
             moving_half_track_m: 1.2,
+            dynamic_speed_mps: [0.2, 0.5],
             min_clearance_m: inflation + 0.01,
             limits: EpisodeLimits {
                 goal_tolerance_m: 0.15,
@@ -346,6 +399,15 @@ impl SuiteConfig {
         positive("SuiteConfig.moving_radius_m", self.moving_radius_m)?;
         positive("SuiteConfig.moving_speed_mps", self.moving_speed_mps)?;
         positive("SuiteConfig.moving_half_track_m", self.moving_half_track_m)?;
+        let [lo, hi] = self.dynamic_speed_mps;
+        positive("SuiteConfig.dynamic_speed_mps[0]", lo)?;
+        positive("SuiteConfig.dynamic_speed_mps[1]", hi)?;
+        if hi < lo {
+            return Err(ControlError::InvalidArgument {
+                name: "SuiteConfig.dynamic_speed_mps",
+                reason: format!("[{lo}, {hi}]: the upper speed must be at least the lower"),
+            });
+        }
         non_negative("SuiteConfig.min_clearance_m", self.min_clearance_m)?;
         self.limits.validate()
     }
@@ -435,38 +497,10 @@ const CROSSING_MORE_CANDIDATES: u32 = 6;
 /// shuttling inside a gap. `phase` in [0, 1) picks where on its closed track it
 /// is at t = 0.
 pub fn crossing_obstacle(map: &Map, cfg: &SuiteConfig, phase: f64) -> Result<MovingObstacle> {
-    let dconf = DemonstratorConfig::default();
-    let grid = OccupancyGrid::from_map(map, &dconf.grid)?;
-    let c = map.start_centre();
-    let path = plan(&grid, [c.x, c.y], map.goal, &dconf.planner)?;
+    let path = nominal_plan(map)?;
     let keep = cfg.moving_radius_m + CROSSING_KEEP_M;
-    // The track through the point at fraction `f` of the plan, perpendicular to it.
-    let track_at = |f: f64| {
-        let s = f * path.length();
-        let p = path.point_at(s);
-        let a = path.point_at((s - CROSSING_TANGENT_HALF_BASE_M).max(0.0));
-        let b = path.point_at((s + CROSSING_TANGENT_HALF_BASE_M).min(path.length()));
-        let (tx, ty) = (b[0] - a[0], b[1] - a[1]);
-        let norm = tx.hypot(ty).max(1e-12);
-        let n = [-ty / norm, tx / norm];
-        let reach = |sign: f64| {
-            // Walk out along the normal until the circle would come too close to the geometry.
-            let mut d = 0.0;
-            let step = CROSSING_REACH_STEP_M;
-            while d + step <= cfg.moving_half_track_m {
-                let q = [
-                    p[0] + sign * (d + step) * n[0],
-                    p[1] + sign * (d + step) * n[1],
-                ];
-                if !is_free(map, q, keep) {
-                    break;
-                }
-                d += step;
-            }
-            [p[0] + sign * d * n[0], p[1] + sign * d * n[1]]
-        };
-        (reach(-1.0), reach(1.0))
-    };
+    let track_at =
+        |f: f64| track_across(map, &path, f * path.length(), keep, cfg.moving_half_track_m);
     let len = |(e0, e1): ([f64; 2], [f64; 2])| (e1[0] - e0[0]).hypot(e1[1] - e0[1]);
     // Where the free space across the path is widest (first maximum), so the
     // obstacle crosses the path rather than plugging a gap.
@@ -491,6 +525,242 @@ pub fn crossing_obstacle(map: &Map, cfg: &SuiteConfig, phase: f64) -> Result<Mov
         path,
         speed: cfg.moving_speed_mps,
     })
+}
+
+/// The demonstrator's plan from the centre of the start region to the goal:
+/// the nominal path the moving obstacles are placed on.
+fn nominal_plan(map: &Map) -> Result<crate::demonstrator::path::Path> {
+    let dconf = DemonstratorConfig::default();
+    let grid = OccupancyGrid::from_map(map, &dconf.grid)?;
+    let c = map.start_centre();
+    plan(&grid, [c.x, c.y], map.goal, &dconf.planner)
+}
+
+/// The unit normal (left of travel) of `path` at arc length `s`, from the
+/// chord over ±[`CROSSING_TANGENT_HALF_BASE_M`].
+fn normal_at(path: &crate::demonstrator::path::Path, s: f64) -> [f64; 2] {
+    let a = path.point_at((s - CROSSING_TANGENT_HALF_BASE_M).max(0.0));
+    let b = path.point_at((s + CROSSING_TANGENT_HALF_BASE_M).min(path.length()));
+    let (tx, ty) = (b[0] - a[0], b[1] - a[1]);
+    let norm = tx.hypot(ty).max(1e-12);
+    [-ty / norm, tx / norm]
+}
+
+/// How far from `p` along `sign · n` a circle can go while keeping `keep`
+/// from the static geometry, up to `half`: the end of a track.
+fn reach_along(map: &Map, p: [f64; 2], n: [f64; 2], sign: f64, keep: f64, half: f64) -> [f64; 2] {
+    // Walk out along the normal until the circle would come too close to the geometry.
+    let mut d = 0.0;
+    let step = CROSSING_REACH_STEP_M;
+    while d + step <= half {
+        let q = [
+            p[0] + sign * (d + step) * n[0],
+            p[1] + sign * (d + step) * n[1],
+        ];
+        if !is_free(map, q, keep) {
+            break;
+        }
+        d += step;
+    }
+    [p[0] + sign * d * n[0], p[1] + sign * d * n[1]]
+}
+
+/// The track across `path` at arc length `s`, perpendicular to it, reaching
+/// up to `half` each side while keeping `keep` from the static geometry:
+/// (right end, left end).
+fn track_across(
+    map: &Map,
+    path: &crate::demonstrator::path::Path,
+    s: f64,
+    keep: f64,
+    half: f64,
+) -> ([f64; 2], [f64; 2]) {
+    let p = path.point_at(s);
+    let n = normal_at(path, s);
+    (
+        reach_along(map, p, n, -1.0, keep, half),
+        reach_along(map, p, n, 1.0, keep, half),
+    )
+}
+
+/// The closed loop through `points` (`points[0] → … → points[n-1] → points[0]`)
+/// started at fraction `u` ∈ [0, 1) of its perimeter: sim2d starts a moving
+/// obstacle at its first waypoint.
+fn loop_from(points: &[[f64; 2]], u: f64) -> Vec<[f64; 2]> {
+    let n = points.len();
+    let seg = |i: usize| {
+        let (a, b) = (points[i], points[(i + 1) % n]);
+        (b[0] - a[0]).hypot(b[1] - a[1])
+    };
+    let perimeter: f64 = (0..n).map(seg).sum();
+    let mut target = u.clamp(0.0, 1.0) * perimeter;
+    for i in 0..n {
+        let l = seg(i);
+        if target <= l || i == n - 1 {
+            let t = if l > 0.0 {
+                (target / l).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let (a, b) = (points[i], points[(i + 1) % n]);
+            let start = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+            // From the start on: the rest of segment i, then round to it.
+            let mut out = vec![start];
+            out.extend((1..=n).map(|k| points[(i + k) % n]));
+            out.dedup_by(|x, y| (x[0] - y[0]).hypot(x[1] - y[1]) < 1e-9);
+            if out.len() > 1
+                && (out[0][0] - out[out.len() - 1][0]).hypot(out[0][1] - out[out.len() - 1][1])
+                    < 1e-9
+            {
+                out.pop();
+            }
+            return out;
+        }
+        target -= l;
+    }
+    points.to_vec()
+}
+
+/// A shuttle between `e0` and `e1` started at `phase` of its loop.
+fn shuttle(e0: [f64; 2], e1: [f64; 2], phase: f64, speed: f64, radius: f64) -> MovingObstacle {
+    MovingObstacle {
+        shape: Shape::Circle([0.0, 0.0, radius]),
+        path: loop_from(&[e0, e1], phase),
+        speed,
+    }
+}
+
+/// Room (m) a seeded dynamic case's start keeps from where each moving
+/// obstacle begins, beyond the start clearance and the obstacle's radius: a
+/// run does not open with a collision no controller could avoid.
+const DYNAMIC_START_GAP_M: f64 = 0.3;
+
+/// Fractions of the plan's length within which [`Case::MovingCrossing`]
+/// draws its crossing point: past the start region's edge, before the goal.
+pub const RANDOM_CROSSING_FRACTIONS: [f64; 2] = [0.3, 0.85];
+/// The part of the plan [`Case::MovingHeadOn`] shuttles along (fractions of its length).
+pub const HEAD_ON_FRACTIONS: [f64; 2] = [0.4, 0.9];
+/// Spacing of the waypoints of the head-on track along the plan (m).
+const HEAD_ON_STEP_M: f64 = 0.1;
+/// `[lo, hi]` of how far past the plan's nearest approach to a static
+/// obstacle [`Case::MovingFromBehind`] crosses (m): just round the corner.
+pub const FROM_BEHIND_OFFSET_M: [f64; 2] = [0.3, 0.8];
+
+/// A track crossing the plan at a fraction drawn from `range`, perpendicular
+/// to it; redrawn while it is shorter than twice the obstacle's diameter (a
+/// gap it would plug).
+fn random_crossing(
+    map: &Map,
+    path: &crate::demonstrator::path::Path,
+    range: [f64; 2],
+    cfg: &SuiteConfig,
+    rng: &mut impl Rng,
+) -> Result<([f64; 2], [f64; 2])> {
+    let keep = cfg.moving_radius_m + CROSSING_KEEP_M;
+    for _ in 0..MAX_DRAWS {
+        let f = draw_range(rng, range);
+        let (e0, e1) = track_across(map, path, f * path.length(), keep, cfg.moving_half_track_m);
+        if (e1[0] - e0[0]).hypot(e1[1] - e0[1]) >= 4.0 * cfg.moving_radius_m {
+            return Ok((e0, e1));
+        }
+    }
+    Err(too_many("moving obstacle track"))
+}
+
+/// The moving obstacles of a seeded dynamic case on `map`, drawn from `rng`
+/// (docs of [`Case`] and the module).
+pub fn dynamic_obstacles(
+    map: &Map,
+    case: Case,
+    cfg: &SuiteConfig,
+    rng: &mut impl Rng,
+) -> Result<Vec<MovingObstacle>> {
+    let path = nominal_plan(map)?;
+    let r = cfg.moving_radius_m;
+    let speed = |rng: &mut dyn rand::Rng| {
+        let u: f64 = rng.random();
+        cfg.dynamic_speed_mps[0] + u * (cfg.dynamic_speed_mps[1] - cfg.dynamic_speed_mps[0])
+    };
+    match case {
+        Case::MovingCrossing => {
+            let (e0, e1) = random_crossing(map, &path, RANDOM_CROSSING_FRACTIONS, cfg, rng)?;
+            let v = speed(rng);
+            Ok(vec![shuttle(e0, e1, rng.random(), v, r)])
+        }
+        Case::MovingTwo => {
+            // One crossing in each half of the range, so the two are apart.
+            let [lo, hi] = RANDOM_CROSSING_FRACTIONS;
+            let mid = 0.5 * (lo + hi);
+            let mut out = Vec::new();
+            for range in [[lo, mid], [mid, hi]] {
+                let (e0, e1) = random_crossing(map, &path, range, cfg, rng)?;
+                let v = speed(rng);
+                out.push(shuttle(e0, e1, rng.random(), v, r));
+            }
+            Ok(out)
+        }
+        Case::MovingHeadOn => {
+            let [f0, f1] = HEAD_ON_FRACTIONS;
+            let (s0, s1) = (f0 * path.length(), f1 * path.length());
+            // The far end first: the obstacle starts towards the robot.
+            let n = ((s1 - s0) / HEAD_ON_STEP_M).ceil().max(1.0) as usize;
+            let forth: Vec<[f64; 2]> = (0..=n)
+                .map(|i| path.point_at(s1 - (s1 - s0) * i as f64 / n as f64))
+                .collect();
+            let mut points = forth.clone();
+            points.extend(forth[1..n].iter().rev());
+            // Its first 40 % of the loop: somewhere on the way in.
+            let phase = 0.4 * rng.random::<f64>();
+            let v = speed(rng);
+            Ok(vec![MovingObstacle {
+                shape: Shape::Circle([0.0, 0.0, r]),
+                path: loop_from(&points, phase),
+                speed: v,
+            }])
+        }
+        Case::MovingFromBehind => {
+            if map.obstacles.is_empty() {
+                return Err(ControlError::InvalidArgument {
+                    name: "map.obstacles",
+                    reason: format!(
+                        "map `{}` has no static obstacle to come out from behind: the moving_from_behind case needs one",
+                        map.name
+                    ),
+                });
+            }
+            // Where the plan passes nearest to a static obstacle (5 cm steps).
+            let near = |p: [f64; 2]| {
+                map.obstacles
+                    .iter()
+                    .map(|o| o.shape.distance(p))
+                    .fold(f64::INFINITY, f64::min)
+            };
+            let steps = (path.length() / 0.05).ceil() as usize;
+            let mut s_near = 0.0;
+            let mut d_near = f64::INFINITY;
+            for i in 0..=steps {
+                let s = (i as f64 * 0.05).min(path.length());
+                let d = near(path.point_at(s));
+                if d < d_near {
+                    (s_near, d_near) = (s, d);
+                }
+            }
+            let keep = r + CROSSING_KEEP_M;
+            let s = (s_near + draw_range(rng, FROM_BEHIND_OFFSET_M)).min(path.length());
+            let p = path.point_at(s);
+            let n = normal_at(&path, s);
+            // The obstacle's side is where the geometry is nearer along the normal.
+            let probe = |sign: f64| near([p[0] + sign * 0.5 * n[0], p[1] + sign * 0.5 * n[1]]);
+            let side = if probe(1.0) <= probe(-1.0) { 1.0 } else { -1.0 };
+            let hidden = reach_along(map, p, n, side, keep, cfg.moving_half_track_m);
+            let open = reach_along(map, p, n, -side, keep, cfg.moving_half_track_m);
+            let v = speed(rng);
+            // Starts at the hidden end, in its first 30 % of the loop: coming out.
+            let phase = 0.3 * rng.random::<f64>();
+            Ok(vec![shuttle(hidden, open, phase, v, r)])
+        }
+        _ => Ok(Vec::new()),
+    }
 }
 
 /// Prepares run `k` of `case` on `base` (pure: the same arguments give the same setup).
@@ -549,6 +819,24 @@ pub fn setup_run(base: &Map, case: Case, k: usize, cfg: &SuiteConfig) -> Result<
             let phase = rng.random::<f64>();
             map.moving.push(crossing_obstacle(base, cfg, phase)?);
             start
+        }
+        Case::MovingCrossing | Case::MovingHeadOn | Case::MovingTwo | Case::MovingFromBehind => {
+            map.moving = dynamic_obstacles(base, case, cfg, &mut rng)?;
+            // A start the obstacles do not begin on top of.
+            let gap = clearance + cfg.moving_radius_m + DYNAMIC_START_GAP_M;
+            let mut start = None;
+            for _ in 0..MAX_DRAWS {
+                let s = start_in_region(&map, &mut rng, clearance)?;
+                let clear = map.moving.iter().all(|m| {
+                    let p = m.path[0];
+                    (p[0] - s.x).hypot(p[1] - s.y) >= gap
+                });
+                if clear {
+                    start = Some(s);
+                    break;
+                }
+            }
+            start.ok_or_else(|| too_many("start"))?
         }
     };
     map.validate()?;
