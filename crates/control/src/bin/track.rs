@@ -13,6 +13,7 @@ use clap::Parser;
 use control::jobs::cli::{exit_code, with_bar};
 use control::jobs::track::{Options, run};
 use control::policy::PolicySelection;
+use control::safety::SafetyMode;
 
 /// Run the GMR tracking policy (and the demonstrator) from seeded unseen
 /// starts; with --eval, the whole generalisation suite.
@@ -37,7 +38,8 @@ struct Args {
     seed: u64,
     /// Run the whole generalisation suite (in_region, beyond_region,
     /// goal_moved_0.5, goal_moved_1.0, obstacle_moved_0.2, obstacle_moved_0.4,
-    /// moving_obstacle), not only the in-region case.
+    /// moving_obstacle, moving_crossing, moving_head_on, moving_two,
+    /// moving_from_behind), not only the in-region case.
     #[arg(long)]
     eval: bool,
     /// Output folder (default: the model's folder + /track).
@@ -63,6 +65,12 @@ struct Args {
     /// slip (σ = 0.05) that every case has by default: the exact noise-free runs.
     #[arg(long)]
     no_noise: bool,
+    /// The safety layer for every controller (the learned policies and the
+    /// demonstrator): off, on (only `<name>+safety`) or both (each
+    /// controller, then `<name>+safety`). Default: both with --eval, off
+    /// without.
+    #[arg(long)]
+    safety: Option<SafetyMode>,
 }
 
 fn main() -> ExitCode {
@@ -80,6 +88,7 @@ fn main() -> ExitCode {
         record_demonstrator: args.record_demonstrator,
         policy: args.policy,
         noise: !args.no_noise,
+        safety: args.safety,
     };
     let result = with_bar(|progress| run(&opts, progress));
     if let Ok(out) = &result {

@@ -34,12 +34,55 @@ use crate::jobs::staging::{Staged, StagingError};
 use crate::jobs::{Event, JobError, Progress};
 use crate::learn::dataset::{Dataset, Variable, build_dataset, read_runs};
 use crate::learn::policy_model::PolicyModel;
-use crate::policy::kind::{PolicyKind, PolicySelection};
+use crate::policy::kind::PolicySelection;
 use crate::policy::reference::RecordedReference;
 use crate::policy::tracking::{PolicyConfig, TrackingPolicy};
+use crate::safety::{SafetyConfig, SafetyLayer, SafetyMode};
 
 /// The runs of one case, per controller (name, runs).
 type CaseRuns = (Case, Vec<(String, Vec<RunResult>)>);
+
+/// Makes a fresh controller for each run.
+type Factory<'a> = Box<dyn Fn() -> crate::error::Result<Box<dyn Controller>> + Send + Sync + 'a>;
+
+/// One controller of the suite: its report name, its factory, and whether
+/// its runs are recorded.
+struct Entry<'a> {
+    name: String,
+    make: Factory<'a>,
+    record: bool,
+}
+
+/// `base` as `mode` asks: itself, wrapped in the safety layer
+/// (`<name>+safety`, recorded as `base` is), or both in that order.
+fn with_safety<'a>(base: Entry<'a>, mode: SafetyMode) -> Vec<Entry<'a>> {
+    let mut out = Vec::new();
+    if mode.wrapped() {
+        let make = std::sync::Arc::new(base.make);
+        let inner = make.clone();
+        let wrapped = Entry {
+            name: format!("{}{}", base.name, crate::safety::SUFFIX),
+            make: Box::new(move || -> crate::error::Result<Box<dyn Controller>> {
+                Ok(Box::new(SafetyLayer::new(
+                    inner()?,
+                    SafetyConfig::default(),
+                )?))
+            }),
+            record: base.record,
+        };
+        if mode.plain() {
+            out.push(Entry {
+                name: base.name,
+                make: Box::new(move || make()),
+                record: base.record,
+            });
+        }
+        out.push(wrapped);
+    } else {
+        out.push(base);
+    }
+    out
+}
 
 /// Options of [`run`] (the binary's arguments).
 #[derive(Debug, Clone, PartialEq)]
@@ -71,6 +114,11 @@ pub struct Options {
     /// Sensor noise and odometry slip on (the default); `false` (`--no-noise`)
     /// gives the exact noise-free runs.
     pub noise: bool,
+    /// The safety layer (`--safety off|on|both`) for every controller (the
+    /// learned policies and the demonstrator); `None`: [`SafetyMode::Both`]
+    /// with `eval` (the suite compares each controller with and without it),
+    /// [`SafetyMode::Off`] without.
+    pub safety: Option<SafetyMode>,
 }
 
 /// Runs per case and controller of `track --eval` (`SuiteConfig::default().runs`).
@@ -79,6 +127,15 @@ pub const DEFAULT_EVAL_RUNS: usize = 200;
 pub const DEFAULT_MAIN_RUNS: usize = 50;
 
 impl Options {
+    /// The safety mode these options ask for ([`Options::safety`]).
+    pub fn safety_mode(&self) -> SafetyMode {
+        self.safety.unwrap_or(if self.eval {
+            SafetyMode::Both
+        } else {
+            SafetyMode::Off
+        })
+    }
+
     /// The runs per case and controller these options ask for.
     pub fn runs(&self) -> usize {
         self.n.unwrap_or(if self.eval {
@@ -105,6 +162,7 @@ impl Options {
             record_demonstrator: false,
             policy: PolicySelection::default(),
             noise: true,
+            safety: None,
         }
     }
 }
@@ -361,11 +419,15 @@ fn draw_figures(
         figures::velocities(&p, &format!("{} {}", map.name, gmr.metrics.demo), gmr)?;
         out.push(p);
     }
-    let names: Vec<&str> = PolicyKind::ALL
-        .iter()
-        .map(|k| k.name())
-        .chain(["demonstrator"])
-        .collect();
+    // Every controller that ran, in report order.
+    let mut names: Vec<&str> = Vec::new();
+    for (_, per) in cases {
+        for (n, _) in per {
+            if !names.contains(&n.as_str()) {
+                names.push(n);
+            }
+        }
+    }
     for ctrl in names {
         let per_case: Vec<(String, Vec<RunResult>)> = cases
             .iter()
@@ -465,11 +527,30 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
     let staged = Staged::new(&out_dir).map_err(staging_err)?;
     let kinds = opts.policy.kinds();
     let dconf = DemonstratorConfig::for_world(&suite_world);
-    let make_demo =
-        || -> crate::error::Result<Box<dyn Controller>> { Ok(Box::new(Demonstrator::new(dconf)?)) };
+    let safety = opts.safety_mode();
+    // The learned policies (recorded), then the demonstrator, each as the
+    // safety mode asks.
+    let mut entries: Vec<Entry<'_>> = Vec::new();
+    for &kind in &kinds {
+        let (model, world) = (&model, &suite_world);
+        let base = Entry {
+            name: kind.name().to_string(),
+            make: Box::new(move || kind.make(model, world)),
+            record: true,
+        };
+        entries.extend(with_safety(base, safety));
+    }
+    let demo = Entry {
+        name: "demonstrator".to_string(),
+        make: Box::new(move || -> crate::error::Result<Box<dyn Controller>> {
+            Ok(Box::new(Demonstrator::new(dconf)?))
+        }),
+        record: opts.record_demonstrator,
+    };
+    entries.extend(with_safety(demo, safety));
     progress.event(Event::Begin {
         label: "track".into(),
-        total: (cases.len() * n * (kinds.len() + 1)) as u64,
+        total: (cases.len() * n * entries.len()) as u64,
         unit: "runs",
     });
     // The runs of a case report from rayon's threads.
@@ -488,14 +569,11 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
     for &case in &cases {
         report_event(Event::Doing(case.name().to_string()));
         let mut per = Vec::new();
-        for &kind in &kinds {
-            let make = || kind.make(&model, &suite_world);
-            let runs = run_case(&map, case, &suite, &make, &suite_world, Some(&rec), &tick)?;
-            per.push((kind.name().to_string(), runs));
+        for e in &entries {
+            let to = e.record.then_some(&rec);
+            let runs = run_case(&map, case, &suite, &*e.make, &suite_world, to, &tick)?;
+            per.push((e.name.clone(), runs));
         }
-        let dem_rec = opts.record_demonstrator.then_some(&rec);
-        let dem = run_case(&map, case, &suite, &make_demo, &suite_world, dem_rec, &tick)?;
-        per.push(("demonstrator".to_string(), dem));
         results.push((case, per));
     }
 

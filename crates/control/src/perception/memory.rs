@@ -50,6 +50,12 @@ pub struct MemoryConfig {
     /// Part of that margin per squared metre of the point's range (1/m),
     /// ≥ 0: three standard deviations of a range noise σ = k · r².
     pub clear_margin_quad: f64,
+    /// Whether a `−∞` beam (something nearer than `range_min`) renews the
+    /// points it passes within `range_min` of the sensor (off by default).
+    /// The beam confirms something is there; without it, a wall the robot
+    /// stopped at closer than `range_min` is forgotten after `retention`,
+    /// though the robot is still in front of it.
+    pub hold_too_close: bool,
 }
 
 impl Default for MemoryConfig {
@@ -60,6 +66,7 @@ impl Default for MemoryConfig {
             max_points: 8000,
             clear_margin: 0.04,
             clear_margin_quad: 3.0 * sim2d::sensor::KINECT_NOISE_COEFF,
+            hold_too_close: false,
         }
     }
 }
@@ -258,6 +265,32 @@ impl ObstacleMemory {
                 self.remove_at(i);
             } else {
                 i += 1;
+            }
+        }
+    }
+
+    /// Renews (stamps `now`) every point within `range_min` of the sensor
+    /// whose nearest beam of `frame` is `−∞` ([`MemoryConfig::hold_too_close`]).
+    pub(crate) fn hold_too_close(
+        &mut self,
+        frame: &ScanFrame,
+        beams: &[Beam],
+        range_min: f64,
+        now: f64,
+    ) {
+        let (hs, hc) = frame.heading.sin_cos();
+        let r2 = range_min * range_min;
+        for m in &mut self.points {
+            let (dx, dy) = (m.p[0] - frame.origin[0], m.p[1] - frame.origin[1]);
+            if dx * dx + dy * dy > r2 {
+                continue;
+            }
+            let (x, y) = (hc * dx + hs * dy, -hs * dx + hc * dy);
+            if frame
+                .beam_of(x, y)
+                .is_some_and(|k| beams.get(k) == Some(&Beam::TooClose))
+            {
+                m.t = m.t.max(now);
             }
         }
     }

@@ -393,6 +393,10 @@ impl Perception {
             self.points.push(p);
         }
         let now = scan.stamp;
+        if self.memory.config().hold_too_close {
+            self.memory
+                .hold_too_close(frame, &self.beams, scan.range_min, now);
+        }
         self.memory.expire(now);
         self.memory.clear_seen_through(frame, &self.beams);
         for (b, p) in self.beams.iter().zip(&self.points) {

@@ -14,13 +14,18 @@
 //!
 //! # The scene
 //! In the robot's frame at the view's time (odometry pose):
-//! - **static points**: the memory's returns, except those a moving track
+//! - **static points**: the memory's returns (renewed while a `−∞` beam
+//!   passes through them: the sensor still sees something there, too near
+//!   to range), except those a moving track
 //!   explains (within its covering radius of where the track was at the
 //!   point's stamp: the moving obstacle's trail, which the track's
 //!   prediction replaces), plus, for each `−∞` beam of the latest scan
 //!   (something closer than `range_min`, range unknown), a point at
 //!   `range_min` along it (the farthest it can be);
-//! - **movers**: the tracks flagged moving, each a disc of radius
+//! - **movers**: the tracks flagged moving, and the confirmed tracks of at
+//!   most [`SafetyConfig::max_mover_extent`] whose speed less one standard
+//!   deviation exceeds [`SafetyConfig::mover_speed`] (likely movers: their
+//!   trail stays among the static points), each a disc of radius
 //!   `track_radius_factor · extent` (clamped to
 //!   [`SafetyConfig::min_track_radius`, `max_track_radius`]) about its
 //!   predicted centroid, moving at its estimated velocity. The centroid of
@@ -51,8 +56,9 @@
 //! `t ∈ [0, T]`:
 //! - every static point `p` stays at least `dₚ = min(r + m_s, |p| − ε)` from
 //!   the centre (r the robot's radius, m_s the static margin; a point already
-//!   closer than the margin may not come more than ε nearer, so a robot that
-//!   found itself close can still move away);
+//!   closer than the margin may not come more than ε = 10 µm nearer, so a
+//!   robot that found itself close can still move away, but cannot creep
+//!   in: at ε per period it would close at most 0.2 mm/s);
 //! - every mover `j` stays at least
 //!   `min(r + r_j + m_m + k·σ_j·t, d_j(0) − ε)` from it, with `σ_j` its
 //!   speed's standard deviation (the prediction's spread grows as σ·t).
@@ -117,7 +123,18 @@ pub struct SafetyConfig {
     /// Standard deviations of a mover's speed kept clear per second of
     /// prediction, ≥ 0.
     pub track_sigmas: f64,
-    /// How much nearer than now a point already inside the margin may come (m), > 0.
+    /// Speed (m/s), ≥ 0, above which (less one standard deviation) a
+    /// confirmed track of at most `max_mover_extent` counts as a mover even
+    /// before the tracker flags it moving: the flag waits for two standard
+    /// deviations and half a second of full view, which an obstacle at the
+    /// edge of the 57° cone may never give, and a safety check would rather
+    /// predict a static object's slow drift than miss a crossing one.
+    pub mover_speed: f64,
+    /// Largest cluster extent (m) of such a likely mover, > 0: the sliding
+    /// end of a wall or box (0.3 m and more) is no mover.
+    pub max_mover_extent: f64,
+    /// How much nearer than now a point already inside the margin may come
+    /// per step (m), > 0: tiny, or the robot creeps in by it every period.
     pub inside_tolerance: f64,
     /// Whether the layer may choose a reverse command itself (the 57° sensor
     /// sees nothing behind: off by default). A wrapped reverse command is
@@ -129,7 +146,10 @@ pub struct SafetyConfig {
     pub omega_samples: usize,
     /// Bisection steps towards the wrapped command after the grid.
     pub refine_steps: u32,
-    /// The layer's own perception.
+    /// The layer's own perception: the defaults, with
+    /// [`MemoryConfig::hold_too_close`](crate::perception::memory::MemoryConfig::hold_too_close)
+    /// on, so a box the robot stopped in front of is not forgotten while
+    /// it is too near for the sensor to range.
     pub perception: PerceptionConfig,
 }
 
@@ -143,12 +163,20 @@ impl Default for SafetyConfig {
             min_track_radius: 0.1,
             max_track_radius: 0.5,
             track_sigmas: 1.0,
-            inside_tolerance: 0.005,
+            mover_speed: 0.1,
+            max_mover_extent: 0.25,
+            inside_tolerance: 1e-5,
             allow_reverse: false,
             v_samples: 11,
             omega_samples: 11,
             refine_steps: 8,
-            perception: PerceptionConfig::default(),
+            perception: PerceptionConfig {
+                memory: crate::perception::memory::MemoryConfig {
+                    hold_too_close: true,
+                    ..Default::default()
+                },
+                ..PerceptionConfig::default()
+            },
         }
     }
 }
@@ -172,6 +200,8 @@ impl SafetyConfig {
             });
         }
         non_negative("SafetyConfig.track_sigmas", self.track_sigmas)?;
+        non_negative("SafetyConfig.mover_speed", self.mover_speed)?;
+        positive("SafetyConfig.max_mover_extent", self.max_mover_extent)?;
         positive("SafetyConfig.inside_tolerance", self.inside_tolerance)?;
         for (name, n) in [
             ("SafetyConfig.v_samples", self.v_samples),
@@ -321,18 +351,24 @@ impl SafetyLayer {
         };
         let rot = |v: [f64; 2]| [co * v[0] + s * v[1], -s * v[0] + co * v[1]];
         self.scene.clear();
-        let movers: Vec<(&crate::perception::tracker::Track, f64)> = self
+        // (track, covering radius, whether the tracker is sure it moves).
+        let movers: Vec<(&crate::perception::tracker::Track, f64, bool)> = self
             .perception
             .tracks()
             .iter()
-            .filter(|t| t.moving())
+            .filter(|t| {
+                t.moving()
+                    || (t.confirmed()
+                        && t.extent() <= c.max_mover_extent
+                        && t.speed() - t.speed_sigma() > c.mover_speed)
+            })
             .map(|t| {
                 let r = (c.track_radius_factor * t.extent())
                     .clamp(c.min_track_radius, c.max_track_radius);
-                (t, r)
+                (t, r, t.moving())
             })
             .collect();
-        for &(t, radius) in &movers {
+        for &(t, radius, _) in &movers {
             self.scene.movers.push(Mover {
                 p: to_robot(t.predicted_position(view.t)),
                 v: rot(t.velocity()),
@@ -341,9 +377,11 @@ impl SafetyLayer {
             });
         }
         for m in self.perception.memory().points() {
-            let explained = movers.iter().any(|&(t, r)| {
+            // Only a track the tracker is sure of replaces its trail; a
+            // likely mover is added on top of the points it left.
+            let explained = movers.iter().any(|&(t, r, sure)| {
                 let q = t.predicted_position(m.t);
-                (q[0] - m.p[0]).hypot(q[1] - m.p[1]) <= r
+                sure && (q[0] - m.p[0]).hypot(q[1] - m.p[1]) <= r
             });
             if !explained {
                 self.scene.points.push(to_robot(m.p));
@@ -455,5 +493,57 @@ impl Controller for SafetyLayer {
         } else {
             Access::Sensors(self)
         }
+    }
+}
+
+/// Which controllers `track --safety` runs: without the layer, with it, or both.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SafetyMode {
+    /// The controllers as they are.
+    Off,
+    /// Each controller wrapped in the layer (`<name>+safety`) only.
+    On,
+    /// Each controller as it is, then wrapped.
+    Both,
+}
+
+impl SafetyMode {
+    /// Whether the unwrapped controllers run.
+    pub fn plain(self) -> bool {
+        self != SafetyMode::On
+    }
+
+    /// Whether the wrapped controllers run.
+    pub fn wrapped(self) -> bool {
+        self != SafetyMode::Off
+    }
+
+    /// Controllers per base controller (1 or 2).
+    pub fn variants(self) -> usize {
+        usize::from(self.plain()) + usize::from(self.wrapped())
+    }
+
+    /// Parses `off`, `on` or `both`.
+    ///
+    /// # Errors
+    /// Any other word; the message lists the valid ones.
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "off" => Ok(SafetyMode::Off),
+            "on" => Ok(SafetyMode::On),
+            "both" => Ok(SafetyMode::Both),
+            _ => Err(ControlError::InvalidArgument {
+                name: "--safety",
+                reason: format!("unknown mode `{s}`: use off, on or both"),
+            }),
+        }
+    }
+}
+
+impl std::str::FromStr for SafetyMode {
+    type Err = ControlError;
+
+    fn from_str(s: &str) -> Result<Self> {
+        SafetyMode::parse(s)
     }
 }
