@@ -411,7 +411,8 @@ fn the_seeded_dynamic_cases_draw_what_they_say() {
             assert!(case.is_dynamic());
             let mut speeds = std::collections::BTreeSet::new();
             for k in 0..12 {
-                let s = setup_run(&map, case, k, &c).unwrap();
+                let s = setup_run(&map, case, k, &c)
+                    .unwrap_or_else(|e| panic!("{name} {case:?} {k}: {e}"));
                 let want = if case == Case::MovingTwo { 2 } else { 1 };
                 assert_eq!(s.map.moving.len(), want, "{name} {case:?} {k}");
                 // The world takes the start with the obstacles where they begin.

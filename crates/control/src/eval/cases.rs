@@ -24,6 +24,18 @@
 //!   the demonstrator's nominal path where the free space across it is widest
 //!   (between 55 % and 85 % of its length), perpendicular to it, from a random
 //!   point of its track.
+//! - The seeded dynamic cases ([`dynamic_obstacles`]): each run draws its
+//!   obstacles' tracks, phases and speeds (uniform in
+//!   [`SuiteConfig::dynamic_speed_mps`], 0.2–0.5 m/s) from its seed, then a
+//!   start at least 0.3 m + radius + clearance from where they begin.
+//!   [`Case::MovingCrossing`] crosses at a point drawn in
+//!   [`RANDOM_CROSSING_FRACTIONS`] of the plan; [`Case::MovingHeadOn`]
+//!   shuttles along the plan within [`HEAD_ON_FRACTIONS`], first towards the
+//!   robot; [`Case::MovingTwo`] has two such crossings at least 0.5 m apart
+//!   along the plan; [`Case::MovingFromBehind`] crosses
+//!   [`FROM_BEHIND_OFFSET_M`] past the end of the plan's closest pass by a
+//!   static obstacle, starting from that obstacle's side. A crossing reaches
+//!   at least 0.6 m of free floor on each side of the plan.
 //!
 //! Every drawn start and goal keeps at least the demonstrator's inflation
 //! radius (robot radius + margin, 0.277 m) plus 1 cm from the static geometry
@@ -642,26 +654,42 @@ pub const RANDOM_CROSSING_FRACTIONS: [f64; 2] = [0.3, 0.85];
 pub const HEAD_ON_FRACTIONS: [f64; 2] = [0.4, 0.9];
 /// Spacing of the waypoints of the head-on track along the plan (m).
 const HEAD_ON_STEP_M: f64 = 0.1;
-/// `[lo, hi]` of how far past the plan's nearest approach to a static
-/// obstacle [`Case::MovingFromBehind`] crosses (m): just round the corner.
+/// `[lo, hi]` of how far past the end of the plan's closest pass by a
+/// static obstacle [`Case::MovingFromBehind`] crosses (m): just round the
+/// corner.
 pub const FROM_BEHIND_OFFSET_M: [f64; 2] = [0.3, 0.8];
 
+/// Least distance along the plan (m) between the two crossings of
+/// [`Case::MovingTwo`]: two obstacles, not one wide one.
+const MOVING_TWO_APART_M: f64 = 0.5;
+
+/// Free room (m) a random crossing's track must reach on each side of the
+/// plan: half the configured half-track, so the obstacle crosses open floor
+/// rather than shuttling inside a gap it would plug (task1's 1.1 m gap
+/// under the box leaves 0.35 m a side).
+const CROSSING_MIN_SIDE_M: f64 = 0.6;
+
 /// A track crossing the plan at a fraction drawn from `range`, perpendicular
-/// to it; redrawn while it is shorter than twice the obstacle's diameter (a
-/// gap it would plug).
+/// to it; redrawn while either side reaches less than
+/// [`CROSSING_MIN_SIDE_M`] (a gap it would plug). Returns the ends and the
+/// crossing's arc length along the plan.
 fn random_crossing(
     map: &Map,
     path: &crate::demonstrator::path::Path,
     range: [f64; 2],
     cfg: &SuiteConfig,
     rng: &mut impl Rng,
-) -> Result<([f64; 2], [f64; 2])> {
+) -> Result<([f64; 2], [f64; 2], f64)> {
     let keep = cfg.moving_radius_m + CROSSING_KEEP_M;
     for _ in 0..MAX_DRAWS {
         let f = draw_range(rng, range);
-        let (e0, e1) = track_across(map, path, f * path.length(), keep, cfg.moving_half_track_m);
-        if (e1[0] - e0[0]).hypot(e1[1] - e0[1]) >= 4.0 * cfg.moving_radius_m {
-            return Ok((e0, e1));
+        let s = f * path.length();
+        let (e0, e1) = track_across(map, path, s, keep, cfg.moving_half_track_m);
+        let p = path.point_at(s);
+        let side = |e: [f64; 2]| (e[0] - p[0]).hypot(e[1] - p[1]);
+        let min_side = CROSSING_MIN_SIDE_M.min(cfg.moving_half_track_m);
+        if side(e0) >= min_side - 1e-9 && side(e1) >= min_side - 1e-9 {
+            return Ok((e0, e1, s));
         }
     }
     Err(too_many("moving obstacle track"))
@@ -683,17 +711,25 @@ pub fn dynamic_obstacles(
     };
     match case {
         Case::MovingCrossing => {
-            let (e0, e1) = random_crossing(map, &path, RANDOM_CROSSING_FRACTIONS, cfg, rng)?;
+            let (e0, e1, _) = random_crossing(map, &path, RANDOM_CROSSING_FRACTIONS, cfg, rng)?;
             let v = speed(rng);
             Ok(vec![shuttle(e0, e1, rng.random(), v, r)])
         }
         Case::MovingTwo => {
-            // One crossing in each half of the range, so the two are apart.
-            let [lo, hi] = RANDOM_CROSSING_FRACTIONS;
-            let mid = 0.5 * (lo + hi);
+            // Two crossings from the whole range, at least
+            // MOVING_TWO_APART_M apart along the plan.
+            let first = random_crossing(map, &path, RANDOM_CROSSING_FRACTIONS, cfg, rng)?;
+            let mut second = None;
+            for _ in 0..MAX_DRAWS {
+                let t = random_crossing(map, &path, RANDOM_CROSSING_FRACTIONS, cfg, rng)?;
+                if (t.2 - first.2).abs() >= MOVING_TWO_APART_M {
+                    second = Some(t);
+                    break;
+                }
+            }
+            let second = second.ok_or_else(|| too_many("second moving obstacle track"))?;
             let mut out = Vec::new();
-            for range in [[lo, mid], [mid, hi]] {
-                let (e0, e1) = random_crossing(map, &path, range, cfg, rng)?;
+            for (e0, e1, _) in [first, second] {
                 let v = speed(rng);
                 out.push(shuttle(e0, e1, rng.random(), v, r));
             }
@@ -728,7 +764,9 @@ pub fn dynamic_obstacles(
                     ),
                 });
             }
-            // Where the plan passes nearest to a static obstacle (5 cm steps).
+            // Where the plan passes nearest to a static obstacle (5 cm
+            // steps), and where that close pass ends (the last point within
+            // 10 cm of the nearest distance): the corner it comes round.
             let near = |p: [f64; 2]| {
                 map.obstacles
                     .iter()
@@ -736,17 +774,16 @@ pub fn dynamic_obstacles(
                     .fold(f64::INFINITY, f64::min)
             };
             let steps = (path.length() / 0.05).ceil() as usize;
-            let mut s_near = 0.0;
-            let mut d_near = f64::INFINITY;
-            for i in 0..=steps {
-                let s = (i as f64 * 0.05).min(path.length());
-                let d = near(path.point_at(s));
-                if d < d_near {
-                    (s_near, d_near) = (s, d);
-                }
-            }
+            let at = |i: usize| (i as f64 * 0.05).min(path.length());
+            let d_near = (0..=steps)
+                .map(|i| near(path.point_at(at(i))))
+                .fold(f64::INFINITY, f64::min);
+            let s_exit = (0..=steps)
+                .map(at)
+                .filter(|&s| near(path.point_at(s)) <= d_near + 0.1)
+                .fold(0.0, f64::max);
             let keep = r + CROSSING_KEEP_M;
-            let s = (s_near + draw_range(rng, FROM_BEHIND_OFFSET_M)).min(path.length());
+            let s = (s_exit + draw_range(rng, FROM_BEHIND_OFFSET_M)).min(path.length());
             let p = path.point_at(s);
             let n = normal_at(&path, s);
             // The obstacle's side is where the geometry is nearer along the normal.

@@ -274,6 +274,23 @@ impl SafetyLayer {
         })
     }
 
+    /// A layer in this one's state (perception, velocity, statistics)
+    /// wrapping `inner` instead: to branch a run, or to time one step from
+    /// the same state again and again.
+    pub fn with_inner(&self, inner: Box<dyn Controller>) -> SafetyLayer {
+        SafetyLayer {
+            name: format!("{}{SUFFIX}", inner.name()),
+            inner,
+            config: self.config,
+            perception: self.perception.clone(),
+            scene: self.scene.clone(),
+            scratch: self.scratch.clone(),
+            current: self.current,
+            stats: self.stats,
+            last: self.last,
+        }
+    }
+
     /// The parameters.
     pub fn config(&self) -> &SafetyConfig {
         &self.config

@@ -1,0 +1,129 @@
+//! Cost of one control step of the safety layer at 640 beams (the Kinect
+//! scan): the perception update it runs itself, the scene, and the filter.
+//!
+//! - `safety/step_640_beams_free`: task1, the robot driving towards the box
+//!   with a 0.15 m circle crossing well ahead, range noise and wheel slip;
+//!   the layer is warmed up over 3 s (a populated memory and a track), then
+//!   one step with the next scan is timed. The wrapped command is
+//!   admissible: the common case, one candidate checked.
+//! - `safety/step_640_beams_intervening`: the same layer 0.4 m from the box
+//!   face at 0.5 m/s, where braking must start: the whole window is
+//!   searched.
+//!
+//! Run: `cargo bench -p gmrnav-benches --bench safety`.
+
+use std::hint::black_box;
+
+use control::controller::{Access, Controller, RobotSpec, SensorController, SensorView};
+use control::safety::{SafetyConfig, SafetyLayer};
+use criterion::{BatchSize, Criterion};
+use sim2d::map::{MovingObstacle, Shape};
+use sim2d::world::{World, WorldConfig};
+use sim2d::{Map, Observation, Pose2, Twist};
+
+/// Drives at a fixed (v, ω).
+struct Fixed(Twist);
+
+impl SensorController for Fixed {
+    fn reset(&mut self, _view: &SensorView<'_>) -> control::Result<()> {
+        Ok(())
+    }
+    fn command(&mut self, _view: &SensorView<'_>) -> control::Result<Twist> {
+        Ok(self.0)
+    }
+}
+
+impl Controller for Fixed {
+    fn name(&self) -> &str {
+        "fixed"
+    }
+    fn access(&mut self) -> Access<'_> {
+        Access::Sensors(self)
+    }
+}
+
+/// A layer warmed up over `steps` steps from `start`, and the next observation.
+fn warmed(start: Pose2, cmd: Twist, steps: usize) -> (SafetyLayer, Observation, RobotSpec) {
+    let mut map = Map::builtin("task1").unwrap();
+    map.moving.push(MovingObstacle {
+        shape: Shape::Circle([0.0, 0.0, 0.15]),
+        path: vec![[2.9, 1.6], [2.9, 4.5]],
+        speed: 0.3,
+    });
+    let mut config = WorldConfig::default();
+    config.sensor.noise = true;
+    config.odom_slip = 0.05;
+    let spec = RobotSpec::from_world(&config);
+    assert_eq!(spec.sensor.n_beams, 640);
+    let mut world = World::new(&map, config).unwrap();
+    let mut obs = world.reset(start, 3).unwrap();
+    let mut layer = SafetyLayer::new(Box::new(Fixed(cmd)), SafetyConfig::default()).unwrap();
+    SensorController::reset(
+        &mut layer,
+        &SensorView::from_observation(&obs, map.goal, &spec),
+    )
+    .unwrap();
+    for _ in 0..steps {
+        let view = SensorView::from_observation(&obs, map.goal, &spec);
+        let c = SensorController::command(&mut layer, &view).unwrap();
+        obs = world.step(c).unwrap();
+    }
+    (layer, obs, spec)
+}
+
+fn bench(c: &mut Criterion) {
+    let mut g = c.benchmark_group("safety");
+    let cases = [
+        (
+            "step_640_beams_free",
+            Pose2 {
+                x: 0.8,
+                y: 2.7,
+                theta: 0.0,
+            },
+            Twist {
+                v: 0.2,
+                omega: 0.05,
+            },
+            60,
+            false,
+        ),
+        (
+            "step_640_beams_intervening",
+            Pose2 {
+                x: 2.2,
+                y: 3.0,
+                theta: 0.0,
+            },
+            Twist { v: 0.5, omega: 0.0 },
+            29,
+            true,
+        ),
+    ];
+    for (name, start, cmd, steps, intervenes) in cases {
+        let (layer, next, spec) = warmed(start, cmd, steps);
+        let goal = [6.0, 3.0];
+        // The timed step is what the name says.
+        let mut probe = layer.with_inner(Box::new(Fixed(cmd)));
+        SensorController::command(
+            &mut probe,
+            &SensorView::from_observation(&next, goal, &spec),
+        )
+        .unwrap();
+        let d = probe.last_decision().unwrap();
+        assert_eq!(d.intervened, intervenes, "{name}: {d:?}");
+        g.bench_function(name, |b| {
+            b.iter_batched(
+                || layer.with_inner(Box::new(Fixed(cmd))),
+                |mut l| {
+                    let view = SensorView::from_observation(black_box(&next), goal, &spec);
+                    black_box(SensorController::command(&mut l, &view).unwrap())
+                },
+                BatchSize::SmallInput,
+            )
+        });
+    }
+    g.finish();
+}
+
+gmrnav_benches::bench_main!(bench);
