@@ -7,11 +7,13 @@ use control::jobs::{JobError, demo, train};
 use control::learn::policy_model::PolicyModel;
 
 /// Records `n` demonstrations of the map `map` (a builtin name or a map
-/// file) into `runs/demos` with the `demo` job (seed 0).
+/// file) into `runs/demos` with the `demo` job in the paper's setup (seed 0,
+/// one goal, one layout: `demo::Options::paper`; the end-to-end tests were
+/// written against it).
 pub fn record_demos(map: &str, n: u32, runs: &Path) -> Result<demo::Output, JobError> {
     let opts = demo::Options {
         n,
-        ..demo::Options::new(map, runs)
+        ..demo::Options::paper(map, runs)
     };
     demo::run(&opts, &mut ())
 }

@@ -353,7 +353,7 @@ fn with_varied_goal_demonstrations_the_state_policy_follows_a_moved_goal() {
     let opts = control::jobs::demo::Options {
         n: 10,
         vary_goal: 0.5,
-        ..control::jobs::demo::Options::new("task1", dir.path())
+        ..control::jobs::demo::Options::paper("task1", dir.path())
     };
     control::jobs::demo::run(&opts, &mut ()).unwrap();
     let opts = train::Options {

@@ -18,8 +18,9 @@ use control::jobs::demo::{Options, run};
 /// Each saved run is OUT/demos/demo_NNN.mcap, listed in OUT/demos/index.json
 /// with the runs that were not saved (those that did not reach the goal
 /// cleanly). The previous OUT/demos is replaced only when all are recorded.
-/// With --vary-goal / --vary-obstacle each run has its own goal and obstacle
-/// layout, drawn around the map's (0, the default, is the paper's setup).
+/// Each run has its own goal and obstacle layout, drawn around the map's
+/// (--vary-goal 1.0 --vary-obstacle 0.4 by default; --n 10 --vary-goal 0
+/// --vary-obstacle 0 is the paper's setup, recorded bit for bit).
 #[derive(Debug, Parser)]
 #[command(version)]
 struct Args {
@@ -27,7 +28,7 @@ struct Args {
     #[arg(long, default_value = "task1")]
     map: String,
     /// Number of demonstrations to record (≥ 1).
-    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    #[arg(long, default_value_t = control::jobs::demo::DEFAULT_N, value_parser = clap::value_parser!(u32).range(1..=100_000))]
     n: u32,
     /// Base seed: run k uses the start and world noise drawn from a seed derived from (seed, k).
     #[arg(long, default_value_t = 0)]
@@ -48,12 +49,15 @@ struct Args {
     #[arg(long, default_value_t = 0.0)]
     odom_slip: f64,
     /// Draw each demonstration's goal uniformly from the disc of this radius
-    /// (m) round the map's goal, kept free of the geometry (0 = the map's goal).
-    #[arg(long, default_value_t = 0.0)]
+    /// (m) round the map's goal, kept free of the geometry (0 = the map's
+    /// goal). The default, 1.0, is the suite's largest goal shift; the
+    /// paper's setup is --n 10 --vary-goal 0 --vary-obstacle 0.
+    #[arg(long, default_value_t = control::jobs::demo::DEFAULT_VARY_GOAL_M)]
     vary_goal: f64,
     /// Translate each static obstacle of each demonstration by a vector drawn
-    /// uniformly from the disc of this radius (m) (0 = the map's obstacles).
-    #[arg(long, default_value_t = 0.0)]
+    /// uniformly from the disc of this radius (m) (0 = the map's obstacles;
+    /// the default, 0.4, is the suite's largest obstacle shift).
+    #[arg(long, default_value_t = control::jobs::demo::DEFAULT_VARY_OBSTACLE_M)]
     vary_obstacle: f64,
 }
 

@@ -238,12 +238,18 @@ impl SensorNoise {
 
 /// The default odometry slip σ of the suite: each wheel's measured speed is
 /// its true speed × (1 + σ·z), z ~ N(0, 1) per wheel and 100 Hz physics step
-/// (sim2d `odometry`). With σ = 0.05 at 0.2 m/s and the TurtleBot's 0.23 m
-/// wheel base, the odometry heading random-walks by ≈ 0.67·σ rad ≈ 1.9° over
-/// a 30 s run and the distance by < 0.5 cm: the order of a TurtleBot 2's
-/// wheel odometry on a hard floor over a few metres. A per-step white slip
-/// averages out fast, so σ well below this (e.g. 0.02, ≈ 0.8°) would hardly
-/// perturb a run at all.
+/// (sim2d `odometry`). The heading then random-walks with variance
+/// Δt_phys·σ²·2·v·L/b² over a path of length L driven at v (b = 0.23 m, the
+/// TurtleBot's wheel base): ≈ 1.9° over 30 s at 0.2 m/s, ≈ 3.3° over a
+/// task1 run (≈ 7 m at the demonstrator's 0.5 m/s cruise). Integrated along
+/// the path, that heading error, not the distance error (< 1 cm), sets the
+/// position error: measured at the end of the demonstrator's task1 runs,
+/// median 0.14 m, 90th percentile 0.28 m, about 2 % of the distance driven,
+/// the order usually quoted for wheel odometry (docs/method.md §16, which
+/// also shows what this bounds for a controller without a map). Because
+/// the noise is white per physics step, its effect depends on the physics
+/// rate (variance ∝ Δt_phys) and grows with speed: keep `physics_hz` at 100
+/// when comparing with these numbers.
 pub const DEFAULT_ODOM_SLIP_SIGMA: f64 = 0.05;
 
 /// Parameters of the suite.

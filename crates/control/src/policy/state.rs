@@ -59,13 +59,23 @@
 //! 4. **Fallback** when the query is outside the support, GMR fails (all
 //!    weights underflow) or its mean is not finite: turn toward the goal,
 //!    ω = `fallback_gain`·β_g, and creep, v = `fallback_v`·max(0, cos 2β_g)
-//!    (forward only within 45° of the goal), with v = 0 while any sector is
-//!    nearer than `fallback_clearance_m`. It is slow and never drives at a
-//!    seen obstacle; the count of such steps is [`StatePolicy::fallback_steps`].
+//!    (forward only within 45° of the goal). While any sector is nearer
+//!    than `fallback_clearance_m` it stands and turns toward the freer side
+//!    (rightmost sector against leftmost) at `fallback_gain`·π/4, and once
+//!    clear drives straight on at `fallback_v` for `detour_s` before it
+//!    turns to the goal again (a GMR step ends the detour). Turning to the
+//!    goal while blocked faced the obstacle between them again and stood
+//!    there: the stalls measured in docs/method.md §16. It is slow and never
+//!    drives at a seen obstacle; the count of such steps is
+//!    [`StatePolicy::fallback_steps`].
 //! 5. **Saturate** to the robot's limits: v ∈ [0, max_v] (forward only: the
 //!    Kinect looks forward and the demonstrations never reverse), |ω| ≤
 //!    max_ω, and v ≤ √(2·`brake_decel`·d_g) so the latched stop does not
-//!    overshoot (as in the tracking policy).
+//!    overshoot (as in the tracking policy). Within `approach_m` of the
+//!    goal also v ≤ max_v·max(0, cos β_g), and with the goal more than 45°
+//!    off the heading ω = `fallback_gain`·β_g: the demonstrations approach
+//!    the goal head-on, so GMR has no data for a goal beside or behind the
+//!    robot and extrapolated a forward speed that orbited it (§16).
 //!
 //! The policy is a [`SensorController`]: it never reads the ground-truth
 //! pose, the simulator's closest point or the map (see [`crate::controller`]).
@@ -77,7 +87,7 @@ use sim2d::world::WorldConfig;
 use sim2d::{LaserScan, Pose2, Twist};
 
 use crate::controller::{Access, Controller, SensorController, SensorView};
-use crate::error::{ControlError, Result, positive};
+use crate::error::{ControlError, Result, non_negative, positive};
 use crate::learn::state_data::StateModel;
 
 /// Number of feature columns before the scan sectors (goal distance, bearing).
@@ -155,6 +165,13 @@ pub struct StateConfig {
     /// The fallback stands (v = 0, turning only) while any sector is nearer
     /// than this (m; default 0.6, above the Kinect's 0.45 m range_min).
     pub fallback_clearance_m: f64,
+    /// After the fallback found its way blocked and turned clear, it drives
+    /// straight on for this long before it turns to the goal again (s;
+    /// default 2; module docs, step 4).
+    pub detour_s: f64,
+    /// Within this distance of the goal, v ≤ max_v·max(0, cos β_g) (m;
+    /// default 1; module docs, step 5).
+    pub approach_m: f64,
 }
 
 impl StateConfig {
@@ -169,6 +186,8 @@ impl StateConfig {
             fallback_v: 0.1 * world.robot.max_v,
             fallback_gain: 1.0,
             fallback_clearance_m: 0.6,
+            detour_s: 2.0,
+            approach_m: 1.0,
         }
     }
 
@@ -184,6 +203,8 @@ impl StateConfig {
             "StateConfig.fallback_clearance_m",
             self.fallback_clearance_m,
         )?;
+        non_negative("StateConfig.detour_s", self.detour_s)?;
+        non_negative("StateConfig.approach_m", self.approach_m)?;
         if !(self.fallback_v.is_finite() && (0.0..=self.max_v).contains(&self.fallback_v)) {
             return Err(ControlError::InvalidArgument {
                 name: "StateConfig.fallback_v",
@@ -235,6 +256,8 @@ pub struct StatePolicy {
     goal: Option<[f64; 2]>,
     stopped: bool,
     fallback_steps: usize,
+    /// Control steps of straight driving left in the fallback's detour.
+    detour_left: usize,
     last: Option<StateStep>,
 }
 
@@ -285,6 +308,7 @@ impl StatePolicy {
             goal: None,
             stopped: false,
             fallback_steps: 0,
+            detour_left: 0,
             last: None,
         })
     }
@@ -325,14 +349,44 @@ impl StatePolicy {
         best
     }
 
-    /// The fallback command (module docs, step 4).
-    fn fallback_command(&self) -> Twist {
+    /// The fallback command (module docs, step 4); `dt` is the control period.
+    fn fallback_command(&mut self, dt: f64) -> Twist {
         let bearing = self.features[1];
-        let clear = self.features[GOAL_FEATURES..]
+        let sectors = &self.features[GOAL_FEATURES..];
+        let clear = sectors
             .iter()
             .all(|&r| r >= self.config.fallback_clearance_m);
+        if !clear {
+            // Blocked: turn in place toward the freer side (rightmost sector
+            // against leftmost; a tie turns toward the goal's side, or left),
+            // then drive straight on for `detour_s` once clear. Turning to
+            // the goal here would face the obstacle between them again, and
+            // stand there (measured: the deadlock of the earlier fallback).
+            let (right, left) = (sectors[0], sectors[sectors.len() - 1]);
+            let side = if left > right {
+                1.0
+            } else if right > left {
+                -1.0
+            } else if bearing < 0.0 {
+                -1.0
+            } else {
+                1.0
+            };
+            self.detour_left = (self.config.detour_s / dt).round() as usize;
+            return Twist {
+                v: 0.0,
+                omega: side * self.config.fallback_gain * std::f64::consts::FRAC_PI_4,
+            };
+        }
+        if self.detour_left > 0 {
+            self.detour_left -= 1;
+            return Twist {
+                v: self.config.fallback_v,
+                omega: 0.0,
+            };
+        }
         // cos 2β is 1 facing the goal and 0 at 45° off it; beyond, turn only.
-        let v = if clear && bearing.abs() < std::f64::consts::FRAC_PI_4 {
+        let v = if bearing.abs() < std::f64::consts::FRAC_PI_4 {
             self.config.fallback_v * (2.0 * bearing).cos()
         } else {
             0.0
@@ -359,6 +413,7 @@ impl SensorController for StatePolicy {
         self.goal = Some(view.goal);
         self.stopped = false;
         self.fallback_steps = 0;
+        self.detour_left = 0;
         self.last = None;
         Ok(())
     }
@@ -385,9 +440,10 @@ impl SensorController for StatePolicy {
         let support_d2 = self.support_distance();
         // False for NaN too: anything not provably inside falls back.
         let inside = support_d2 <= self.config.support_gate;
+        let dt = view.spec.control_dt;
         let (raw, gmr_mean, fallback) = if !inside {
             (
-                self.fallback_command(),
+                self.fallback_command(dt),
                 None,
                 Some(Fallback::OutsideSupport),
             )
@@ -406,21 +462,36 @@ impl SensorController for StatePolicy {
                 }
                 // Underflow of every weight (or a non-finite mean): the
                 // documented safe command, never an error that ends the run.
-                _ => (self.fallback_command(), None, Some(Fallback::GmrFailed)),
+                _ => (self.fallback_command(dt), None, Some(Fallback::GmrFailed)),
             }
         };
         if fallback.is_some() {
             self.fallback_steps += 1;
+        } else {
+            // Back on the data: a detour the fallback began is over.
+            self.detour_left = 0;
         }
-        let v_cap = self
+        let mut v_cap = self
             .config
             .max_v
             .min((2.0 * self.config.brake_decel * d_goal).sqrt());
+        if d_goal < self.config.approach_m {
+            // The demonstrations approach the goal head-on; with the goal
+            // beside or behind, GMR extrapolates a forward speed that orbits it.
+            v_cap = v_cap.min(self.config.max_v * self.features[1].cos().max(0.0));
+        }
+        let bearing = self.features[1];
+        let omega =
+            if d_goal < self.config.approach_m && bearing.abs() > std::f64::consts::FRAC_PI_4 {
+                // ... and turns to a goal beside or behind it, which GMR (no data
+                // there) need not do.
+                self.config.fallback_gain * bearing
+            } else {
+                raw.omega
+            };
         let cmd = Twist {
             v: raw.v.clamp(0.0, v_cap),
-            omega: raw
-                .omega
-                .clamp(-self.config.max_omega, self.config.max_omega),
+            omega: omega.clamp(-self.config.max_omega, self.config.max_omega),
         };
         self.last = Some(StateStep {
             features: self.features.clone(),
