@@ -139,8 +139,10 @@ fn demo_train_track_on_task1() {
         .unwrap();
     assert_eq!(dem.success_rate, 1.0, "the demonstrator failed: {dem:?}");
     // With the default noise and slip the paper policy of this small model
-    // falls short (about 6 of 10 on this seed: it follows its odometry,
-    // which drifts); the noise-free runs are the earlier behaviour, and
+    // falls short (about 6 of 10 on this seed: it stops where its odometry,
+    // which drifts, says the goal is; docs/method.md §16 shows no
+    // controller without a map does much better under the suite's slip);
+    // the noise-free runs are the earlier behaviour, and
     // there it must still reach the goal cleanly.
     let quiet = run(
         &Options {

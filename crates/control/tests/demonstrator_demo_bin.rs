@@ -238,6 +238,7 @@ fn files(demos: &Path) -> Vec<(String, Vec<u8>)> {
 
 #[test]
 fn zero_variation_records_the_unvaried_demonstrations_bit_for_bit() {
+    use sha2::{Digest, Sha256};
     let dir = tempfile::tempdir().unwrap();
     let plain = dir.path().join("plain");
     let zero = dir.path().join("zero");
@@ -249,7 +250,23 @@ fn zero_variation_records_the_unvaried_demonstrations_bit_for_bit() {
     assert!(o.status.success(), "{}", stderr(&o));
     let (a, b) = (files(&plain.join("demos")), files(&zero.join("demos")));
     assert_eq!(a.len(), 3, "two recordings and the index");
-    assert!(a == b, "the files differ");
+    // The defaults vary the goal and obstacles since `demo --n 20
+    // --vary-goal 1.0 --vary-obstacle 0.4` became them; zero variation is
+    // the paper's setup: the very files `demo --map task2 --n 2 --seed 5`
+    // wrote before the variation existed (SHA-256 of each, in name order).
+    assert!(a != b, "the default is varied");
+    let before = [
+        "c251966b0caf0a4085106482a10b1944f52c8682340feaa9463d71070fdf34d3",
+        "f3661713032544652565c317967dd55fe42b6f8574eb1a13df58d648c66ac319",
+        "612bddbcd3e0a431426a395b196afbdadd1d9d6edc2ad8e10ee77c81687db5da",
+    ];
+    for ((name, bytes), want) in b.iter().zip(before) {
+        let got: String = Sha256::digest(bytes)
+            .iter()
+            .map(|x| format!("{x:02x}"))
+            .collect();
+        assert_eq!(got, want, "{name} differs from the unvaried recording");
+    }
     // Recorded on the map itself, with no variation metadata and no layout in the index.
     let base = sim2d::Map::builtin("task2").unwrap();
     let run = sim2d::read::read_run(&zero.join("demos/demo_000.mcap")).unwrap();

@@ -210,6 +210,91 @@ fn inside_the_support_the_command_is_the_gmr_mean_and_outside_a_safe_turn() {
     assert_eq!(c.v, 0.0);
 }
 
+/// The command for `pose` without a reset in between (the policy's state
+/// carries over, as in an episode).
+fn step_at(policy: &mut StatePolicy, pose: Pose2, goal: [f64; 2], s: &LaserScan) -> Twist {
+    let spec = RobotSpec::from_world(&WorldConfig::default());
+    let view = SensorView {
+        t: 0.0,
+        odom: Odometry {
+            pose,
+            ..Odometry::default()
+        },
+        scan: s,
+        goal,
+        spec: &spec,
+    };
+    policy.command(&view).unwrap()
+}
+
+#[test]
+fn a_blocked_fallback_turns_to_the_freer_side_then_drives_on_before_turning_to_the_goal() {
+    let wc = WorldConfig::default();
+    let cfg = StateConfig::for_world(&wc);
+    let mut policy = StatePolicy::new(toy_model(), cfg).unwrap();
+    let origin = Pose2::default();
+    // The goal 30 m ahead and a little left, outside the support (distance).
+    let goal = [30.0, 3.0];
+    let b = (3.0f64).atan2(30.0);
+    // Beams right to left: the right third blocked, the left free.
+    let mut r = vec![0.5; 4];
+    r.extend(vec![f64::INFINITY; 8]);
+    let right_blocked = scan(r.clone());
+    let c = command_at(&mut policy, origin, goal, &right_blocked);
+    let turn = cfg.fallback_gain * FRAC_PI_4;
+    assert!(c.v == 0.0 && close(c.omega, turn), "turns left: {c:?}");
+    r.reverse();
+    let c = command_at(&mut policy, origin, goal, &scan(r));
+    assert!(c.v == 0.0 && close(c.omega, -turn), "turns right: {c:?}");
+    // Once clear: straight on for detour_s (2 s = 40 control steps) ...
+    let free = scan(vec![f64::INFINITY; 12]);
+    let steps = (cfg.detour_s * wc.control_hz).round() as usize;
+    for k in 0..steps {
+        let c = step_at(&mut policy, origin, goal, &free);
+        assert!(
+            close(c.v, cfg.fallback_v) && c.omega == 0.0,
+            "step {k}: {c:?}"
+        );
+    }
+    // ... then toward the goal again, as before.
+    let c = step_at(&mut policy, origin, goal, &free);
+    assert!(close(c.v, cfg.fallback_v * (2.0 * b).cos()) && close(c.omega, b));
+}
+
+#[test]
+fn near_the_goal_the_policy_turns_to_it_rather_than_driving_past() {
+    // A model whose data put the goal 0.5 m away at `bearing`, with the
+    // command "drive on at 0.3 m/s, no turn".
+    let model_at = |bearing: f64| {
+        let mean = DVector::from_vec(vec![0.5, bearing, 1.5, 1.5, 1.5, 0.3, 0.0]);
+        let gmm = GaussianMixture::from_params(
+            DVector::from_vec(vec![1.0]),
+            vec![mean],
+            vec![DMatrix::identity(7, 7) * 0.01],
+            CovarianceType::Full,
+        )
+        .unwrap();
+        StateModel::from_gmm(gmm, StateDataConfig::default(), 100)
+    };
+    let cfg = StateConfig::for_world(&WorldConfig::default());
+    let free = scan(vec![f64::INFINITY; 11]);
+    let origin = Pose2::default();
+    // The goal 2 rad to the left: no forward speed, turn toward it.
+    let mut policy = StatePolicy::new(model_at(2.0), cfg).unwrap();
+    let goal = [0.5 * 2f64.cos(), 0.5 * 2f64.sin()];
+    let c = command_at(&mut policy, origin, goal, &free);
+    assert_eq!(policy.last_step().unwrap().fallback, None, "GMR's mean");
+    assert!(
+        c.v == 0.0 && close(c.omega, cfg.fallback_gain * 2.0),
+        "{c:?}"
+    );
+    // 0.3 rad off: GMR's command, under max_v·cos 0.3 and the braking cap.
+    let mut policy = StatePolicy::new(model_at(0.3), cfg).unwrap();
+    let goal = [0.5 * 0.3f64.cos(), 0.5 * 0.3f64.sin()];
+    let c = command_at(&mut policy, origin, goal, &free);
+    assert!(close(c.v, 0.3) && close(c.omega, 0.0), "{c:?}");
+}
+
 #[test]
 fn a_wrong_model_or_config_is_an_error_naming_it() {
     let cfg = StateConfig::for_world(&WorldConfig::default());

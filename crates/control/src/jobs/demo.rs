@@ -375,7 +375,7 @@ mod tests {
             (
                 Options {
                     vary_obstacle: f64::INFINITY,
-                    ..Options::new("task1", &out)
+                    ..Options::paper("task1", &out)
                 },
                 "--vary-goal 0 / --vary-obstacle inf",
             ),

@@ -363,14 +363,10 @@ impl StatePolicy {
             // the goal here would face the obstacle between them again, and
             // stand there (measured: the deadlock of the earlier fallback).
             let (right, left) = (sectors[0], sectors[sectors.len() - 1]);
-            let side = if left > right {
+            let side = if left > right || (left == right && bearing >= 0.0) {
                 1.0
-            } else if right > left {
-                -1.0
-            } else if bearing < 0.0 {
-                -1.0
             } else {
-                1.0
+                -1.0
             };
             self.detour_left = (self.config.detour_s / dt).round() as usize;
             return Twist {
