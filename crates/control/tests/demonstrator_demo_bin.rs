@@ -19,6 +19,7 @@ fn stderr(o: &std::process::Output) -> String {
 fn records_n_demonstrations_with_an_index_and_reads_back() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("task2");
+    // The paper's setup (one goal): every run ends at the map's goal.
     let o = demo(&[
         "--map",
         "task2",
@@ -26,6 +27,10 @@ fn records_n_demonstrations_with_an_index_and_reads_back() {
         "2",
         "--seed",
         "5",
+        "--vary-goal",
+        "0",
+        "--vary-obstacle",
+        "0",
         "--out",
         out.to_str().unwrap(),
     ]);
@@ -65,6 +70,10 @@ fn records_n_demonstrations_with_an_index_and_reads_back() {
         "1",
         "--seed",
         "5",
+        "--vary-goal",
+        "0",
+        "--vary-obstacle",
+        "0",
         "--out",
         out2.to_str().unwrap(),
     ]);
