@@ -96,6 +96,8 @@ fn model() -> PolicyModel {
             })
             .collect(),
         state: None,
+        tpgmm: None,
+        tpgmm_map: None,
     }
 }
 

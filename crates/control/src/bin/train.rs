@@ -19,7 +19,8 @@ type Ks = Vec<usize>;
 ///
 /// Reads RUNS/demos (the runs listed in its index.json), chooses K per
 /// variable by cross-validation over whole demonstrations, fits the
-/// time-free state model (unless --no-state), prints the selection tables
+/// time-free state model (unless --no-state) and the TP-GMMs of the
+/// tpgmm and tpgmm-map policies (unless --no-tpgmm), prints the selection tables
 /// and writes RUNS/model.json (the previous model is
 /// replaced only by a complete one).
 #[derive(Debug, Parser)]
@@ -55,6 +56,10 @@ struct Args {
     /// Scan sectors of the state model's features (1 to 16).
     #[arg(long, default_value_t = 3)]
     state_sectors: usize,
+    /// Skip the TP-GMMs of the tpgmm and tpgmm-map policies (the bundle's
+    /// optional `tpgmm` and `tpgmm_map` sections).
+    #[arg(long)]
+    no_tpgmm: bool,
 }
 
 fn main() -> ExitCode {
@@ -70,6 +75,7 @@ fn main() -> ExitCode {
         out: args.out,
         state: !args.no_state,
         state_sectors: args.state_sectors,
+        tpgmm: !args.no_tpgmm,
     };
     let result = with_bar(|progress| run(&opts, progress));
     if let Ok(out) = &result {

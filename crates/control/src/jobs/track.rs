@@ -464,6 +464,12 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
     };
     let staged = Staged::new(&out_dir).map_err(staging_err)?;
     let kinds = opts.policy.kinds();
+    // A policy the model cannot make (e.g. a bundle trained without its
+    // section) is the user's to fix, before any run: build each once.
+    for &kind in &kinds {
+        kind.make(&model, &suite_world)
+            .map_err(|e| bad(format!("--model {}: {e}", opts.model.display())))?;
+    }
     let dconf = DemonstratorConfig::for_world(&suite_world);
     let make_demo =
         || -> crate::error::Result<Box<dyn Controller>> { Ok(Box::new(Demonstrator::new(dconf)?)) };

@@ -4,7 +4,10 @@
 //! preprocesses them (trim, filter, unwrap, resample to T points), chooses
 //! K per variable by cross-validation over whole demonstrations, fits, fits
 //! the time-free state model on the same runs' frames (unless
-//! [`Options::state`] is off; [`crate::learn::state_data`]), and
+//! [`Options::state`] is off; [`crate::learn::state_data`]), fits the
+//! TP-GMMs of the `tpgmm` and map-aware `tpgmm-map` policies on the same
+//! position rows (unless [`Options::tpgmm`] is off; the map-aware one only
+//! when the map has static obstacles; [`crate::learn::tpgmm_data`]), and
 //! writes the bundle atomically (an interrupted run leaves the previous
 //! model intact). The selection tables are in the [`Output`].
 
@@ -15,6 +18,7 @@ use crate::jobs::{Event, JobError, Progress};
 use crate::learn::dataset::{Dataset, Filter, PreprocessConfig, build_dataset, read_runs};
 use crate::learn::policy_model::PolicyModel;
 use crate::learn::state_data::{StateDataConfig, build_state_dataset, fit_state};
+use crate::learn::tpgmm_data::{build_tp_dataset, fit_tpgmm};
 use crate::learn::training::{self, TrainConfig, VariableFit, format_table};
 
 /// Options of [`run`] (the `train` binary's arguments).
@@ -41,6 +45,9 @@ pub struct Options {
     pub state: bool,
     /// Scan sectors of the state model's features (default 3).
     pub state_sectors: usize,
+    /// Also fit the TP-GMMs (the bundle's `tpgmm` and `tpgmm_map`
+    /// sections; default on).
+    pub tpgmm: bool,
 }
 
 impl Options {
@@ -58,6 +65,7 @@ impl Options {
             out: None,
             state: true,
             state_sectors: 3,
+            tpgmm: true,
         }
     }
 }
@@ -68,8 +76,8 @@ pub struct Output {
     /// The training set's summary line (demonstrations, map, duration, T, N).
     pub dataset_summary: String,
     /// Per variable, its selection table (from [`format_table`]), followed
-    /// by a note when EM stopped without converging; the state model's
-    /// table last, when it was fitted.
+    /// by a note when EM stopped without converging; then the state model's
+    /// table and the TP-GMMs' summaries, when they were fitted.
     pub tables: Vec<String>,
     /// The model (also in `model_path`).
     pub model: PolicyModel,
@@ -184,7 +192,7 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
     };
     progress.event(Event::Begin {
         label: "train".into(),
-        total: (4 + u64::from(opts.state)) * per_var,
+        total: (4 + u64::from(opts.state)) * per_var + 2 * u64::from(opts.tpgmm),
         unit: "fits",
     });
     let fits = training::train(&dataset, &cfg, &mut |p| {
@@ -200,7 +208,30 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
     })
     .map_err(classify)?;
     let mut tables: Vec<String> = fits.iter().map(table).collect();
+    // The TP-GMMs model the x variable's rows: K is the one its sweep chose.
+    let x_k = fits[0].fit.chosen_k;
     let mut model = PolicyModel::from_training(&dataset, &cfg, fits);
+    if opts.tpgmm {
+        let mut fitted = Vec::with_capacity(2);
+        for (name, with_obstacles) in [("tpgmm", false), ("tpgmm-map", true)] {
+            progress.event(Event::Doing(format!("{name} K={x_k} (TP-GMM fit)")));
+            if let Some(ds) = build_tp_dataset(&dataset, &runs, with_obstacles).map_err(classify)? {
+                let m = fit_tpgmm(&ds, x_k, &cfg).map_err(classify)?;
+                tables.push(m.summary(name));
+                fitted.push(m);
+            } else {
+                tables.push(format!(
+                    "{name}: skipped, map `{}` has no static obstacle to make a frame of\n",
+                    dataset.map.name
+                ));
+            }
+            progress.event(Event::Step);
+        }
+        let mut fitted = fitted.into_iter();
+        if let Some(plain) = fitted.next() {
+            model = model.with_tpgmm(plain, fitted.next());
+        }
+    }
     if opts.state {
         let rows = build_state_dataset(&runs, &pre, &state_cfg).map_err(classify)?;
         let state = fit_state(&rows, &cfg, &mut |k, is_final| {

@@ -2,7 +2,7 @@
 //! needs, in one versioned JSON file.
 //!
 //! ```json
-//! {"format": "gmrnav-policy", "version": 2,
+//! {"format": "gmrnav-policy", "version": 3,
 //!  "map_name": "task1", "map_digest": "<sha256 of the map JSON>", "goal": [6, 3],
 //!  "t_points": 200, "mean_duration_s": 14.8, "dt_s": 0.05, "n_demos": 10,
 //!  "preprocess": {...}, "train": {"seed": 0, "n_folds": 5, ...},
@@ -13,12 +13,19 @@
 //!  "state": {"columns": ["goal_distance_m", "goal_bearing_rad", "sector_0_min_range_m", ..,
 //!                        "v_mps", "omega_radps"],
 //!            "data": {"n_sectors": 3, "subsample": 1}, "n_rows": 3000, "chosen_k": 8, ...,
-//!            "gmm": {"format": "gmrnav-gmm", ...}}}
+//!            "gmm": {"format": "gmrnav-gmm", ...}},
+//!  "tpgmm": {"frames": {"kind": "start_goal"}, "frame_names": ["start", "goal"],
+//!            "columns": ["t_s", "x_m", "y_m"], "chosen_k": 6, ..., "model": {"n_in": 1, ...}},
+//!  "tpgmm_map": {"frames": {"kind": "start_goal_obstacles", "n_obstacles": 1}, ...}}
 //! ```
 //!
 //! `state` (version 2) is the optional time-free state model
 //! ([`crate::learn::state_data`]); it is absent when `train` did not fit
-//! one. A version 1 file is a version 2 file without it and is still read.
+//! one. `tpgmm` and `tpgmm_map` (version 3) are the optional TP-GMMs of the
+//! `tpgmm` and map-aware `tpgmm-map` policies ([`crate::learn::tpgmm_data`]);
+//! absent when `train` did not fit them (`--no-tpgmm`; `tpgmm_map` also
+//! when the map has no static obstacle). A version 1 file (without `state`)
+//! and a version 2 file (without the TP-GMMs) are still read.
 //!
 //! The map digest is the SHA-256 of the map's JSON text
 //! ([`Map::to_json`]), so a model trained on another map (or an edited one)
@@ -39,15 +46,19 @@ use sim2d::Map;
 use crate::error::{ControlError, Result};
 use crate::learn::dataset::{Dataset, PreprocessConfig, Variable};
 use crate::learn::state_data::{StateDoc, StateModel};
+use crate::learn::tpgmm_data::{TpFrames, TpGmmDoc, TpGmmModel};
 use crate::learn::training::{TrainConfig, VariableFit};
 use gmm_core::selection::SelectionRow;
 
 /// The `format` tag.
 pub const FORMAT: &str = "gmrnav-policy";
-/// The version this code writes (and reads, with [`OLD_VERSION`]).
-pub const VERSION: u32 = 2;
-/// The previous version, still read: the same bundle without `state`.
+/// The version this code writes (and reads, with [`OLD_VERSION`] and
+/// [`STATE_VERSION`]).
+pub const VERSION: u32 = 3;
+/// The first version, still read: the bundle without `state` and the TP-GMMs.
 pub const OLD_VERSION: u32 = 1;
+/// The version that added `state`, still read: the bundle without the TP-GMMs.
+pub const STATE_VERSION: u32 = 2;
 
 /// How a policy bundle's header is checked, and what a mismatch says.
 const HEADER: Header<'static> = Header {
@@ -146,6 +157,12 @@ pub struct PolicyModel {
     pub variables: Vec<VariableModel>,
     /// The time-free state policy's model, when `train` fitted one.
     pub state: Option<StateModel>,
+    /// The `tpgmm` policy's TP-GMM (start and goal frames), when `train`
+    /// fitted one.
+    pub tpgmm: Option<TpGmmModel>,
+    /// The map-aware `tpgmm-map` policy's TP-GMM (start, goal and obstacle
+    /// frames), when `train` fitted one (not for a map without obstacles).
+    pub tpgmm_map: Option<TpGmmModel>,
 }
 
 /// The digest of a map: SHA-256 of [`Map::to_json`], lowercase hex.
@@ -184,6 +201,10 @@ struct Doc {
     variables: Vec<VarDoc>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     state: Option<StateDoc>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    tpgmm: Option<TpGmmDoc>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    tpgmm_map: Option<TpGmmDoc>,
 }
 
 fn model_err(source: &str, reason: impl Into<String>) -> ControlError {
@@ -229,12 +250,22 @@ impl PolicyModel {
             },
             variables,
             state: None,
+            tpgmm: None,
+            tpgmm_map: None,
         }
     }
 
     /// The same bundle with the time-free state model `state`.
     pub fn with_state(mut self, state: StateModel) -> Self {
         self.state = Some(state);
+        self
+    }
+
+    /// The same bundle with the TP-GMMs of the `tpgmm` and (when given)
+    /// the map-aware `tpgmm-map` policies.
+    pub fn with_tpgmm(mut self, tpgmm: TpGmmModel, tpgmm_map: Option<TpGmmModel>) -> Self {
+        self.tpgmm = Some(tpgmm);
+        self.tpgmm_map = tpgmm_map;
         self
     }
 
@@ -294,6 +325,8 @@ impl PolicyModel {
                 })
                 .collect(),
             state: self.state.as_ref().map(StateModel::to_doc),
+            tpgmm: self.tpgmm.as_ref().map(TpGmmModel::to_doc),
+            tpgmm_map: self.tpgmm_map.as_ref().map(TpGmmModel::to_doc),
         };
         serde_json::to_string_pretty(&doc).expect("a model always serialises")
     }
@@ -306,12 +339,19 @@ impl PolicyModel {
                 format!("not valid JSON (truncated or corrupt?): {e}"),
             )
         })?;
-        // Version 1 is version 2 without the optional `state` section.
-        if v.get("format").and_then(|f| f.as_str()) == Some(FORMAT)
-            && v.get("version").and_then(|x| x.as_u64()) == Some(u64::from(OLD_VERSION))
-            && v.get("state").is_none()
-        {
-            v["version"] = VERSION.into();
+        // Version 1 is version 3 without the optional `state` and TP-GMM
+        // sections, version 2 without the TP-GMM sections.
+        if v.get("format").and_then(|f| f.as_str()) == Some(FORMAT) {
+            let version = v.get("version").and_then(|x| x.as_u64());
+            let no_tpgmm = v.get("tpgmm").is_none() && v.get("tpgmm_map").is_none();
+            let old = match version {
+                Some(x) if x == u64::from(OLD_VERSION) => no_tpgmm && v.get("state").is_none(),
+                Some(x) if x == u64::from(STATE_VERSION) => no_tpgmm,
+                _ => false,
+            };
+            if old {
+                v["version"] = VERSION.into();
+            }
         }
         HEADER
             .check(&v)
@@ -400,6 +440,21 @@ impl PolicyModel {
                 gmm,
             });
         }
+        let tp_section = |d: Option<TpGmmDoc>, at: &str, map_aware: bool| {
+            let m = d.map(|d| TpGmmModel::from_doc(d, at)).transpose();
+            match m.map_err(|e| model_err(source, e))? {
+                Some(m) if matches!(m.frames, TpFrames::StartGoal) == map_aware => Err(model_err(
+                    source,
+                    format!(
+                        "{at}.frames is {:?}: `tpgmm` has the start and goal frames, `tpgmm_map` the obstacles' too; retrain",
+                        m.frames
+                    ),
+                )),
+                m => Ok(m),
+            }
+        };
+        let tpgmm = tp_section(doc.tpgmm, "tpgmm", false)?;
+        let tpgmm_map = tp_section(doc.tpgmm_map, "tpgmm_map", true)?;
         Ok(PolicyModel {
             map_name: doc.map_name,
             map_digest: doc.map_digest,
@@ -416,6 +471,8 @@ impl PolicyModel {
                 .map(|d| StateModel::from_doc(d, "state"))
                 .transpose()
                 .map_err(|e| model_err(source, e))?,
+            tpgmm,
+            tpgmm_map,
         })
     }
 

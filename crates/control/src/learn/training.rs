@@ -120,7 +120,7 @@ pub enum Progress {
     },
 }
 
-fn mean_column_variance(data: &DMatrix<f64>) -> f64 {
+pub(crate) fn mean_column_variance(data: &DMatrix<f64>) -> f64 {
     let n = data.nrows() as f64;
     let mut total = 0.0;
     for c in data.column_iter() {

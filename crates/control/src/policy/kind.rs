@@ -1,6 +1,6 @@
 //! Which learned policies `track` runs, and the one place that builds them.
 //!
-//! `track --policy paper|all` parses into a [`PolicySelection`]; each
+//! `track --policy paper|state|tpgmm|tpgmm-map|all` parses into a [`PolicySelection`]; each
 //! [`PolicyKind`] has its report name ([`PolicyKind::name`]) and its
 //! constructor in [`PolicyKind::make`]. Adding a policy (e.g. `tpgmm`,
 //! `state`) is a variant here, its name, and its arm in `make`: the job, the
@@ -12,6 +12,7 @@ use crate::controller::Controller;
 use crate::error::{ControlError, Result};
 use crate::learn::policy_model::PolicyModel;
 use crate::policy::state::{StateConfig, StatePolicy};
+use crate::policy::tpgmm::{TPGMM_MAP_NAME, TPGMM_NAME, TpGmmMapPolicy, TpGmmPolicy};
 use crate::policy::tracking::{PolicyConfig, TrackingPolicy};
 
 /// One learned policy.
@@ -22,11 +23,21 @@ pub enum PolicyKind {
     /// The time-free state policy, [`StatePolicy`]: GMR from the goal's
     /// distance and bearing and the scan's sector minima to (v, ω).
     State,
+    /// The TP-GMM policy with start and goal frames, [`TpGmmPolicy`].
+    TpGmm,
+    /// The map-aware TP-GMM policy, with obstacle frames from the map,
+    /// [`TpGmmMapPolicy`].
+    TpGmmMap,
 }
 
 impl PolicyKind {
     /// Every policy, in report order.
-    pub const ALL: [PolicyKind; 2] = [PolicyKind::Paper, PolicyKind::State];
+    pub const ALL: [PolicyKind; 4] = [
+        PolicyKind::Paper,
+        PolicyKind::State,
+        PolicyKind::TpGmm,
+        PolicyKind::TpGmmMap,
+    ];
 
     /// The name in reports, file names and `--policy` (the controller's
     /// [`Controller::name`]).
@@ -34,6 +45,8 @@ impl PolicyKind {
         match self {
             PolicyKind::Paper => "paper",
             PolicyKind::State => "state",
+            PolicyKind::TpGmm => TPGMM_NAME,
+            PolicyKind::TpGmmMap => TPGMM_MAP_NAME,
         }
     }
 
@@ -70,6 +83,14 @@ impl PolicyKind {
                     StateConfig::for_world(world),
                 )?))
             }
+            PolicyKind::TpGmm => Ok(Box::new(TpGmmPolicy::from_bundle(
+                model,
+                PolicyConfig::for_world(world),
+            )?)),
+            PolicyKind::TpGmmMap => Ok(Box::new(TpGmmMapPolicy::from_bundle(
+                model,
+                PolicyConfig::for_world(world),
+            )?)),
         }
     }
 }
@@ -140,6 +161,13 @@ mod tests {
         assert_eq!(
             PolicySelection::parse("all").unwrap().kinds(),
             PolicyKind::ALL.to_vec()
+        );
+        for k in PolicyKind::ALL {
+            assert_eq!(PolicyKind::from_name(k.name()), Some(k));
+        }
+        assert_eq!(
+            PolicySelection::parse("tpgmm-map").unwrap(),
+            PolicySelection::One(PolicyKind::TpGmmMap)
         );
         let err = PolicySelection::parse("gmr").unwrap_err().to_string();
         assert!(err.contains("gmr") && err.contains("paper"), "{err}");

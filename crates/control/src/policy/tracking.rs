@@ -40,7 +40,9 @@
 
 use base::angle::wrap_angle;
 use gmm_core::gmr::{Gmr, GmrPrediction};
-use gmm_core::tracking::{TrackingSolve, TrackingState, TrackingTargets, weight_from_covariance};
+use gmm_core::tracking::{
+    TrackingSolution, TrackingSolve, TrackingState, TrackingTargets, weight_from_covariance,
+};
 use nalgebra::Matrix2;
 use sim2d::world::WorldConfig;
 use sim2d::{LaserScan, Pose2, Twist};
@@ -256,6 +258,90 @@ pub fn fuse_heading(phi: f64, var_phi: f64, theta_hat: f64, var_theta: f64) -> f
     }
     let w = var_theta / (var_theta + var_phi);
     theta_hat + w * wrap_angle(phi - theta_hat)
+}
+
+/// The heading the demonstrations had on the path at the query time, for
+/// [`solve_and_convert`] (docs/method.md §10, step 2).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeadingPrior {
+    /// θ̂ (rad, may be unwrapped).
+    pub theta_hat: f64,
+    /// Its variance σ_θ² (rad²), already grown by how far the robot is off the path.
+    pub var_theta: f64,
+    /// The feed-forward turn rate ω_ff (rad/s), already scaled by dτ/dt.
+    pub omega_ff: f64,
+}
+
+/// What [`solve_and_convert`] computed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolvedCommand {
+    /// The §9 solve: x*, ẋ* and the total weight.
+    pub solution: TrackingSolution,
+    /// The heading target after fusion.
+    pub heading_target: f64,
+    /// The command, saturated and slowed near the goal.
+    pub cmd: Twist,
+}
+
+/// The METHOD §8 solve and the differential-drive conversion that every
+/// time-indexed policy shares (docs/method.md §9–10, steps 3–4 of the module
+/// docs): x* and ẋ* from `targets` at `state`; the heading target, the motion
+/// direction φ = atan2(ẋ*) with variance σ_⊥²/‖x* − x_k‖² fused with
+/// `heading` by their precisions; [`diff_drive_command`]; and the goal
+/// slow-down v ≤ √(2·`brake_decel`·d_goal).
+///
+/// Without a heading prior (a model with no θ̂, e.g. the TP-GMM policy) the
+/// target is φ itself, or the robot's own heading when x* = x_k, with no
+/// feed-forward.
+///
+/// # Errors
+/// The solve's: a non-finite input, a weight that is not positive
+/// semi-definite, or a singular total weight.
+pub fn solve_and_convert(
+    solve: &TrackingSolve,
+    state: &TrackingState,
+    targets: &TrackingTargets,
+    heading: Option<HeadingPrior>,
+    config: &PolicyConfig,
+) -> Result<SolvedCommand> {
+    let x_k = state.x_k;
+    let sol = solve.solve(state, targets)?;
+    let step = [sol.x_star[0] - x_k[0], sol.x_star[1] - x_k[1]];
+    let len2 = step[0] * step[0] + step[1] * step[1];
+    let phi = step[1].atan2(step[0]);
+    let (heading_target, omega_ff) = match heading {
+        Some(prior) => {
+            let var_phi = if len2 > 0.0 {
+                // Spread of x* across the motion direction, over the step length².
+                let cov = sol
+                    .total_weight
+                    .try_inverse()
+                    .unwrap_or_else(|| Matrix2::from_diagonal_element(f64::INFINITY));
+                let n = [-phi.sin(), phi.cos()];
+                let perp = n[0] * (cov[(0, 0)] * n[0] + cov[(0, 1)] * n[1])
+                    + n[1] * (cov[(1, 0)] * n[0] + cov[(1, 1)] * n[1]);
+                perp / len2
+            } else {
+                f64::INFINITY
+            };
+            (
+                fuse_heading(phi, var_phi, prior.theta_hat, prior.var_theta),
+                prior.omega_ff,
+            )
+        }
+        None if len2 > 0.0 => (phi, 0.0),
+        None => (state.theta_k, 0.0),
+    };
+    let mut cmd = diff_drive_command(sol.x_dot, state.theta_k, heading_target, omega_ff, config);
+    // Goal slow-down: never faster than what stops at the goal with the
+    // braking deceleration, so the latched stop does not overshoot.
+    let d_goal = (state.goal[0] - x_k[0]).hypot(state.goal[1] - x_k[1]);
+    cmd.v = cmd.v.min((2.0 * config.brake_decel * d_goal).sqrt());
+    Ok(SolvedCommand {
+        solution: sol,
+        heading_target,
+        cmd,
+    })
 }
 
 /// The closest valid return of `scan` in the world frame for a robot at
@@ -515,47 +601,28 @@ impl SensorController for TrackingPolicy {
             d_ro_hat,
             w_ro,
         };
-        let sol = self.solve.solve(&state, &targets)?;
-        let step = [sol.x_star[0] - x_k[0], sol.x_star[1] - x_k[1]];
-        let len2 = step[0] * step[0] + step[1] * step[1];
-        let phi = step[1].atan2(step[0]);
-        let var_phi = if len2 > 0.0 {
-            // Spread of x* across the motion direction, over the step length².
-            let cov = sol
-                .total_weight
-                .try_inverse()
-                .unwrap_or_else(|| Matrix2::from_diagonal_element(f64::INFINITY));
-            let n = [-phi.sin(), phi.cos()];
-            let perp = n[0] * (cov[(0, 0)] * n[0] + cov[(0, 1)] * n[1])
-                + n[1] * (cov[(1, 0)] * n[0] + cov[(1, 1)] * n[1]);
-            perp / len2
-        } else {
-            f64::INFINITY
-        };
         // θ̂ is the demonstrations' heading *at x̂*: a robot a lateral
         // distance e⊥ off the path that rejoins it over `rejoin_m` must point
         // about e⊥/rejoin_m away from θ̂, so θ̂'s variance grows by that squared.
         let x_ref = self.reference;
         let off = (x_ref[0] - x_k[0]).hypot(x_ref[1] - x_k[1]);
         let var_theta = pth.cov[(0, 0)] + (off / self.config.rejoin_m).powi(2);
-        let heading_target = fuse_heading(phi, var_phi, theta_hat, var_theta);
         // Feed-forward only while the reference moves (dθ̂/dt·dτ/dt is 0 at the end).
         let omega_ff = match &desired {
             _ if tq >= end => 0.0,
             Some(d) => d.theta_rate,
             None => pth.dmean.as_ref().map_or(0.0, |d| d[(0, 0)]),
         };
-        let mut cmd = diff_drive_command(
-            sol.x_dot,
-            pose.theta,
+        let heading = HeadingPrior {
+            theta_hat,
+            var_theta,
+            omega_ff: omega_ff * self.rate,
+        };
+        let SolvedCommand {
+            solution: sol,
             heading_target,
-            omega_ff * self.rate,
-            &self.config,
-        );
-        // Goal slow-down: never faster than what stops at the goal with the
-        // braking deceleration, so the latched stop does not overshoot.
-        let d_goal = (goal[0] - x_k[0]).hypot(goal[1] - x_k[1]);
-        cmd.v = cmd.v.min((2.0 * self.config.brake_decel * d_goal).sqrt());
+            cmd,
+        } = solve_and_convert(&self.solve, &state, &targets, Some(heading), &self.config)?;
         let (s, c) = pose.theta.sin_cos();
         self.last = Some(StepInfo {
             t_query: tq,
