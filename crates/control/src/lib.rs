@@ -7,6 +7,7 @@
 //! - [`episode`]: closed-loop runs of a [`controller::Controller`];
 //! - [`learn`]: recorded runs → dataset → one GMM per variable → the model file;
 //! - [`policy`]: the learned controllers;
+//! - [`baselines`]: the classical map-aware baselines (DWA, potential field);
 //! - [`perception`]: obstacle memory, clusters and tracks from the scan and
 //!   odometry, for local planners;
 //! - [`eval`]: the generalisation suite's cases and runs, the paper's tracking
@@ -17,6 +18,7 @@
 //!
 //! `ARCHITECTURE.md` at the repository root draws the data flow.
 
+pub mod baselines;
 pub mod controller;
 pub mod demonstrator;
 pub mod episode;
