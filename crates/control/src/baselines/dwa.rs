@@ -38,14 +38,22 @@
 //!    - **path distance** `|E − path|` (weight 32, nav2's `PathDist.scale`):
 //!      stay on the global path;
 //!    - **path align** `|F − path|` (32, `PathAlign.scale`): point along it;
-//!    - **goal distance** `|E − L|` (24, `GoalDist.scale`): make progress;
+//!    - **goal distance** `min_k |x_k − L|` (24, `GoalDist.scale`): make
+//!      progress. nav2 scores the end pose; the rollout's closest approach
+//!      is the same while `L` is out of reach (1.19 m of rollout against
+//!      1.5 m), and at the final goal it rewards driving into the goal
+//!      rather than ending on it, whose best speed is `d/1.7 s`: an
+//!      exponential approach that creeps the last decimetres;
 //!    - **goal align** `|F − L|` (24, `GoalAlign.scale`): face the local goal;
 //!    - **obstacle** `exp(−c/λ)` with `c` the rollout's smallest clearance
 //!      (1 if it collides), λ = 8 cm, weight 300.
 //!
-//!    The two align critics are dropped within `forward_point` of the goal,
-//!    as nav2 drops them there: a point ahead of a robot that is at its goal
-//!    is meaningless. Distances to the path are to its points within
+//!    The two align critics are dropped once a rollout's forward point can
+//!    pass the goal (`d_goal < forward_point + v_max·sim_time`, 1.5 m): past
+//!    the path's end `F` is off the path and beyond `L`, so they would hold
+//!    `E` a forward point short of the goal and the robot would stall
+//!    there. nav2 drops them within `forward_point` of the goal only, which
+//!    its 25 cm goal tolerance hides; the suite asks for 15 cm. Distances to the path are to its points within
 //!    `[progress − path_behind, progress + path_ahead]` of arc length, so a
 //!    path that comes back near itself cannot pull the robot to its later
 //!    part.
@@ -54,9 +62,11 @@
 //!    deterministic). If none is admissible (something appeared closer than
 //!    the braking distance), the robot brakes at `a` and takes ω₀ towards 0.
 //!
-//! Within `goal_tolerance` (6 cm) of the goal by odometry, the command is
-//! (0, 0) until the robot is pushed `rearm_radius` (15 cm) away: nav2's
-//! goal checker.
+//! On the final approach the window's top is capped at
+//! `√(2·approach_decel·(d_goal − goal_tolerance/2))` (0.5 m/s²), so the
+//! robot can stop at the goal; within `goal_tolerance` (6 cm) of the goal by
+//! odometry, the command is (0, 0) until the robot is pushed
+//! `rearm_radius` (15 cm) away: nav2's goal checker.
 //!
 //! # Why these weights
 //! The path and goal critics keep nav2's weights and units. nav2's obstacle
@@ -117,7 +127,7 @@ pub struct DwaConfig {
     pub obstacle_weight: f64,
     /// Decay length λ of the obstacle critic (m); default 0.08.
     pub obstacle_scale: f64,
-    /// Clearance below which a rollout pose collides (m); default 0.02.
+    /// Clearance below which a rollout pose collides (m); default 0.04.
     pub safety: f64,
     /// Distance kept when braking to a stop before a collision (m); default 0.05.
     pub stop_margin: f64,
@@ -131,6 +141,8 @@ pub struct DwaConfig {
     pub path_ahead: f64,
     /// Goal tolerance by odometry (m); default 0.06.
     pub goal_tolerance: f64,
+    /// Deceleration the final approach plans with (m/s²); default 0.5.
+    pub approach_decel: f64,
     /// Distance from the goal beyond which an arrived robot drives again (m); default 0.15.
     pub rearm_radius: f64,
     /// The obstacle field and movers.
@@ -164,13 +176,14 @@ impl DwaConfig {
             goal_align_weight: 24.0,
             obstacle_weight: 300.0,
             obstacle_scale: 0.08,
-            safety: 0.02,
+            safety: 0.04,
             stop_margin: 0.05,
             forward_point: 0.325,
             local_goal_ahead: 1.5,
             path_behind: 0.3,
             path_ahead: 2.0,
             goal_tolerance: 0.06,
+            approach_decel: 0.5,
             rearm_radius: 0.15,
             surroundings: SurroundingsConfig::default(),
             grid: dem.grid,
@@ -217,6 +230,7 @@ impl DwaConfig {
         non_negative("DwaConfig.path_behind", self.path_behind)?;
         positive("DwaConfig.path_ahead", self.path_ahead)?;
         positive("DwaConfig.goal_tolerance", self.goal_tolerance)?;
+        positive("DwaConfig.approach_decel", self.approach_decel)?;
         if !(self.rearm_radius >= self.goal_tolerance) {
             return Err(ControlError::InvalidArgument {
                 name: "DwaConfig.rearm_radius",
@@ -356,7 +370,8 @@ impl Dwa {
             route.window(cfg.path_behind, cfg.path_ahead, 0.5 * cfg.surroundings.res),
         );
         let local_goal = route.ahead(cfg.local_goal_ahead);
-        let align = d_goal > cfg.forward_point;
+        // Off once a rollout's forward point can pass the goal (module docs).
+        let align = d_goal > cfg.forward_point + body.max_v * cfg.sim_time;
 
         // The dynamic window.
         let v0 = finite_or(view.odom.twist.v, 0.0).clamp(cfg.min_v.min(body.max_v), body.max_v);
@@ -367,6 +382,10 @@ impl Dwa {
             cfg.min_v.min(body.max_v),
             body.max_v,
         );
+        // The final approach: no faster than can stop at the goal.
+        let v_cap =
+            (2.0 * cfg.approach_decel * (d_goal - 0.5 * cfg.goal_tolerance).max(0.0)).sqrt();
+        let v_hi = v_hi.min(v_cap).max(v_lo);
         let (w_lo, w_hi) = window(w0, body.max_alpha * dt, -body.max_omega, body.max_omega);
         let vs = linspace(v_lo, v_hi, cfg.v_samples);
         let ws = linspace(w_lo, w_hi, cfg.omega_samples);
@@ -399,8 +418,11 @@ impl Dwa {
             for &v in &vs {
                 let mut min_clear = f64::INFINITY;
                 let mut hit_at = None;
+                let mut closest_goal = f64::INFINITY;
                 for (k, &(g, _)) in arcs.iter().enumerate() {
                     let q = [p0[0] + v * g[0], p0[1] + v * g[1]];
+                    closest_goal = closest_goal
+                        .min((q[0] - local_goal[0]).powi(2) + (q[1] - local_goal[1]).powi(2));
                     let mut c = field.distance(q) - r_body;
                     let t = (k + 1) as f64 * cfg.sim_dt;
                     for m in movers {
@@ -435,7 +457,7 @@ impl Dwa {
                 ];
                 let to_cells = |d: f64| finite_or(d / cfg.cell, 1e6);
                 let path_dist = to_cells(self.path_field.polyline_distance(e));
-                let goal_dist = to_cells((e[0] - local_goal[0]).hypot(e[1] - local_goal[1]));
+                let goal_dist = to_cells(closest_goal.sqrt());
                 let (path_align, goal_align) = if align {
                     (
                         to_cells(self.path_field.polyline_distance(f)),

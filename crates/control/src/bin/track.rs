@@ -1,5 +1,5 @@
-//! `track`: runs the learned policies (`--policy`) in closed loop from seeded unseen
-//! starts, side by side with the demonstrator, and writes an MCAP per policy
+//! `track`: runs the learned policies or the classical baselines (`--policy`)
+//! in closed loop from seeded unseen starts, side by side with the demonstrator, and writes an MCAP per policy
 //! run, `report.json`, the figures and a console summary
 //! (see `control::jobs::track`).
 //!
@@ -55,8 +55,8 @@ struct Args {
     /// Also record the demonstrator's runs to MCAP.
     #[arg(long)]
     record_demonstrator: bool,
-    /// The learned policies to run beside the demonstrator: a policy's name
-    /// (paper) or all.
+    /// What to run beside the demonstrator: a learned policy (paper, state),
+    /// a classical map-aware baseline (dwa, apf), or all of them.
     #[arg(long, default_value = "paper")]
     policy: PolicySelection,
     /// Turn off the Kinect range noise (σ = 1.5e-3·r²) and the odometry wheel

@@ -2,9 +2,11 @@
 //!
 //! 1. Loads the map and the model bundle, and checks that the model was
 //!    trained for this map (by digest).
-//! 2. Runs the GMR policy and, side by side, the demonstrator on the in-region
-//!    case (or, with `eval`, on every case of [`crate::eval`]), `n` seeded runs
-//!    each, in parallel; the policy's runs are recorded to MCAP.
+//! 2. Runs the selected learned policies, then the selected classical
+//!    baselines ([`crate::baselines`], map-aware), and, side by side, the
+//!    demonstrator on the in-region case (or, with `eval`, on every case of
+//!    [`crate::eval`]), `n` seeded runs each, in parallel; the policies' and
+//!    baselines' runs are recorded to MCAP.
 //! 3. Runs the paper's tracking experiment on the second demonstration of the
 //!    model's runs folder (the first if there is only one).
 //! 4. Writes `report.json` and the figures.
@@ -364,6 +366,7 @@ fn draw_figures(
     let names: Vec<&str> = PolicyKind::ALL
         .iter()
         .map(|k| k.name())
+        .chain(crate::baselines::BaselineKind::ALL.map(|b| b.name()))
         .chain(["demonstrator"])
         .collect();
     for ctrl in names {
@@ -464,12 +467,13 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
     };
     let staged = Staged::new(&out_dir).map_err(staging_err)?;
     let kinds = opts.policy.kinds();
+    let baselines = opts.policy.baselines();
     let dconf = DemonstratorConfig::for_world(&suite_world);
     let make_demo =
         || -> crate::error::Result<Box<dyn Controller>> { Ok(Box::new(Demonstrator::new(dconf)?)) };
     progress.event(Event::Begin {
         label: "track".into(),
-        total: (cases.len() * n * (kinds.len() + 1)) as u64,
+        total: (cases.len() * n * (kinds.len() + baselines.len() + 1)) as u64,
         unit: "runs",
     });
     // The runs of a case report from rayon's threads.
@@ -492,6 +496,13 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
             let make = || kind.make(&model, &suite_world);
             let runs = run_case(&map, case, &suite, &make, &suite_world, Some(&rec), &tick)?;
             per.push((kind.name().to_string(), runs));
+        }
+        // The classical baselines (map-aware, not learned), recorded as the
+        // learned policies are.
+        for &b in &baselines {
+            let make = || b.make(&suite_world);
+            let runs = run_case(&map, case, &suite, &make, &suite_world, Some(&rec), &tick)?;
+            per.push((b.name().to_string(), runs));
         }
         let dem_rec = opts.record_demonstrator.then_some(&rec);
         let dem = run_case(&map, case, &suite, &make_demo, &suite_world, dem_rec, &tick)?;

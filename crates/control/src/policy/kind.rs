@@ -1,13 +1,18 @@
 //! Which learned policies `track` runs, and the one place that builds them.
 //!
-//! `track --policy paper|all` parses into a [`PolicySelection`]; each
-//! [`PolicyKind`] has its report name ([`PolicyKind::name`]) and its
-//! constructor in [`PolicyKind::make`]. Adding a policy (e.g. `tpgmm`,
+//! `track --policy paper|state|dwa|apf|all` parses into a
+//! [`PolicySelection`]; each [`PolicyKind`] has its report name
+//! ([`PolicyKind::name`]) and its constructor in [`PolicyKind::make`].
+//! The classical baselines are not learned and are map-aware: they are
+//! [`BaselineKind`]s ([`crate::baselines`]), selected by name here too
+//! ([`PolicySelection::Baseline`]), and `all` runs them after the learned
+//! policies ([`PolicySelection::baselines`]). Adding a policy (e.g. `tpgmm`,
 //! `state`) is a variant here, its name, and its arm in `make`: the job, the
 //! report and the figures take the list from [`PolicySelection::kinds`].
 
 use sim2d::world::WorldConfig;
 
+use crate::baselines::BaselineKind;
 use crate::controller::Controller;
 use crate::error::{ControlError, Result};
 use crate::learn::policy_model::PolicyModel;
@@ -74,12 +79,16 @@ impl PolicyKind {
     }
 }
 
-/// What `track --policy` asks for: one policy or all of them.
+/// What `track --policy` asks for: one learned policy, one baseline, or
+/// all of them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PolicySelection {
-    /// One policy.
+    /// One learned policy.
     One(PolicyKind),
-    /// Every [`PolicyKind`], in [`PolicyKind::ALL`] order.
+    /// One classical (map-aware, not learned) baseline.
+    Baseline(BaselineKind),
+    /// Every [`PolicyKind`], in [`PolicyKind::ALL`] order, then every
+    /// [`BaselineKind`], in [`BaselineKind::ALL`] order.
     All,
 }
 
@@ -91,15 +100,25 @@ impl Default for PolicySelection {
 }
 
 impl PolicySelection {
-    /// The policies selected, in report order.
+    /// The learned policies selected, in report order.
     pub fn kinds(self) -> Vec<PolicyKind> {
         match self {
             PolicySelection::One(k) => vec![k],
+            PolicySelection::Baseline(_) => Vec::new(),
             PolicySelection::All => PolicyKind::ALL.to_vec(),
         }
     }
 
-    /// Parses `--policy`: a policy's name or `all`.
+    /// The baselines selected, in report order (after the learned policies).
+    pub fn baselines(self) -> Vec<BaselineKind> {
+        match self {
+            PolicySelection::One(_) => Vec::new(),
+            PolicySelection::Baseline(b) => vec![b],
+            PolicySelection::All => BaselineKind::ALL.to_vec(),
+        }
+    }
+
+    /// Parses `--policy`: a learned policy's or a baseline's name, or `all`.
     ///
     /// # Errors
     /// An unknown name; the message lists the valid ones.
@@ -107,13 +126,17 @@ impl PolicySelection {
         if s == "all" {
             return Ok(PolicySelection::All);
         }
+        if let Some(b) = BaselineKind::from_name(s) {
+            return Ok(PolicySelection::Baseline(b));
+        }
         PolicyKind::from_name(s)
             .map(PolicySelection::One)
             .ok_or_else(|| ControlError::InvalidArgument {
                 name: "--policy",
                 reason: format!(
-                    "unknown policy `{s}`: use one of {}, or all",
-                    PolicyKind::ALL.map(PolicyKind::name).join(", ")
+                    "unknown policy `{s}`: use a learned policy ({}), a baseline ({}), or all",
+                    PolicyKind::ALL.map(PolicyKind::name).join(", "),
+                    BaselineKind::ALL.map(BaselineKind::name).join(", ")
                 ),
             })
     }
@@ -141,7 +164,31 @@ mod tests {
             PolicySelection::parse("all").unwrap().kinds(),
             PolicyKind::ALL.to_vec()
         );
+        assert_eq!(
+            PolicySelection::parse("all").unwrap().baselines(),
+            BaselineKind::ALL.to_vec()
+        );
+        let dwa = PolicySelection::parse("dwa").unwrap();
+        assert_eq!(dwa, PolicySelection::Baseline(BaselineKind::Dwa));
+        assert!(dwa.kinds().is_empty());
+        assert_eq!(
+            PolicySelection::parse("apf").unwrap().baselines(),
+            vec![BaselineKind::Apf]
+        );
+        assert!(
+            PolicySelection::parse("paper")
+                .unwrap()
+                .baselines()
+                .is_empty()
+        );
+        // No learned policy and baseline share a name.
+        for b in BaselineKind::ALL {
+            assert!(PolicyKind::from_name(b.name()).is_none());
+        }
         let err = PolicySelection::parse("gmr").unwrap_err().to_string();
-        assert!(err.contains("gmr") && err.contains("paper"), "{err}");
+        assert!(
+            err.contains("gmr") && err.contains("paper") && err.contains("dwa"),
+            "{err}"
+        );
     }
 }
