@@ -89,3 +89,87 @@ fn the_ground_truth_pose_is_not_used() {
         obs = world.step(ca).unwrap();
     }
 }
+
+/// The suite without recording (`track --eval --policy all` writes an MCAP
+/// per learned-policy and baseline run; this prints the same statistics and
+/// writes nothing): `GMRNAV_MODEL=runs/task1/model.json GMRNAV_MAP=task1
+/// GMRNAV_RUNS=40 cargo test --release -p control --test baselines --
+/// --ignored --nocapture`.
+#[test]
+#[ignore = "measurement: minutes in release"]
+fn suite_table_without_recording() {
+    use control::demonstrator::{Demonstrator, DemonstratorConfig};
+    use control::eval::report::ControllerStats;
+    use control::eval::{Case, run_case};
+    use control::learn::policy_model::PolicyModel;
+    use control::policy::PolicyKind;
+
+    let var = |k: &str| std::env::var(k).unwrap_or_else(|_| panic!("set {k}"));
+    let map = control::jobs::cli::load_map(&var("GMRNAV_MAP")).unwrap();
+    let model = PolicyModel::load(std::path::Path::new(&var("GMRNAV_MODEL"))).unwrap();
+    let runs: usize = var("GMRNAV_RUNS").parse().unwrap();
+    let mut suite = SuiteConfig {
+        runs,
+        ..SuiteConfig::default()
+    };
+    // GMRNAV_NOISE=0: the noise-free suite (`track --no-noise`).
+    let noise = std::env::var("GMRNAV_NOISE").map_or(true, |v| v != "0");
+    if !noise {
+        suite = suite.noise_free();
+    }
+    // GMRNAV_ONLY=dwa,apf: only these controllers.
+    let only = std::env::var("GMRNAV_ONLY").ok();
+    let keep = |name: &str| {
+        only.as_ref()
+            .is_none_or(|o| o.split(',').any(|n| n == name))
+    };
+    let world = suite.world_config(&WorldConfig::default());
+    type Make<'a> =
+        Box<dyn Fn() -> control::Result<Box<dyn control::controller::Controller>> + Sync + 'a>;
+    let mut makers: Vec<(String, Make)> = Vec::new();
+    for k in PolicyKind::ALL {
+        let model = &model;
+        makers.push((k.name().into(), Box::new(move || k.make(model, &world))));
+    }
+    for b in BaselineKind::ALL {
+        makers.push((b.name().into(), Box::new(move || b.make(&world))));
+    }
+    let dconf = DemonstratorConfig::for_world(&world);
+    makers.push((
+        "demonstrator".into(),
+        Box::new(move || Ok(Box::new(Demonstrator::new(dconf)?) as Box<_>)),
+    ));
+    makers.retain(|(n, _)| keep(n));
+    println!(
+        "map {} runs {runs} (noise {})",
+        map.name,
+        if noise { "on" } else { "off" }
+    );
+    for case in Case::ALL {
+        for (name, make) in &makers {
+            let r = run_case(&map, case, &suite, make.as_ref(), &world, None, &|| {}).unwrap();
+            let s = ControllerStats::from_runs(name, &r);
+            // How far the timed-out runs ended from the goal (ground truth).
+            let late: Vec<f64> = r
+                .iter()
+                .filter(|x| x.outcome == Some(Outcome::TimedOut))
+                .map(|x| x.metrics.final_goal_distance_m)
+                .collect();
+            let late_mean =
+                (!late.is_empty()).then(|| late.iter().sum::<f64>() / late.len() as f64);
+            println!(
+                "{:<20} {:<13} success {:>3}/{} ({:.0} %) collided {:>3} timed_out {:>3} (ending {:.2?} m from the goal) refused {:>2} time {:?}",
+                case.name(),
+                name,
+                s.successes,
+                s.runs,
+                100.0 * s.success_rate,
+                s.collisions,
+                s.timeouts,
+                late_mean,
+                s.refused,
+                s.time_s.map(|t| (t * 10.0).round() / 10.0)
+            );
+        }
+    }
+}
