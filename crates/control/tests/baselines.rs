@@ -113,7 +113,7 @@ fn suite_table_without_recording() {
         ..SuiteConfig::default()
     };
     // GMRNAV_NOISE=0: the noise-free suite (`track --no-noise`).
-    let noise = std::env::var("GMRNAV_NOISE").map_or(true, |v| v != "0");
+    let noise = std::env::var("GMRNAV_NOISE").as_deref() != Ok("0");
     if !noise {
         suite = suite.noise_free();
     }

@@ -130,7 +130,7 @@ impl ApfConfig {
         positive("ApfConfig.turn_in_place", self.turn_in_place)?;
         positive("ApfConfig.decel", self.decel)?;
         positive("ApfConfig.goal_tolerance", self.goal_tolerance)?;
-        if !(self.rearm_radius >= self.goal_tolerance) {
+        if self.rearm_radius.is_nan() || self.rearm_radius < self.goal_tolerance {
             return Err(ControlError::InvalidArgument {
                 name: "ApfConfig.rearm_radius",
                 reason: format!(
@@ -185,8 +185,7 @@ pub fn force(
     for o in obstacles {
         let (ox, oy) = (p[0] - o[0], p[1] - o[1]);
         let r2 = ox * ox + oy * oy;
-        // Written so that NaN fails it.
-        if !(r2 < reach * reach) || r2 < 1e-18 {
+        if r2.is_nan() || r2 >= reach * reach || r2 < 1e-18 {
             continue;
         }
         let r = r2.sqrt();

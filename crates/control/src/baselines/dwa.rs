@@ -231,7 +231,7 @@ impl DwaConfig {
         positive("DwaConfig.path_ahead", self.path_ahead)?;
         positive("DwaConfig.goal_tolerance", self.goal_tolerance)?;
         positive("DwaConfig.approach_decel", self.approach_decel)?;
-        if !(self.rearm_radius >= self.goal_tolerance) {
+        if self.rearm_radius.is_nan() || self.rearm_radius < self.goal_tolerance {
             return Err(ControlError::InvalidArgument {
                 name: "DwaConfig.rearm_radius",
                 reason: format!(

@@ -1,0 +1,85 @@
+//! Cost of one control step of the classical baselines at 640 beams (the
+//! Kinect scan), perception update included.
+//!
+//! - `baselines/dwa_step_640_beams`: task1 with a 0.15 m circle crossing
+//!   ahead of the robot, range noise and wheel slip on; the DWA drives for
+//!   3 s (a populated memory, a confirmed moving track), then one command on
+//!   the next view is timed: perception update, obstacle and path fields,
+//!   20 × 21 rollouts of 17 poses, critics.
+//! - `baselines/apf_step_640_beams`: the same for the potential field.
+//!
+//! Run: `cargo bench -p gmrnav-benches --bench baselines`.
+
+use std::hint::black_box;
+
+use control::baselines::apf::{Apf, ApfConfig};
+use control::baselines::dwa::{Dwa, DwaConfig};
+use control::controller::{Localisation, MapAwareController, RobotSpec, SensorView};
+use criterion::{BatchSize, Criterion};
+use sim2d::map::{MovingObstacle, Shape};
+use sim2d::world::{World, WorldConfig};
+use sim2d::{Map, Observation, Pose2};
+
+/// The world, warmed up by `c` for 3 s, and the next observation.
+fn warm<C: MapAwareController>(c: &mut C) -> (Map, RobotSpec, Observation) {
+    let mut map = Map::builtin("task1").unwrap();
+    map.moving.push(MovingObstacle {
+        shape: Shape::Circle([0.0, 0.0, 0.15]),
+        path: vec![[2.5, 1.0], [2.5, 4.5]],
+        speed: 0.3,
+    });
+    let mut config = WorldConfig::default();
+    config.sensor.noise = true;
+    config.odom_slip = 0.05;
+    let spec = RobotSpec::from_world(&config);
+    assert_eq!(spec.sensor.n_beams, 640);
+    let mut world = World::new(&map, config).unwrap();
+    let start = Pose2 {
+        x: 0.8,
+        y: 2.7,
+        theta: 0.0,
+    };
+    let mut obs = world.reset(start, 3).unwrap();
+    let loc = Localisation::ground_truth(&obs);
+    c.reset(&map, &SensorView::from_observation(&obs, map.goal, &spec), &loc)
+        .unwrap();
+    for _ in 0..60 {
+        let cmd = c
+            .command(&SensorView::from_observation(&obs, map.goal, &spec), &loc)
+            .unwrap();
+        obs = world.step(cmd).unwrap();
+    }
+    (map, spec, obs)
+}
+
+fn bench(c: &mut Criterion) {
+    let mut g = c.benchmark_group("baselines");
+    let mut dwa = Dwa::new(DwaConfig::default()).unwrap();
+    let (map, spec, obs) = warm(&mut dwa);
+    let loc = Localisation::ground_truth(&obs);
+    g.bench_function("dwa_step_640_beams", |b| {
+        b.iter_batched(
+            || dwa.clone(),
+            |mut d| {
+                let view = SensorView::from_observation(black_box(&obs), map.goal, &spec);
+                black_box(d.command(&view, &loc).unwrap())
+            },
+            BatchSize::SmallInput,
+        )
+    });
+    let mut apf = Apf::new(ApfConfig::default()).unwrap();
+    let (map, spec, obs) = warm(&mut apf);
+    g.bench_function("apf_step_640_beams", |b| {
+        b.iter_batched(
+            || apf.clone(),
+            |mut a| {
+                let view = SensorView::from_observation(black_box(&obs), map.goal, &spec);
+                black_box(a.command(&view, &loc).unwrap())
+            },
+            BatchSize::SmallInput,
+        )
+    });
+    g.finish();
+}
+
+gmrnav_benches::bench_main!(bench);
