@@ -41,8 +41,12 @@ fn warm<C: MapAwareController>(c: &mut C) -> (Map, RobotSpec, Observation) {
     };
     let mut obs = world.reset(start, 3).unwrap();
     let loc = Localisation::ground_truth(&obs);
-    c.reset(&map, &SensorView::from_observation(&obs, map.goal, &spec), &loc)
-        .unwrap();
+    c.reset(
+        &map,
+        &SensorView::from_observation(&obs, map.goal, &spec),
+        &loc,
+    )
+    .unwrap();
     for _ in 0..60 {
         let cmd = c
             .command(&SensorView::from_observation(&obs, map.goal, &spec), &loc)

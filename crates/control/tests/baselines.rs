@@ -126,7 +126,7 @@ fn suite_table_without_recording() {
     let world = suite.world_config(&WorldConfig::default());
     type Make<'a> =
         Box<dyn Fn() -> control::Result<Box<dyn control::controller::Controller>> + Sync + 'a>;
-    let mut makers: Vec<(String, Make)> = Vec::new();
+    let mut makers: Vec<(String, Make<'_>)> = Vec::new();
     for k in PolicyKind::ALL {
         let model = &model;
         makers.push((k.name().into(), Box::new(move || k.make(model, &world))));

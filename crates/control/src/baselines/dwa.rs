@@ -4,7 +4,7 @@
 //!
 //! # One control step
 //! 1. **Perception and progress.** The scan goes into the
-//!    [`Perception`](crate::perception::Perception); the odometry pose is
+//!    [`crate::perception::Perception`]; the odometry pose is
 //!    projected on the global path ([`super::Route`]).
 //! 2. **Dynamic window.** From the measured twist `(v₀, ω₀)` (odometry), the
 //!    velocities reachable within one control period Δt under the robot's

@@ -58,9 +58,13 @@ impl NearestField {
         self.seeds.clear();
         self.nearest.clear();
         self.n = 0;
-        if !(half.is_finite() && res.is_finite() && half > 0.0 && res > 0.0)
-            || !(centre[0].is_finite() && centre[1].is_finite())
-        {
+        let usable = half.is_finite()
+            && res.is_finite()
+            && half > 0.0
+            && res > 0.0
+            && centre[0].is_finite()
+            && centre[1].is_finite();
+        if !usable {
             return;
         }
         // At most 1024 cells a side: a mistaken tiny `res` cannot allocate

@@ -4,7 +4,7 @@
 //! policy. They are not learned: nothing here reads a model file.
 //!
 //! # What they see
-//! Both are **map-aware** ([`MapAwareController`]): like nav2, they plan a
+//! Both are **map-aware** ([`MapAwareController`](crate::controller::MapAwareController)): like nav2, they plan a
 //! global path on the static map file, and drive it with a local planner
 //! that sees the world through the sensors only.
 //!
@@ -15,7 +15,7 @@
 //!   from the scan alone (the perception's memory and tracks, as nav2's
 //!   local costmap comes from its obstacle layer), so moving obstacles,
 //!   which the map file does not hold, are seen only as the sensor sees them.
-//! - **The pose is the odometry's**, never the [`Localisation`] the episode
+//! - **The pose is the odometry's**, never the [`Localisation`](crate::controller::Localisation) the episode
 //!   loop hands a map-aware controller: that is the simulator's ground truth
 //!   (the stand-in for AMCL, see [`crate::controller`]), and a baseline that
 //!   followed it would know more than the learned policies, which drive on
