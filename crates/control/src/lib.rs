@@ -7,6 +7,7 @@
 //! - [`episode`]: closed-loop runs of a [`controller::Controller`];
 //! - [`learn`]: recorded runs → dataset → one GMM per variable → the model file;
 //! - [`policy`]: the learned controllers;
+//! - [`baselines`]: the classical map-aware baselines (DWA, potential field);
 //! - [`perception`]: obstacle memory, clusters and tracks from the scan and
 //!   odometry, for local planners;
 //! - [`safety`]: a safety layer that wraps any controller and changes its
@@ -19,6 +20,7 @@
 //!
 //! `ARCHITECTURE.md` at the repository root draws the data flow.
 
+pub mod baselines;
 pub mod controller;
 pub mod demonstrator;
 pub mod episode;

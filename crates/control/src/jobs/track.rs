@@ -2,9 +2,11 @@
 //!
 //! 1. Loads the map and the model bundle, and checks that the model was
 //!    trained for this map (by digest).
-//! 2. Runs the GMR policy and, side by side, the demonstrator on the in-region
-//!    case (or, with `eval`, on every case of [`crate::eval`]), `n` seeded runs
-//!    each, in parallel; the policy's runs are recorded to MCAP.
+//! 2. Runs the selected learned policies, then the selected classical
+//!    baselines ([`crate::baselines`], map-aware), and, side by side, the
+//!    demonstrator on the in-region case (or, with `eval`, on every case of
+//!    [`crate::eval`]), `n` seeded runs each, in parallel; the policies' and
+//!    baselines' runs are recorded to MCAP.
 //! 3. Runs the paper's tracking experiment on the second demonstration of the
 //!    model's runs folder (the first if there is only one).
 //! 4. Writes `report.json` and the figures.
@@ -569,6 +571,7 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
         kind.make(&model, &suite_world)
             .map_err(|e| bad(format!("--model {}: {e}", opts.model.display())))?;
     }
+    let baselines = opts.policy.baselines();
     let dconf = DemonstratorConfig::for_world(&suite_world);
     let safety = opts.safety_mode();
     // The learned policies (recorded), then the demonstrator, each as the
@@ -582,6 +585,18 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
             record: true,
         };
         entries.extend(with_safety(base, safety));
+    }
+    // The classical baselines (map-aware, not learned), recorded as the
+    // learned policies are. They run unwrapped: the safety layer's job in
+    // the suite is to show what it adds to the learned policies, and a
+    // DWA step already costs milliseconds.
+    for &b in &baselines {
+        let world = &suite_world;
+        entries.push(Entry {
+            name: b.name().to_string(),
+            make: Box::new(move || b.make(world)),
+            record: true,
+        });
     }
     let demo = Entry {
         name: "demonstrator".to_string(),
