@@ -42,7 +42,7 @@ fn the_goal_frame_wins_at_the_end_and_the_fused_target_follows_a_moved_goal() {
     let opts = demo::Options {
         n: 8,
         vary_goal: 1.0,
-        ..demo::Options::new("task1", dir.path())
+        ..demo::Options::paper("task1", dir.path())
     };
     demo::run(&opts, &mut ()).unwrap();
     let opts = train::Options {
@@ -216,7 +216,7 @@ fn a_model_without_the_tpgmm_sections_says_how_to_get_them() {
     let dir = tempfile::tempdir().unwrap();
     let opts = demo::Options {
         n: 3,
-        ..demo::Options::new("task1", dir.path())
+        ..demo::Options::paper("task1", dir.path())
     };
     demo::run(&opts, &mut ()).unwrap();
     let opts = train::Options {

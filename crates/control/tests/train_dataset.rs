@@ -189,7 +189,7 @@ fn bad_bundles_are_named_errors() {
             "not a policy model",
         ),
         (
-            good.replacen("\"version\": 2", "\"version\": 7", 1),
+            good.replacen("\"version\": 3", "\"version\": 7", 1),
             "version 7",
         ),
         (

@@ -123,8 +123,18 @@ fn train_models(n: u32) -> Models {
     let dir = tempfile::tempdir().unwrap();
     let fixed_runs = dir.path().join("fixed");
     let varied_runs = dir.path().join("varied");
-    record(&fixed_runs, n, &[]);
-    record(&varied_runs, n, &["--vary-goal", "1.0"]);
+    // The paper's setup, and the same with only the goal varied (demo's
+    // defaults vary the obstacle too).
+    record(
+        &fixed_runs,
+        n,
+        &["--vary-goal", "0", "--vary-obstacle", "0"],
+    );
+    record(
+        &varied_runs,
+        n,
+        &["--vary-goal", "1.0", "--vary-obstacle", "0"],
+    );
     let (fixed_set, fixed) = fit(&fixed_runs);
     let (varied_set, varied) = fit(&varied_runs);
     Models {
