@@ -57,6 +57,9 @@ struct Args {
     /// Also record the demonstrator's runs to MCAP.
     #[arg(long)]
     record_demonstrator: bool,
+    /// Record no run to MCAP (a large suite writes tens of GB otherwise).
+    #[arg(long, conflicts_with = "record_demonstrator")]
+    no_record: bool,
     /// What to run beside the demonstrator: a learned policy (paper, state),
     /// a classical map-aware baseline (dwa, apf), or all of them.
     #[arg(long, default_value = "paper")]
@@ -86,6 +89,7 @@ fn main() -> ExitCode {
         figures: !args.no_figures,
         max_time: args.max_time,
         record_demonstrator: args.record_demonstrator,
+        no_record: args.no_record,
         policy: args.policy,
         noise: !args.no_noise,
         safety: args.safety,

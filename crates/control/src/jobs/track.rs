@@ -111,6 +111,10 @@ pub struct Options {
     pub max_time: f64,
     /// Also record the demonstrator's runs to MCAP.
     pub record_demonstrator: bool,
+    /// Record no run at all (`--no-record`): a 200-run suite of every
+    /// controller writes tens of GB of MCAP; the report and the figures
+    /// need none of it.
+    pub no_record: bool,
     /// The learned policies to run (`--policy`).
     pub policy: PolicySelection,
     /// Sensor noise and odometry slip on (the default); `false` (`--no-noise`)
@@ -162,6 +166,7 @@ impl Options {
             figures: true,
             max_time: 60.0,
             record_demonstrator: false,
+            no_record: false,
             policy: PolicySelection::default(),
             noise: true,
             safety: None,
@@ -582,7 +587,7 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
         let base = Entry {
             name: kind.name().to_string(),
             make: Box::new(move || kind.make(model, world)),
-            record: true,
+            record: !opts.no_record,
         };
         entries.extend(with_safety(base, safety));
     }
@@ -595,7 +600,7 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
         entries.push(Entry {
             name: b.name().to_string(),
             make: Box::new(move || b.make(world)),
-            record: true,
+            record: !opts.no_record,
         });
     }
     let demo = Entry {
@@ -603,7 +608,7 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
         make: Box::new(move || -> crate::error::Result<Box<dyn Controller>> {
             Ok(Box::new(Demonstrator::new(dconf)?))
         }),
-        record: opts.record_demonstrator,
+        record: opts.record_demonstrator && !opts.no_record,
     };
     entries.extend(with_safety(demo, safety));
     progress.event(Event::Begin {
