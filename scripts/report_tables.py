@@ -4,8 +4,8 @@
     python3 scripts/report_tables.py runs/task1/track/report.json [more reports...]
 
 One table per report: a row per case, a column per controller, each cell the
-success rate with its 95 % Wilson interval (as `track` computed it) and the
-collisions / timeouts behind the failures. Standard library only, so it runs
+success rate in % with its 95 % Wilson interval (as `track` computed it) and
+the runs that collided (c), timed out (t) or were refused (r). Standard library only, so it runs
 wherever `track` does. It reads what the report says and computes nothing
 but the formatting.
 """
@@ -15,16 +15,15 @@ import sys
 
 
 def cell(c):
+    """`54 [40–67] 1c 22t`: success % [95 % Wilson interval], then the runs
+    that collided (c), timed out (t) or were refused (r)."""
     lo, hi = c["success_ci95"]
     fails = []
-    if c.get("collisions"):
-        fails.append(f"{c['collisions']} coll.")
-    if c.get("timeouts"):
-        fails.append(f"{c['timeouts']} t-out")
-    if c.get("refused"):
-        fails.append(f"{c['refused']} refused")
-    tail = f" ({', '.join(fails)})" if fails else ""
-    return f"{100 * c['success_rate']:.1f} % [{100 * lo:.0f}, {100 * hi:.0f}]{tail}"
+    for key, tag in (("collisions", "c"), ("timeouts", "t"), ("refused", "r")):
+        if c.get(key):
+            fails.append(f"{c[key]}{tag}")
+    tail = " " + " ".join(fails) if fails else ""
+    return f"{100 * c['success_rate']:.0f} [{100 * lo:.0f}–{100 * hi:.0f}]{tail}"
 
 
 def table(report):
