@@ -5,7 +5,7 @@
 
 One table per report: a row per case, a column per controller, each cell the
 success rate in % with its 95 % Wilson interval (as `track` computed it) and
-the runs that collided (c), timed out (t) or were refused (r). Standard library only, so it runs
+the runs that collided (c), timed out (t) or that the controller refused (r: no path, blocked start). Standard library only, so it runs
 wherever `track` does. It reads what the report says and computes nothing
 but the formatting.
 """
