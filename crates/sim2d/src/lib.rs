@@ -10,6 +10,7 @@
 //! Frames follow ROS REP 103: x right, y up, angles counter-clockwise in
 //! radians, the robot's x axis forward. Units are SI.
 
+mod caster;
 pub mod error;
 pub mod map;
 pub mod moving;

@@ -1,4 +1,5 @@
-//! The depth sensor: a fan of rays cast through Rapier's query pipeline,
+//! The depth sensor: a fan of rays cast against the map's shapes (by the
+//! analytic caster, or through Rapier's query pipeline, see [`SensorBackend`]),
 //! reported as a ROS `sensor_msgs/LaserScan`.
 //!
 //! Conventions (REP 117): `ranges[i]` is the range of the beam at
@@ -12,7 +13,6 @@
 
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
-use rapier2d_f64::prelude::*;
 
 use crate::error::{Result, SimError};
 use crate::types::{LaserScan, Pose2};
@@ -167,13 +167,27 @@ pub(crate) fn beam_directions(cfg: &SensorConfig) -> Vec<[f64; 2]> {
         .collect()
 }
 
+/// Which ray caster the sensor uses. Both give the same scan up to the
+/// last bits of a time of impact (see `crate::caster`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SensorBackend {
+    /// The map's shapes flattened once into half-plane cells and circles,
+    /// each ray cast analytically against all of them (the default, several
+    /// times faster).
+    #[default]
+    Analytic,
+    /// Every ray through Rapier's query pipeline (parry's ray casts): the
+    /// reference the analytic caster is tested against.
+    Parry,
+}
+
 /// Casts the fan of rays (`dirs` from [`beam_directions`]) from `pose`
-/// through `query` (whose filter must exclude the robot itself) into `out`,
-/// reusing its allocation.
+/// with `cast(origin, unit direction, max_toi)` (which must not see the
+/// robot itself) into `out`, reusing its allocation.
 pub(crate) fn cast_scan(
     cfg: &SensorConfig,
     dirs: &[[f64; 2]],
-    query: &QueryPipeline<'_>,
+    mut cast: impl FnMut([f64; 2], [f64; 2], f64) -> Option<f64>,
     pose: Pose2,
     stamp: f64,
     mut noise: Option<&mut ChaCha8Rng>,
@@ -194,10 +208,9 @@ pub(crate) fn cast_scan(
     for &[bc, bs] in dirs {
         // Beam direction rotated into the world frame.
         let (c, s) = (hc * bc - hs * bs, hs * bc + hc * bs);
-        let ray = Ray::new(Vector::new(origin[0], origin[1]), Vector::new(c, s));
-        let range = match query.cast_ray(&ray, cfg.range_max, true) {
+        let range = match cast(origin, [c, s], cfg.range_max) {
             None => f64::INFINITY,
-            Some((_, toi)) => {
+            Some(toi) => {
                 let r = match noise.as_deref_mut() {
                     Some(rng) => {
                         let z: f64 = StandardNormal.sample(rng);

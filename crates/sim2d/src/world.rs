@@ -19,12 +19,13 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rapier2d_f64::prelude::*;
 
+use crate::caster::{Caster, Scene};
 use crate::error::{Result, SimError};
 use crate::map::{Map, Shape, is_convex, polygon_area, triangulate};
 use crate::moving::PathFollower;
 use crate::odometry::OdometryIntegrator;
 use crate::robot::{self, CommandLimiter, RobotConfig};
-use crate::sensor::{ScanResult, SensorConfig, beam_directions, cast_scan};
+use crate::sensor::{ScanResult, SensorBackend, SensorConfig, beam_directions, cast_scan};
 use crate::types::{Observation, Pose2, Twist};
 
 /// Thickness of the implied border walls (m). Thick, so that nothing can
@@ -146,6 +147,11 @@ pub struct World {
     scans_taken: u64,
     scan: ScanResult,
     beam_dirs: Vec<[f64; 2]>,
+    backend: SensorBackend,
+    /// The map's shapes flattened for the analytic caster, built once.
+    caster: Caster,
+    /// Scratch: the movers' body poses `(x, y, cos θ, sin θ)` for a scan.
+    mover_poses: Vec<[f64; 4]>,
     /// Colliders the robot touched after the last physics step, sorted.
     touching: Vec<ColliderHandle>,
     touching_scratch: Vec<ColliderHandle>,
@@ -203,6 +209,36 @@ fn shape_colliders(shape: &Shape) -> Vec<ColliderBuilder> {
     }
 }
 
+/// The analytic caster's scene: the border walls and static obstacles in
+/// world coordinates, each moving obstacle's shape in its body frame, the
+/// same shapes [`World::rebuild`] gives Rapier.
+fn build_caster(map: &Map) -> Caster {
+    let mut fixed = Scene::default();
+    let [w, h] = map.size;
+    let t = WALL_THICKNESS;
+    for b in [
+        [-t, -t, 0.0, h + t],
+        [w, -t, w + t, h + t],
+        [-t, -t, w + t, 0.0],
+        [-t, h, w + t, h + t],
+    ] {
+        fixed.add_box(b);
+    }
+    for o in &map.obstacles {
+        fixed.add_shape(&o.shape);
+    }
+    let movers = map
+        .moving
+        .iter()
+        .map(|m| {
+            let mut s = Scene::default();
+            s.add_shape(&m.shape);
+            s
+        })
+        .collect();
+    Caster { fixed, movers }
+}
+
 fn pose_of(body: &RigidBody) -> Pose2 {
     let t = body.translation();
     Pose2 {
@@ -253,6 +289,9 @@ impl World {
             scans_taken: 0,
             scan: ScanResult::default(),
             beam_dirs: beam_directions(&config.sensor),
+            backend: SensorBackend::default(),
+            caster: build_caster(&map),
+            mover_poses: Vec::new(),
             touching: Vec::new(),
             touching_scratch: Vec::new(),
             contact_count: 0,
@@ -479,18 +518,44 @@ impl World {
     fn take_scan(&mut self) {
         let pose = self.pose();
         let t = self.time();
-        let filter = QueryFilter::default().exclude_rigid_body(self.robot_body);
-        let query = self.phys.query_pipeline_with_filter(filter);
         let noise = self.config.sensor.noise.then_some(&mut self.sensor_rng);
-        cast_scan(
-            &self.config.sensor,
-            &self.beam_dirs,
-            &query,
-            pose,
-            t,
-            noise,
-            &mut self.scan,
-        );
+        match self.backend {
+            SensorBackend::Analytic => {
+                self.mover_poses.clear();
+                for (h, _) in &self.movers {
+                    let body = &self.phys.bodies[*h];
+                    let tr = body.translation();
+                    let a = body.rotation().angle();
+                    self.mover_poses.push([tr.x, tr.y, a.cos(), a.sin()]);
+                }
+                let (caster, poses) = (&self.caster, &self.mover_poses);
+                cast_scan(
+                    &self.config.sensor,
+                    &self.beam_dirs,
+                    |o, d, max| caster.cast(o, d, max, poses),
+                    pose,
+                    t,
+                    noise,
+                    &mut self.scan,
+                );
+            }
+            SensorBackend::Parry => {
+                let filter = QueryFilter::default().exclude_rigid_body(self.robot_body);
+                let query = self.phys.query_pipeline_with_filter(filter);
+                cast_scan(
+                    &self.config.sensor,
+                    &self.beam_dirs,
+                    |o, d, max| {
+                        let ray = Ray::new(Vector::new(o[0], o[1]), Vector::new(d[0], d[1]));
+                        query.cast_ray(&ray, max, true).map(|(_, toi)| toi)
+                    },
+                    pose,
+                    t,
+                    noise,
+                    &mut self.scan,
+                );
+            }
+        }
         self.scans_taken = (t * self.config.sensor.rate_hz + 1e-9).floor() as u64 + 1;
     }
 
@@ -504,6 +569,17 @@ impl World {
             collided,
             contact_count: self.contact_count,
         }
+    }
+
+    /// Chooses the sensor's ray caster (default [`SensorBackend::Analytic`]);
+    /// takes effect from the next scan (the next `reset` or `step`).
+    pub fn set_sensor_backend(&mut self, backend: SensorBackend) {
+        self.backend = backend;
+    }
+
+    /// The sensor's ray caster.
+    pub fn sensor_backend(&self) -> SensorBackend {
+        self.backend
     }
 
     /// Simulated time since reset (s).

@@ -1,6 +1,7 @@
 //! sim2d integration tests: one binary, shared helpers in this file.
 
 mod bad_input;
+mod caster;
 mod collision;
 mod determinism;
 mod fuzz;
