@@ -9,6 +9,11 @@
 //! - `sim_batch/threads_{1,2}`: 8 independent worlds, 2 simulated seconds
 //!   each, stepped with rayon on a 1-thread and a 2-thread pool. Target:
 //!   the 2-thread figure ≥ 1.8× the 1-thread one.
+//! - `sim_batch64/threads_{1,2}`: the same with 64 worlds of 0.5 s each
+//!   (issue 14: ≥ 1.9× on 2 cores).
+//! - `sim_task1_kinect/one_world_parry_caster`: `one_world` with every beam
+//!   through Rapier's query pipeline (`SensorBackend::Parry`), the path the
+//!   analytic caster replaced, measured in the same run.
 //!
 //! - `sim_task1_kinect/one_world_cpu`: the same, timed by this thread's CPU
 //!   time (Linux `/proc/thread-self/schedstat`) instead of the wall clock, so
@@ -27,6 +32,7 @@ use criterion::measurement::WallTime;
 use criterion::{BenchmarkGroup, Criterion, Throughput};
 use rayon::ThreadPool;
 use rayon::prelude::*;
+use sim2d::sensor::SensorBackend;
 use sim2d::world::{World, WorldConfig};
 use sim2d::{Map, Pose2, Twist};
 
@@ -70,6 +76,13 @@ fn one_world(c: &mut Criterion) {
     let mut g = sim_group(c, "sim_task1_kinect", sim_seconds);
     g.bench_function("one_world", |b| {
         b.iter(|| black_box(run(&mut world, start, 1, steps)))
+    });
+    // The same world with every beam through Rapier's query pipeline, side
+    // by side in this process: the old path the analytic caster replaced.
+    let mut parry_world = World::new(&map, WorldConfig::default()).expect("world");
+    parry_world.set_sensor_backend(SensorBackend::Parry);
+    g.bench_function("one_world_parry_caster", |b| {
+        b.iter(|| black_box(run(&mut parry_world, start, 1, steps)))
     });
     if thread_cpu_time().is_some() {
         g.bench_function("one_world_cpu", |b| {
@@ -117,17 +130,23 @@ fn on_each_world<T: Send + Sum>(
 }
 
 fn batch(c: &mut Criterion) {
+    batch_of(c, "sim_batch", 8, 2.0);
+    // Issue 14: 64 worlds (a gym VectorEnv's size), 0.5 simulated s each.
+    batch_of(c, "sim_batch64", 64, 0.5);
+}
+
+/// `n_worlds` worlds on task1, `sim_seconds` each, on 1- and 2-thread
+/// pools (wall clock, then the workers' summed CPU time).
+fn batch_of(c: &mut Criterion, name: &str, n_worlds: usize, sim_seconds: f64) {
     let map = Map::builtin("task1").expect("task1");
-    let n_worlds = 8;
-    let sim_seconds = 2.0;
     let steps = (sim_seconds * CONTROL_HZ) as usize;
     let mut worlds: Vec<World> = (0..n_worlds)
         .map(|_| World::new(&map, WorldConfig::default()).expect("world"))
         .collect();
     let starts: Vec<Pose2> = (0..n_worlds)
         .map(|i| Pose2 {
-            x: 0.5 + 0.25 * i as f64,
-            y: 2.0 + 0.25 * i as f64,
+            x: 0.5 + 0.25 * (i % 8) as f64,
+            y: 2.0 + 0.25 * (i % 8) as f64,
             theta: 0.0,
         })
         .collect();
@@ -142,7 +161,7 @@ fn batch(c: &mut Criterion) {
         })
         .collect();
     let batch_seconds = n_worlds as f64 * sim_seconds;
-    let mut g = sim_group(c, "sim_batch", batch_seconds);
+    let mut g = sim_group(c, name, batch_seconds);
     for (threads, pool) in &pools {
         g.bench_function(format!("threads_{threads}"), |b| {
             b.iter(|| {
@@ -161,7 +180,7 @@ fn batch(c: &mut Criterion) {
     if thread_cpu_time().is_none() {
         return;
     }
-    let mut g = sim_group(c, "sim_batch_cpu", batch_seconds);
+    let mut g = sim_group(c, &format!("{name}_cpu"), batch_seconds);
     for (threads, pool) in &pools {
         g.bench_function(format!("threads_{threads}"), |b| {
             b.iter_custom(|iters| {
