@@ -21,8 +21,8 @@ fn random_map(rng: &mut ChaCha8Rng) -> Map {
     let mut shapes = Vec::new();
     for _ in 0..rng.random_range(2..7) {
         let (x, y) = (
-            rng.random_range(1.5..w - 0.3),
-            rng.random_range(0.2..h - 0.3),
+            rng.random_range(1.5..w - 1.0),
+            rng.random_range(0.7..h - 1.0),
         );
         let s = rng.random_range(0.1..0.6);
         shapes.push(match rng.random_range(0..4) {
