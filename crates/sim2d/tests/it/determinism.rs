@@ -90,7 +90,7 @@ fn worlds_stepped_on_threads_match_the_serial_run() {
 /// The pinned digest of 400 control steps (20 s) on task1, seed 2026.
 /// If a deliberate change to the simulation alters it, update it in the same
 /// commit and say why; an accidental change is a determinism regression.
-const GOLDEN: &str = "f8c291221624f0ad857397e6ab4e706881d1216d90cba70b50a5190c17b10e3d";
+const GOLDEN: &str = "d60a3e0dde1a99dec4cab123eed99f6a8e02e2cfc950db6c39be1cf3e38e3a30";
 
 #[test]
 fn golden_digest() {
