@@ -290,7 +290,7 @@ impl World {
             scan: ScanResult::default(),
             beam_dirs: beam_directions(&config.sensor),
             backend: SensorBackend::default(),
-            caster: build_caster(&map),
+            caster: build_caster(map),
             mover_poses: Vec::new(),
             touching: Vec::new(),
             touching_scratch: Vec::new(),
