@@ -263,10 +263,15 @@ fn zero_variation_records_the_unvaried_demonstrations_bit_for_bit() {
     // --vary-goal 1.0 --vary-obstacle 0.4` became them; zero variation is
     // the paper's setup: the very files `demo --map task2 --n 2 --seed 5`
     // wrote before the variation existed (SHA-256 of each, in name order).
+    // The two recordings' digests changed once, with the analytic ray
+    // caster (sim2d `caster`): its ranges differ from parry's in the last
+    // bits (≤ 1e-9 m, sim2d tests/it/caster.rs), which the MCAP stores
+    // bit for bit. The index (poses, times, lengths, clearances) did not
+    // change: the runs themselves are the same.
     assert!(a != b, "the default is varied");
     let before = [
-        "c251966b0caf0a4085106482a10b1944f52c8682340feaa9463d71070fdf34d3",
-        "f3661713032544652565c317967dd55fe42b6f8574eb1a13df58d648c66ac319",
+        "015a64ee19f9ec82e99bdf5fcf979b2e2d9b69571ba1ddc1500ddcba17b33965",
+        "d287a75cd8c471380231c0acde5827fcc2a10f542bc6c4929d6a7d181fc5edf0",
         "612bddbcd3e0a431426a395b196afbdadd1d9d6edc2ad8e10ee77c81687db5da",
     ];
     for ((name, bytes), want) in b.iter().zip(before) {

@@ -265,11 +265,13 @@ pub fn expected_path(policy: &mut TrackingPolicy) -> Result<Vec<[f64; 2]>, Contr
 /// The tracking experiment (docs/method.md §12) for the policy and the demonstrator:
 /// the desired trajectory is the followed demonstration's own preprocessed
 /// one (`desired`, x̂, θ̂, d̂_rg, d̂_ro of its rows), weighted by the model's
-/// GMR covariances, from the demonstration's start: a replay check of the
+/// GMR covariances, from the demonstration's start, in its own layout
+/// (`demo_map`, the map its recording carries): a replay check of the
 /// controller. The model's own tracking (the policy following its GMR mean)
 /// is reported as the `model_*` fields.
 fn tracking(
     map: &Map,
+    demo_map: &Map,
     model: &PolicyModel,
     world_config: &WorldConfig,
     reference: &DemoReference,
@@ -281,7 +283,13 @@ fn tracking(
     let desired_path = recorded.path();
     let mut policy = TrackingPolicy::new(model.clone(), pconf)?;
     let expected = expected_path(&mut policy)?;
+    // The replay check and the demonstrator run in the followed
+    // demonstration's own layout (its goal and obstacles, as recorded; the
+    // base map when the demonstrations were not varied): its rows refer to
+    // that layout. The model's own tracking runs in the base map, the one
+    // the model is queried for.
     let mut world = World::new(map, *world_config)?;
+    let mut demo_world = World::new(demo_map, *world_config)?;
     let probe = |p: &TrackingPolicy, cmd: &sim2d::Twist| {
         // v is the issued u_x (saturated: what the robot was told); u_y the
         // lateral part of ẋ* that a differential drive cannot follow.
@@ -307,7 +315,7 @@ fn tracking(
     )?
     .with_reference(recorded.clone());
     let obs_run = run_tracking(
-        &mut world,
+        &mut demo_world,
         &mut with_obstacle,
         reference,
         desired_path.clone(),
@@ -316,7 +324,7 @@ fn tracking(
     )?;
     let mut follow = TrackingPolicy::new(model.clone(), fconf)?.with_reference(recorded);
     let mut out = run_tracking(
-        &mut world,
+        &mut demo_world,
         &mut follow,
         reference,
         desired_path.clone(),
@@ -380,7 +388,7 @@ fn tracking(
     out.metrics.model_from_demo_start_same_clock_corr_omega = m.same_clock_corr_omega;
     let mut demo = Demonstrator::new(DemonstratorConfig::for_world(world_config))?;
     let dem = run_tracking(
-        &mut world,
+        &mut demo_world,
         &mut demo,
         reference,
         desired_path,
@@ -656,11 +664,16 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
     };
     let (tracking_runs, model_run) = match demos.as_ref().and_then(|(runs, ds)| {
         let i = reference_index(runs)?;
-        Some((reference_demo(runs, opts.seed)?, ds.demos.get(i)?))
+        Some((
+            reference_demo(runs, opts.seed)?,
+            ds.demos.get(i)?,
+            &runs.get(i)?.1.map,
+        ))
     }) {
-        Some((reference, desired)) => {
+        Some((reference, desired, demo_map)) => {
             let (runs, own) = tracking(
                 &map,
+                demo_map,
                 &model,
                 &world_config,
                 &reference,
