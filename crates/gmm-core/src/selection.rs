@@ -59,6 +59,11 @@ fn rows_of(data: &DMatrix<f64>, rows: &[usize]) -> DMatrix<f64> {
 /// for the BIC, and on each training split of `n_folds` group folds for
 /// the held-out log-likelihood. `groups[i]` is the demonstration of row i.
 ///
+/// It is [`selection_folds`], then [`selection_task`] for each k (the fit
+/// on all data, then each fold in order), then [`selection_from_tasks`]:
+/// the tasks can run anywhere (Python's `gmrnav.scale` sends them to Ray)
+/// and give this result bit for bit.
+///
 /// Errors: `groups` not one label per row, empty `ks`, `n_folds < 2`,
 /// more folds than distinct groups, a `Given` initialisation (it fixes
 /// K), and any fit's error (wrapped in [`GmmError::Selection`] naming k
@@ -70,6 +75,29 @@ pub fn select_n_components(
     n_folds: usize,
     params: &GmmParams,
 ) -> Result<Selection> {
+    let row_fold = selection_folds(data, groups, ks, n_folds, params)?;
+    let mut values = Vec::with_capacity(ks.len() * (n_folds + 1));
+    for &k in ks {
+        values.push(selection_task(data, &row_fold, n_folds, params, k, None)?);
+        for f in 0..n_folds {
+            values.push(selection_task(data, &row_fold, n_folds, params, k, Some(f))?);
+        }
+    }
+    selection_from_tasks(ks, n_folds, data.nrows(), &values)
+}
+
+/// The checks of [`select_n_components`], and the fold of each row (folds
+/// of whole groups, dealt from `params`' seed).
+///
+/// # Errors
+/// As [`select_n_components`]'s, but for the fits'.
+pub fn selection_folds(
+    data: &DMatrix<f64>,
+    groups: &[usize],
+    ks: &[usize],
+    n_folds: usize,
+    params: &GmmParams,
+) -> Result<Vec<usize>> {
     checks::count(
         "groups labels (one demonstration label per data row)",
         groups.len(),
@@ -106,33 +134,90 @@ pub fn select_n_components(
         });
     }
     let fold_of = |g: usize| folds[folds.binary_search_by_key(&g, |p| p.0).expect("label seen")].1;
-    let row_fold: Vec<usize> = groups.iter().map(|&g| fold_of(g)).collect();
-    let wrap = |k: usize, fold: String| {
+    Ok(groups.iter().map(|&g| fold_of(g)).collect())
+}
+
+/// One task of the sweep for `k` components: with `fold` None, the BIC of
+/// the fit on all data; with `Some(f)`, the held-out log-likelihood (summed
+/// over fold f's rows) of the fit on the other folds. `row_fold` is
+/// [`selection_folds`]'s.
+///
+/// # Errors
+/// `row_fold` not one fold per row or `fold` not below `n_folds`
+/// ([`GmmError::InvalidParameter`]), and the fit's error, wrapped in
+/// [`GmmError::Selection`] naming k and the fold.
+pub fn selection_task(
+    data: &DMatrix<f64>,
+    row_fold: &[usize],
+    n_folds: usize,
+    params: &GmmParams,
+    k: usize,
+    fold: Option<usize>,
+) -> Result<f64> {
+    checks::count("row_fold (one fold per data row)", row_fold.len(), data.nrows())?;
+    let wrap = |fold: String| {
         move |e: GmmError| GmmError::Selection {
             k,
             fold,
             source: Box::new(e),
         }
     };
-
-    let mut rows = Vec::with_capacity(ks.len());
-    for &k in ks {
-        let p = params.clone().with_n_components(k);
-        let full = p.fit(data).map_err(wrap(k, String::new()))?;
-        let bic = full.model().bic(data)?;
-        let mut held_out = 0.0;
-        for f in 0..n_folds {
+    let p = params.clone().with_n_components(k);
+    match fold {
+        None => {
+            let full = p.fit(data).map_err(wrap(String::new()))?;
+            full.model().bic(data)
+        }
+        Some(f) => {
+            if f >= n_folds {
+                return Err(GmmError::InvalidParameter {
+                    name: "fold",
+                    reason: format!("is {f}; the folds are 0..{n_folds}"),
+                });
+            }
             let train: Vec<usize> = (0..data.nrows()).filter(|&i| row_fold[i] != f).collect();
             let test: Vec<usize> = (0..data.nrows()).filter(|&i| row_fold[i] == f).collect();
             let fit = p
                 .fit(&rows_of(data, &train))
-                .map_err(wrap(k, format!(" (cross-validation fold {f})")))?;
-            held_out += fit.model().score_samples(&rows_of(data, &test))?.sum();
+                .map_err(wrap(format!(" (cross-validation fold {f})")))?;
+            Ok(fit.model().score_samples(&rows_of(data, &test))?.sum())
+        }
+    }
+}
+
+/// The selection from the tasks' values, in [`select_n_components`]'s
+/// order: for each k of `ks`, its BIC, then its `n_folds` held-out sums.
+/// The folds are added in order, as the sweep adds them.
+///
+/// # Errors
+/// Not `ks.len() * (n_folds + 1)` values, or empty `ks`.
+pub fn selection_from_tasks(
+    ks: &[usize],
+    n_folds: usize,
+    n_rows: usize,
+    values: &[f64],
+) -> Result<Selection> {
+    if ks.is_empty() {
+        return Err(GmmError::InvalidParameter {
+            name: "ks",
+            reason: "is empty; give the candidate numbers of components".into(),
+        });
+    }
+    checks::count(
+        "values (a BIC and one held-out sum per fold, for each k)",
+        values.len(),
+        ks.len() * (n_folds + 1),
+    )?;
+    let mut rows = Vec::with_capacity(ks.len());
+    for (&k, v) in ks.iter().zip(values.chunks_exact(n_folds + 1)) {
+        let mut held_out = 0.0;
+        for x in &v[1..] {
+            held_out += x;
         }
         rows.push(SelectionRow {
             k,
-            bic,
-            cv_loglik: held_out / data.nrows() as f64,
+            bic: v[0],
+            cv_loglik: held_out / n_rows as f64,
         });
     }
     let mut best = 0;

@@ -8,4 +8,4 @@ pub mod run;
 pub mod tracking_experiment;
 
 pub use cases::{Case, RunSetup, SuiteConfig, run_seed, setup_run};
-pub use run::{RecordTo, RunMetrics, RunResult, run_case, run_one};
+pub use run::{RecordTo, RunMetrics, RunResult, run_case, run_case_range, run_one};

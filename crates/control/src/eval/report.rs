@@ -7,7 +7,7 @@
 
 use std::path::Path;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::episode::Outcome;
 use crate::error::{ControlError, Result};
@@ -86,8 +86,17 @@ fn mean(xs: impl Iterator<Item = f64>) -> Option<f64> {
 impl ControllerStats {
     /// Aggregates the runs of one controller.
     pub fn from_runs(controller: &str, runs: &[RunResult]) -> Self {
-        let ran: Vec<&RunResult> = runs.iter().filter(|r| r.outcome.is_some()).collect();
-        let ok: Vec<&RunResult> = runs.iter().filter(|r| r.metrics.success).collect();
+        let entries: Vec<RunEntry> = runs.iter().map(RunEntry::from_run).collect();
+        Self::from_entries(controller, &entries)
+    }
+
+    /// Aggregates the report entries of one controller's runs: the same
+    /// statistics as [`ControllerStats::from_runs`] of the runs they came
+    /// from (an entry keeps everything the statistics read), for runs that
+    /// came back from other processes as entries.
+    pub fn from_entries(controller: &str, runs: &[RunEntry]) -> Self {
+        let ran: Vec<&RunEntry> = runs.iter().filter(|r| r.outcome().is_some()).collect();
+        let ok: Vec<&RunEntry> = runs.iter().filter(|r| r.metrics.success).collect();
         let successes = ok.len();
         Self {
             controller: controller.to_string(),
@@ -103,7 +112,7 @@ impl ControllerStats {
             contacts: runs.iter().map(|r| r.metrics.collisions).sum(),
             timeouts: runs
                 .iter()
-                .filter(|r| r.outcome == Some(Outcome::TimedOut))
+                .filter(|r| r.outcome() == Some(Outcome::TimedOut))
                 .count(),
             refused: runs.len() - ran.len(),
             min_clearance_m: mean(ran.iter().map(|r| r.metrics.min_clearance_m)),
@@ -120,7 +129,7 @@ impl ControllerStats {
 }
 
 /// One run in the report (no trajectories: those are in the MCAP files).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunEntry {
     /// Run index.
     pub run: usize,
@@ -155,6 +164,18 @@ impl RunEntry {
             metrics: r.metrics,
             file: r.file.clone(),
             error: r.error.clone(),
+        }
+    }
+
+    /// The run's outcome ([`outcome_name`] read back); `None` for a
+    /// refused run, and for a word that is none of the four (an entry
+    /// not written by [`RunEntry::from_run`]).
+    pub fn outcome(&self) -> Option<Outcome> {
+        match self.outcome.as_str() {
+            "reached" => Some(Outcome::Reached),
+            "collided" => Some(Outcome::Collided),
+            "timed_out" => Some(Outcome::TimedOut),
+            _ => None,
         }
     }
 }
@@ -193,14 +214,28 @@ pub struct CaseReport {
 impl CaseReport {
     /// The report of `case` from each controller's runs.
     pub fn new(case: Case, cfg: &SuiteConfig, per_controller: &[(String, Vec<RunResult>)]) -> Self {
+        let entries: Vec<(String, Vec<RunEntry>)> = per_controller
+            .iter()
+            .map(|(name, runs)| (name.clone(), runs.iter().map(RunEntry::from_run).collect()))
+            .collect();
+        Self::from_entries(case, cfg, &entries)
+    }
+
+    /// The report of `case` from each controller's run entries, in run
+    /// order: what [`CaseReport::new`] gives for the runs they came from.
+    pub fn from_entries(
+        case: Case,
+        cfg: &SuiteConfig,
+        per_controller: &[(String, Vec<RunEntry>)],
+    ) -> Self {
         Self {
             case,
             description: case.description(cfg),
             controllers: per_controller
                 .iter()
                 .map(|(name, runs)| ControllerReport {
-                    stats: ControllerStats::from_runs(name, runs),
-                    run_list: runs.iter().map(RunEntry::from_run).collect(),
+                    stats: ControllerStats::from_entries(name, runs),
+                    run_list: runs.clone(),
                 })
                 .collect(),
         }
@@ -377,7 +412,45 @@ impl Report {
 
 #[cfg(test)]
 mod tests {
-    use super::wilson_ci95;
+    use super::{RunEntry, wilson_ci95};
+    use crate::episode::Outcome;
+    use crate::eval::RunMetrics;
+
+    /// An entry read back from its JSON is the entry (what
+    /// `gmrnav.scale` relies on to assemble a report from batches that
+    /// ran in other processes), and its outcome word reads back.
+    #[test]
+    fn run_entry_round_trips_through_json() {
+        for (word, outcome) in [
+            ("reached", Some(Outcome::Reached)),
+            ("collided", Some(Outcome::Collided)),
+            ("timed_out", Some(Outcome::TimedOut)),
+            ("refused", None),
+        ] {
+            let e = RunEntry {
+                run: 7,
+                seed: u64::MAX - 3,
+                start: [0.1, 0.2 + f64::EPSILON, -3.0],
+                goal: [4.0, 1.0 / 3.0],
+                outcome: word.into(),
+                metrics: RunMetrics {
+                    success: outcome == Some(Outcome::Reached),
+                    collisions: 2,
+                    min_clearance_m: 0.123_456_789_012_345_67,
+                    path_length_m: 5.5,
+                    time_s: 17.25,
+                    final_goal_distance_m: 1e-300,
+                },
+                file: None,
+                error: (word == "refused").then(|| "no path".to_string()),
+            };
+            let back: RunEntry =
+                serde_json::from_str(&serde_json::to_string(&e).expect("serialises"))
+                    .expect("reads back");
+            assert_eq!(back, e);
+            assert_eq!(back.outcome(), outcome);
+        }
+    }
 
     fn close(a: [f64; 2], b: [f64; 2]) {
         assert!(

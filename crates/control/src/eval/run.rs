@@ -3,7 +3,7 @@
 //! not depend on the thread count.
 
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use sim2d::Twist;
 use sim2d::map::Map;
 use sim2d::record::{RecordOptions, Recorder};
@@ -15,7 +15,7 @@ use crate::episode::{EpisodeLimits, Outcome, run_episode};
 use crate::error::{ControlError, Result};
 
 /// What a run measured, as `report.json` lists it per run.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RunMetrics {
     /// Success: within the goal tolerance, no contact, within the time limit.
     pub success: bool,
@@ -174,9 +174,48 @@ pub fn run_case(
     record: Option<&RecordTo>,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<RunResult>> {
+    run_case_range(
+        base,
+        case,
+        cfg,
+        0..cfg.runs,
+        make,
+        world_config,
+        record,
+        progress,
+    )
+}
+
+/// Runs `runs` (a sub-range of `0..cfg.runs`) of `case`, as [`run_case`]
+/// runs them: run `k` is the same run whichever batch it is in, since its
+/// setup and seed depend only on `cfg.seed`, `case` and `k`. What the
+/// Python `gmrnav.scale` sends to a worker as one batch.
+///
+/// # Errors
+/// An invalid `cfg`, a range that is empty-reversed or reaches past
+/// `cfg.runs`, and any run's error.
+#[allow(clippy::too_many_arguments)]
+pub fn run_case_range(
+    base: &Map,
+    case: Case,
+    cfg: &SuiteConfig,
+    runs: std::ops::Range<usize>,
+    make: &(dyn Fn() -> Result<Box<dyn Controller>> + Sync),
+    world_config: &WorldConfig,
+    record: Option<&RecordTo>,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Vec<RunResult>> {
     cfg.validate()?;
-    (0..cfg.runs)
-        .into_par_iter()
+    if runs.start > runs.end || runs.end > cfg.runs {
+        return Err(ControlError::InvalidArgument {
+            name: "runs",
+            reason: format!(
+                "[{}, {}) is not a range of the suite's runs [0, {}): give 0 <= start <= end <= runs",
+                runs.start, runs.end, cfg.runs
+            ),
+        });
+    }
+    runs.into_par_iter()
         .map(|k| {
             let setup = setup_run(base, case, k, cfg)?;
             let r = run_one(setup, make, world_config, cfg.limits, record);
