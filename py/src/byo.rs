@@ -140,12 +140,20 @@ impl SensorView {
     }
 }
 
+/// Where the controllers of a batch of runs leave the first error that
+/// stopped one of them (what, and the exception): each run's controller is
+/// dropped inside the control crate's run, so its own slot is gone by the
+/// time the batch returns.
+pub type ErrorSink = std::sync::Arc<std::sync::Mutex<Option<(String, PyErr)>>>;
+
 /// A Python controller as a control-crate controller (module docs).
 pub struct PyController {
     obj: Py<PyAny>,
     name: String,
     /// What stopped the episode (where, and the exception), kept for the caller.
     error: Option<(String, PyErr)>,
+    /// Also told the first error, when set ([`PyController::with_sink`]).
+    sink: Option<ErrorSink>,
 }
 
 impl PyController {
@@ -168,7 +176,15 @@ impl PyController {
             obj: obj.clone().unbind(),
             name,
             error: None,
+            sink: None,
         }))
+    }
+
+    /// The same controller, also leaving its error in `sink` (the first
+    /// error of the batch wins).
+    pub fn with_sink(mut self, sink: ErrorSink) -> Self {
+        self.sink = Some(sink);
+        self
     }
 
     /// The controller's name: its `name` attribute, else its class name.
@@ -187,16 +203,23 @@ impl PyController {
     }
 
     fn fail(&mut self, what: &str, t: f64, e: PyErr) -> ControlError {
-        let msg = Python::attach(|py| {
-            format!(
+        let (msg, copy) = Python::attach(|py| {
+            let msg = format!(
                 "{what} at t = {t:.2} s raised {}: {}",
                 e.get_type(py)
                     .qualname()
                     .map(|n| n.to_string())
                     .unwrap_or_default(),
                 e.value(py)
-            )
+            );
+            (msg, self.sink.as_ref().map(|_| e.clone_ref(py)))
         });
+        if let (Some(sink), Some(copy)) = (&self.sink, copy)
+            && let Ok(mut slot) = sink.lock()
+            && slot.is_none()
+        {
+            *slot = Some((msg.clone(), copy));
+        }
         self.error = Some((msg, e));
         ControlError::InvalidArgument {
             name: "controller",

@@ -542,6 +542,14 @@ pub fn select_n_components<'py>(
         seed,
     )?;
     let sel = py.detach(|| guard(|| select(&data, &groups, &ks, n_folds, &params).py()))?;
+    selection_table(py, &sel)
+}
+
+/// The sweep's result as Python sees it: (dict of k, bic, cv_loglik, chosen k).
+fn selection_table<'py>(
+    py: Python<'py>,
+    sel: &gmm_core::selection::Selection,
+) -> PyResult<(Bound<'py, PyDict>, usize)> {
     let table = PyDict::new(py);
     let col = |f: &dyn Fn(&gmm_core::selection::SelectionRow) -> f64| {
         sel.rows
@@ -555,4 +563,79 @@ pub fn select_n_components<'py>(
     table.set_item("bic", col(&|r| r.bic))?;
     table.set_item("cv_loglik", col(&|r| r.cv_loglik))?;
     Ok((table, sel.chosen_k))
+}
+
+/// One task of the model-selection sweep (gmm-core's `selection_task`):
+/// the arguments of `select_n_components`, then `k` and `fold` (None: the
+/// BIC of the fit on all of x; f: fold f's held-out log-likelihood sum).
+/// `gmrnav.scale.select_n_components(..., backend="ray")` runs one per task.
+#[pyfunction]
+#[pyo3(signature = (x, groups, ks, n_folds, covariance_type, tol, reg_covar, max_iter, n_init,
+    init_params, kbins_column, seed, k, fold = None),
+    text_signature = "(x, groups, ks, n_folds, covariance_type, tol, reg_covar, max_iter, n_init, init_params, kbins_column, seed, k, fold=None)")]
+#[allow(clippy::too_many_arguments)]
+pub fn selection_task(
+    py: Python<'_>,
+    x: &Bound<'_, PyAny>,
+    groups: Vec<usize>,
+    ks: Vec<Int>,
+    n_folds: Int,
+    covariance_type: &str,
+    tol: f64,
+    reg_covar: f64,
+    max_iter: Int,
+    n_init: Int,
+    init_params: &str,
+    kbins_column: Int,
+    seed: Seed,
+    k: Int,
+    fold: Option<Int>,
+) -> PyResult<f64> {
+    let data = matrix(x, "X")?;
+    let ks = ks
+        .into_iter()
+        .map(|k| count("ks", k, 1))
+        .collect::<PyResult<Vec<_>>>()?;
+    let n_folds = count("n_folds", n_folds, 2)?;
+    let k = count("k", k, 1)?;
+    let fold = fold.map(|f| count("fold", f, 0)).transpose()?;
+    let params = gmm_params(
+        Int(1),
+        covariance_type,
+        tol,
+        reg_covar,
+        max_iter,
+        n_init,
+        init_params,
+        kbins_column,
+        seed.0,
+    )?;
+    py.detach(|| {
+        guard(|| {
+            let row_fold = gmm_core::selection::selection_folds(&data, &groups, &ks, n_folds, &params).py()?;
+            gmm_core::selection::selection_task(&data, &row_fold, n_folds, &params, k, fold).py()
+        })
+    })
+}
+
+/// The sweep's result from its tasks' values (gmm-core's
+/// `selection_from_tasks`): for each k of `ks`, the BIC, then the
+/// `n_folds` held-out sums, in that order; `n_rows` is x's row count.
+#[pyfunction]
+#[pyo3(text_signature = "(ks, n_folds, n_rows, values)")]
+pub fn combine_selection<'py>(
+    py: Python<'py>,
+    ks: Vec<Int>,
+    n_folds: Int,
+    n_rows: Int,
+    values: Vec<f64>,
+) -> PyResult<(Bound<'py, PyDict>, usize)> {
+    let ks = ks
+        .into_iter()
+        .map(|k| count("ks", k, 1))
+        .collect::<PyResult<Vec<_>>>()?;
+    let n_folds = count("n_folds", n_folds, 2)?;
+    let n_rows = count("n_rows", n_rows, 1)?;
+    let sel = gmm_core::selection::selection_from_tasks(&ks, n_folds, n_rows, &values).py()?;
+    selection_table(py, &sel)
 }

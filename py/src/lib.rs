@@ -9,6 +9,7 @@ pub mod errors;
 pub mod gmm;
 pub mod gym;
 pub mod preprocess;
+pub mod scale;
 pub mod sim;
 
 use pyo3::prelude::*;
@@ -27,6 +28,8 @@ fn _gmrnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<gmm::Mixture>()?;
     m.add_function(wrap_pyfunction!(gmm::fit, m)?)?;
     m.add_function(wrap_pyfunction!(gmm::select_n_components, m)?)?;
+    m.add_function(wrap_pyfunction!(gmm::selection_task, m)?)?;
+    m.add_function(wrap_pyfunction!(gmm::combine_selection, m)?)?;
     m.add_function(wrap_pyfunction!(preprocess::dtw, m)?)?;
     m.add_function(wrap_pyfunction!(preprocess::trim_still_range, m)?)?;
     m.add_function(wrap_pyfunction!(preprocess::moving_average, m)?)?;
@@ -46,6 +49,7 @@ fn _gmrnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<byo::SensorView>()?;
     m.add_class::<gym::EnvState>()?;
     m.add_class::<gym::VecEnvState>()?;
+    scale::register(m)?;
     m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     Ok(())
 }

@@ -35,6 +35,14 @@ __all__ = [
     "SensorView",
     "EnvState",
     "VecEnvState",
+    "RunBatch",
+    "eval_batch",
+    "assemble_report",
+    "controller_names",
+    "suite_cases",
+    "record_demos",
+    "selection_task",
+    "combine_selection",
     "_panic_for_tests",
 ]
 
@@ -368,6 +376,85 @@ class VecEnvState:
     def __len__(self) -> int: ...
     @property
     def num_threads(self) -> int: ...
+@final
+class RunBatch:
+    """Report entries of runs [start, end) of one case by one controller (gmrnav.scale)."""
+
+    @property
+    def case(self) -> str: ...
+    @property
+    def controller(self) -> str: ...
+    @property
+    def start(self) -> int: ...
+    @property
+    def end(self) -> int: ...
+    @property
+    def runs(self) -> List[Dict[str, Any]]: ...
+    def __len__(self) -> int: ...
+    def __reduce__(self) -> Tuple[Any, Tuple[str]]: ...
+    @classmethod
+    def _from_json(cls, text: str) -> "RunBatch": ...
+
+def eval_batch(
+    model_json: str,
+    map_json: str,
+    case: str,
+    controller: Any,
+    start: int,
+    end: int,
+    *,
+    runs: int,
+    seed: int = 0,
+    noise: bool = True,
+    max_time: float = 60.0,
+    num_threads: Optional[int] = None,
+) -> RunBatch: ...
+def assemble_report(
+    map_json: str,
+    batches: Sequence[RunBatch],
+    *,
+    cases: Sequence[str],
+    controllers: Sequence[str],
+    runs: int,
+    seed: int = 0,
+    noise: bool = True,
+    max_time: float = 60.0,
+    model: str = "",
+) -> Dict[str, Any]: ...
+def controller_names(controllers: Sequence[Any]) -> List[str]: ...
+def suite_cases() -> List[str]: ...
+def record_demos(
+    map: str,
+    out: _Path,
+    n: int,
+    *,
+    seed: int = 0,
+    max_time: float = 60.0,
+    max_failures: int = 20,
+    sensor_noise: bool = False,
+    odom_slip: float = 0.0,
+    vary_goal: Optional[float] = None,
+    vary_obstacle: Optional[float] = None,
+) -> Dict[str, Any]: ...
+def selection_task(
+    x: _Array,
+    groups: List[int],
+    ks: List[int],
+    n_folds: int,
+    covariance_type: str,
+    tol: float,
+    reg_covar: float,
+    max_iter: int,
+    n_init: int,
+    init_params: str,
+    kbins_column: int,
+    seed: int,
+    k: int,
+    fold: Optional[int] = None,
+) -> float: ...
+def combine_selection(
+    ks: List[int], n_folds: int, n_rows: int, values: Sequence[float]
+) -> Tuple[Dict[str, np.ndarray], int]: ...
 def _panic_for_tests(message: str) -> None:
     """Test-only, not part of the API: panics inside Rust with `message`; the
     panic is caught at the boundary and raised as `gmrnav.errors.InternalError`

@@ -707,6 +707,40 @@ def select_n_components(
     Returns (table, chosen_k): table is a dict of arrays `k`, `bic`,
     `cv_loglik`; chosen_k has the best `cv_loglik`.
     """
+    return _gmrnav.select_n_components(
+        *_selection_args(
+            X,
+            ks,
+            groups,
+            n_folds,
+            random_state,
+            covariance_type,
+            tol,
+            reg_covar,
+            max_iter,
+            n_init,
+            init_params,
+            kbins_column,
+        )
+    )
+
+
+def _selection_args(
+    X: Any,
+    ks: Any,
+    groups: Any,
+    n_folds: Any,
+    random_state: Optional[int],
+    covariance_type: str,
+    tol: Any,
+    reg_covar: Any,
+    max_iter: Any,
+    n_init: Any,
+    init_params: str,
+    kbins_column: Any,
+) -> Tuple[Any, ...]:
+    """The positional arguments of `_gmrnav.select_n_components` (and of
+    its tasks, `_gmrnav.selection_task`), checked and converted."""
     g = np.asarray(groups)
     if g.ndim != 1:
         raise ParameterError(f"groups must be 1-D (one label per row of X), got shape {g.shape}")
@@ -715,7 +749,7 @@ def select_n_components(
         ks_list = [_int(k, "ks") for k in np.asarray(ks).reshape(-1).tolist()]
     except ParameterError:
         raise ParameterError(f"ks must be a list of integers, got {ks!r}") from None
-    return _gmrnav.select_n_components(
+    return (
         X,
         [int(v) for v in labels.reshape(-1)],
         ks_list,
