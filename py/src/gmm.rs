@@ -612,7 +612,8 @@ pub fn selection_task(
     )?;
     py.detach(|| {
         guard(|| {
-            let row_fold = gmm_core::selection::selection_folds(&data, &groups, &ks, n_folds, &params).py()?;
+            let row_fold =
+                gmm_core::selection::selection_folds(&data, &groups, &ks, n_folds, &params).py()?;
             gmm_core::selection::selection_task(&data, &row_fold, n_folds, &params, k, fold).py()
         })
     })

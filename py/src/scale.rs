@@ -130,7 +130,10 @@ fn builtin<'a>(name: &str, model: &'a PolicyModel, world: &'a WorldConfig) -> Op
     }
     Some(Box::new(
         move || -> control::Result<Box<dyn RsController>> {
-            Ok(Box::new(SafetyLayer::new(plain()?, SafetyConfig::default())?))
+            Ok(Box::new(SafetyLayer::new(
+                plain()?,
+                SafetyConfig::default(),
+            )?))
         },
     ))
 }
@@ -250,9 +253,8 @@ impl RunBatch {
     /// Not part of the API: the batch of `text` (what `__reduce__` wrote).
     #[classmethod]
     fn _from_json(_cls: &Bound<'_, PyType>, text: &str) -> PyResult<Self> {
-        let d: BatchDoc = serde_json::from_str(text).map_err(|e| {
-            ParameterError::new_err(format!("not a pickled RunBatch ({e})"))
-        })?;
+        let d: BatchDoc = serde_json::from_str(text)
+            .map_err(|e| ParameterError::new_err(format!("not a pickled RunBatch ({e})")))?;
         Ok(Self {
             case: case_of(&d.case)?,
             controller: d.controller,
@@ -291,7 +293,9 @@ pub fn eval_batch(
     let case = case_of(case)?;
     let runs = count("runs", runs, 1)?;
     let (start, end) = (count("start", start, 0)?, count("end", end, 0)?);
-    let threads = num_threads.map(|n| count("num_threads", n, 1)).transpose()?;
+    let threads = num_threads
+        .map(|n| count("num_threads", n, 1))
+        .transpose()?;
     let suite = suite(seed.0, runs, noise, max_time)?;
     let map = map_of(map_json)?;
     let model = model_of(model_json, &map)?;
@@ -342,17 +346,7 @@ pub fn eval_batch(
     let result = py.detach(|| {
         guard(|| {
             let go = || {
-                run_case_range(
-                    &map,
-                    case,
-                    &suite,
-                    start..end,
-                    &*make,
-                    &world,
-                    None,
-                    &|| {},
-                )
-                .py()
+                run_case_range(&map, case, &suite, start..end, &*make, &world, None, &|| {}).py()
             };
             match threads {
                 None => go(),
@@ -492,7 +486,10 @@ pub fn controller_names(controllers: Vec<Bound<'_, PyAny>>) -> PyResult<Vec<Stri
 
 /// Every built-in name, with and without the safety suffix.
 fn builtin_names_list() -> Vec<String> {
-    let mut base: Vec<String> = PolicyKind::ALL.iter().map(|k| k.name().to_string()).collect();
+    let mut base: Vec<String> = PolicyKind::ALL
+        .iter()
+        .map(|k| k.name().to_string())
+        .collect();
     base.extend(BaselineKind::ALL.iter().map(|b| b.name().to_string()));
     base.push("demonstrator".into());
     let safe: Vec<String> = base.iter().map(|b| format!("{b}{SUFFIX}")).collect();

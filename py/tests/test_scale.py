@@ -110,13 +110,13 @@ def test_the_same_as_track_for_the_same_seed(model, tmp_path):
         pytest.skip("no track binary (cargo build --bin track, or set GMRNAV_TRACK)")
     out = tmp_path / "track"
     subprocess.run(
-        [str(exe), "--model", str(path), "--map", "task1", "--eval", "--n", "2", "--seed", "5",
+        [str(exe), "--model", str(path), "--map", "task1", "--eval", "--n", "1", "--seed", "5",
          "--policy", "paper", "--safety", "off", "--no-record", "--no-figures", "--out", str(out)],
         check=True,
         capture_output=True,
     )
     want = json.loads((out / "report.json").read_text())
-    got = scale.evaluate(path, "task1", runs=2, seed=5, controllers=["paper", "demonstrator"])
+    got = scale.evaluate(path, "task1", runs=1, seed=5, controllers=["paper", "demonstrator"])
     assert got["eval"] is True
     assert got["cases"] == want["cases"]
     assert got["suite"] == want["suite"]

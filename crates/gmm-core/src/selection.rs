@@ -80,7 +80,14 @@ pub fn select_n_components(
     for &k in ks {
         values.push(selection_task(data, &row_fold, n_folds, params, k, None)?);
         for f in 0..n_folds {
-            values.push(selection_task(data, &row_fold, n_folds, params, k, Some(f))?);
+            values.push(selection_task(
+                data,
+                &row_fold,
+                n_folds,
+                params,
+                k,
+                Some(f),
+            )?);
         }
     }
     selection_from_tasks(ks, n_folds, data.nrows(), &values)
@@ -154,7 +161,11 @@ pub fn selection_task(
     k: usize,
     fold: Option<usize>,
 ) -> Result<f64> {
-    checks::count("row_fold (one fold per data row)", row_fold.len(), data.nrows())?;
+    checks::count(
+        "row_fold (one fold per data row)",
+        row_fold.len(),
+        data.nrows(),
+    )?;
     let wrap = |fold: String| {
         move |e: GmmError| GmmError::Selection {
             k,

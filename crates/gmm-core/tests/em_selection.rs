@@ -94,3 +94,33 @@ fn bad_arguments_are_errors() {
     let e = select_n_components(&x, &g, &[300], 2, &p).unwrap_err();
     assert!(e.to_string().contains("k = 300"), "{e}");
 }
+
+/// The sweep cut into its tasks (run here in reverse order, as a cluster
+/// might finish them) and put back together is the sweep, bit for bit.
+#[test]
+fn the_sweep_as_tasks_is_the_sweep() {
+    use gmm_core::selection::{selection_folds, selection_from_tasks, selection_task};
+    let (x, g) = data();
+    let p = GmmParams::new(1).seed(5);
+    let ks = [1, 2, 3];
+    let want = select_n_components(&x, &g, &ks, 3, &p).unwrap();
+    let row_fold = selection_folds(&x, &g, &ks, 3, &p).unwrap();
+    let jobs: Vec<(usize, Option<usize>)> = ks
+        .iter()
+        .flat_map(|&k| [None, Some(0), Some(1), Some(2)].map(|f| (k, f)))
+        .collect();
+    let mut values = vec![0.0; jobs.len()];
+    for (i, &(k, f)) in jobs.iter().enumerate().rev() {
+        values[i] = selection_task(&x, &row_fold, 3, &p, k, f).unwrap();
+    }
+    assert_eq!(
+        selection_from_tasks(&ks, 3, x.nrows(), &values).unwrap(),
+        want
+    );
+    // A fold that is not one, and a value count that does not fit, are errors.
+    assert!(matches!(
+        selection_task(&x, &row_fold, 3, &p, 2, Some(3)),
+        Err(GmmError::InvalidParameter { name: "fold", .. })
+    ));
+    assert!(selection_from_tasks(&ks, 3, x.nrows(), &values[1..]).is_err());
+}
