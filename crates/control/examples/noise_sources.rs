@@ -7,7 +7,8 @@
 //! ```
 //!
 //! For each noise setting (none, range noise only, slip only, both: the
-//! suite's defaults) and each controller (the learned policies, the
+//! suite's defaults; or, with `SLIP=0.01,0.02,…`, range noise with each of
+//! these slip σ) and each controller (the learned policies, the
 //! demonstrator with its ground-truth localisation, and the demonstrator
 //! driven on the odometry pose instead: what a planner that knows the map but
 //! only dead-reckons could do) it runs the suite's seeded cases and prints:
@@ -156,12 +157,25 @@ fn main() {
         }
         return;
     }
-    let settings = [
-        ("none", false, 0.0),
-        ("range", true, 0.0),
-        ("slip", false, -1.0),
-        ("both", true, -1.0),
-    ];
+    // SLIP=0.01,0.02 sweeps the slip σ instead (with the range noise on):
+    // how the bound moves with the odometry's quality.
+    let settings: Vec<(String, bool, f64)> = match std::env::var("SLIP") {
+        Ok(list) => list
+            .split(',')
+            .map(|x| {
+                let sigma: f64 = x.parse().expect("SLIP: comma-separated numbers");
+                (format!("s{x}"), true, sigma)
+            })
+            .collect(),
+        Err(_) => [
+            ("none", false, 0.0),
+            ("range", true, 0.0),
+            ("slip", false, -1.0),
+            ("both", true, -1.0),
+        ]
+        .map(|(l, r, s)| (l.to_string(), r, s))
+        .to_vec(),
+    };
     let suite0 = SuiteConfig {
         runs,
         ..SuiteConfig::default()
@@ -191,7 +205,7 @@ fn main() {
         std::env::var(var).map_or(true, |v| v.split(',').any(|x| x == name))
     };
     for (label, range, slip) in settings {
-        if !pick("NOISE", label) {
+        if !pick("NOISE", &label) {
             continue;
         }
         let mut w = base;
