@@ -381,3 +381,18 @@ fn bad_variation_exits_with_code_2_and_names_the_flag() {
     }
     assert!(!out.join("demos").exists());
 }
+
+#[test]
+fn a_folder_named_like_a_builtin_map_does_not_shadow_it() {
+    // `runs/task1/` made by the README's commands, then `demo --map task1`
+    // run from `runs/`: the folder is not a map file.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("task2")).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_demo"))
+        .current_dir(dir.path())
+        .args(["--map", "task2", "--n", "1", "--out", "out"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(dir.path().join("out/demos/demo_000.mcap").is_file());
+}

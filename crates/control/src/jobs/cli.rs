@@ -36,7 +36,7 @@ pub fn exit_code<T>(program: &str, result: &Result<T, JobError>) -> ExitCode {
 }
 
 /// Loads `arg` as a builtin map name (`task1`, `task2`) or, when it looks
-/// like a path (ends in `.json`, has a `/`, or exists), a map file. A map
+/// like a path (ends in `.json`, has a `/`, or is an existing file), a map file. A map
 /// file without a `name` gets its file stem as name (module `# Choices`).
 ///
 /// # Errors
@@ -44,7 +44,10 @@ pub fn exit_code<T>(program: &str, result: &Result<T, JobError>) -> ExitCode {
 /// message starts with `--map <arg>`.
 pub fn load_map(arg: &str) -> Result<Map, JobError> {
     let path = Path::new(arg);
-    let looks_like_path = arg.ends_with(".json") || arg.contains('/') || path.exists();
+    // A folder named like a builtin map (the README's `runs/task1` layout
+    // run from `runs/`, say) is not a map file: only an existing *file*
+    // shadows a builtin name.
+    let looks_like_path = arg.ends_with(".json") || arg.contains('/') || path.is_file();
     let map = if looks_like_path {
         Map::load(path)
     } else {
