@@ -1,10 +1,13 @@
 //! One EM iteration (E-step + M-step) from a given initialisation at three
 //! sizes (N, D, K): a small and a wide model on 2000 samples,
 //! (2000, 3, 6) and (2000, 9, 10), and a large data set, (100000, 8, 10).
+//! Then, at (100000, 8, 10), the fast pass on each body this CPU runs
+//! (forced), each step of the AVX-512 body on one block of 64 samples, and
+//! the AVX-512 FMA peak of one core to compare them with.
 //!
 //! `cargo bench -p gmrnav-benches --bench em`
 
-use criterion::Criterion;
+use criterion::{Criterion, Throughput};
 use gmm_core::em::GmmParams;
 use std::hint::black_box;
 
@@ -26,4 +29,64 @@ fn em_iteration(c: &mut Criterion) {
     g.finish();
 }
 
-gmrnav_benches::bench_main!(em_iteration);
+#[cfg(target_arch = "x86_64")]
+fn em_kernels(c: &mut Criterion) {
+    use gmm_core::GaussianMixture;
+    use gmm_core::em::InitMethod;
+    use gmm_core::em::bench::{self, BlockSteps, Body, FastPass, Step};
+
+    let (n, d, k) = (100_000, 8, 10);
+    let (data, init) = em_data::synthetic(n, d, k, 7);
+    let InitMethod::Given {
+        weights,
+        means,
+        covariances,
+    } = init
+    else {
+        unreachable!("em_data::synthetic gives a Given init")
+    };
+    let model = GaussianMixture::from_params(
+        weights,
+        means,
+        covariances,
+        gmm_core::CovarianceType::Full,
+    )
+    .expect("valid initial mixture");
+    let pass = FastPass::new(&model, data).expect("the benchmark mixture takes the fast pass");
+
+    let mut g = c.benchmark_group("em_fast_pass_n100000_d8_k10");
+    g.sample_size(20);
+    for body in [Body::Sse2, Body::Avx2Fma, Body::Avx512] {
+        if bench::available(body) {
+            g.bench_function(format!("{body:?}"), |b| {
+                b.iter(|| black_box(pass.e_step(body)))
+            });
+        }
+    }
+    g.finish();
+
+    let mut g = c.benchmark_group("em_avx512_step_per_block");
+    g.throughput(Throughput::Elements(BlockSteps::BLOCK as u64));
+    if let Some(mut steps) = pass.avx512_block(4096) {
+        for step in Step::ALL {
+            g.bench_function(format!("{step:?}"), |b| b.iter(|| black_box(steps.run(step))));
+        }
+    }
+    g.finish();
+
+    let mut g = c.benchmark_group("avx512_fma_peak");
+    const ROUNDS: u64 = 100_000;
+    // 16 chains × 8 lanes × 2 flop per round.
+    g.throughput(Throughput::Elements(ROUNDS * 16 * 8 * 2));
+    if bench::avx512_fma_peak(1).is_some() {
+        g.bench_function("flop", |b| {
+            b.iter(|| black_box(bench::avx512_fma_peak(black_box(ROUNDS))))
+        });
+    }
+    g.finish();
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn em_kernels(_: &mut Criterion) {}
+
+gmrnav_benches::bench_main!(em_iteration, em_kernels);

@@ -44,11 +44,15 @@
 //!   validation) and [`InitMethod`];
 //! - `fit.rs`: [`GmmParams::fit`], the EM loop and the M-step;
 //! - `init.rs`: the initial parameters of each method;
-//! - `result.rs`: [`FittedGmm`], the fitted model and how EM went.
+//! - `result.rs`: [`FittedGmm`], the fitted model and how EM went;
+//! - `bench.rs`: [`bench`], entry points into the fast pass's bodies and
+//!   steps for the benchmarks (x86-64).
 //!
 //! The per-sample passes (E-step and M-step statistics) are in
 //! the crate-private `kernel` module.
 
+#[cfg(target_arch = "x86_64")]
+pub mod bench;
 pub(crate) mod fit;
 pub(crate) mod init;
 pub(crate) mod params;

@@ -20,6 +20,7 @@
 //! [`crate::checks`].
 
 pub(crate) mod exact;
+pub(crate) mod exp_x8;
 pub(crate) mod fast_exp;
 pub(crate) mod lanes;
 pub(crate) mod linalg;

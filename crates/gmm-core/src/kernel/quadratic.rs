@@ -30,6 +30,9 @@
 use nalgebra::DMatrix;
 use rayon::prelude::*;
 
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod simd;
+
 use super::exact::{BLOCK, Comps, Stats, chunks, fill_diff, normalise_block};
 use super::lanes::{dot, dot2x4, dot4, pair, row, sum};
 use multiversion::multiversion;
@@ -168,6 +171,11 @@ impl QuadForm {
     ) {
         fill_features(self, x, n, start, len, z);
         log_densities(&self.coef, self.f, self.coef.len() / self.f, z, lp);
+    }
+
+    /// a_k for every component, K × F row-major.
+    pub(crate) fn coef(&self) -> &[f64] {
+        &self.coef
     }
 
     /// Number of features F per sample.
@@ -346,32 +354,102 @@ fn accumulate(f: usize, k: usize, gamma: &[f64], z: &[f64], acc: &mut [f64]) {
     }
 }
 
+/// The bodies of the fast pass. Each computes the same statistics; the
+/// roundings differ between bodies (fused or separate multiply–adds, the
+/// order of the lane sums), never between runs or thread counts of one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Body {
+    /// Two-lane vectors: SSE2 on x86-64, whatever `wide` maps them to
+    /// elsewhere. Runs everywhere.
+    Sse2,
+    /// The E-step product with 256-bit FMAs, the rest as [`Body::Sse2`].
+    Avx2Fma,
+    /// The whole chunk pass on 512-bit registers (`simd`'s module docs).
+    Avx512,
+}
+
+impl Body {
+    /// Every body, slowest first.
+    pub(crate) const ALL: [Body; 3] = [Body::Sse2, Body::Avx2Fma, Body::Avx512];
+
+    /// Whether this CPU can run the body (checked at run time).
+    pub(crate) fn available(self) -> bool {
+        match self {
+            Body::Sse2 => true,
+            #[cfg(target_arch = "x86_64")]
+            Body::Avx2Fma => simd::has_avx2_fma(),
+            #[cfg(target_arch = "x86_64")]
+            Body::Avx512 => simd::has_avx512(),
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        }
+    }
+
+    /// The fastest body this CPU runs: what [`e_step_stats`] uses.
+    pub(crate) fn best() -> Body {
+        *Self::ALL
+            .iter()
+            .rev()
+            .find(|b| b.available())
+            .expect("the SSE2 body runs everywhere")
+    }
+}
+
 /// One E-step over `data` with the M-step statistics about the centre of
 /// `q`, through the shared features (same contract as
-/// [`super::exact::e_step_stats`] with every centre equal to c).
+/// [`super::exact::e_step_stats`] with every centre equal to c), on the
+/// fastest body this CPU runs.
 pub(crate) fn e_step_stats(q: &QuadForm, k: usize, data: &DMatrix<f64>) -> Stats {
+    e_step_stats_on(Body::best(), q, k, data)
+}
+
+/// One chunk `lo..hi` of the fast pass on a two-lane body: the K × F
+/// statistics and the summed log-likelihood.
+fn chunk_two_lane(
+    body: Body,
+    q: &QuadForm,
+    k: usize,
+    x: &[f64],
+    n: usize,
+    (lo, hi): (usize, usize),
+) -> (Vec<f64>, f64) {
+    let f = q.f;
+    let mut acc = vec![0.0; k * f];
+    let mut loglik = 0.0;
+    let mut z = vec![0.0; f * BLOCK];
+    let mut lp = vec![0.0; k * BLOCK];
+    let mut lnorm = vec![0.0; BLOCK];
+    let mut start = lo;
+    while start < hi {
+        let len = BLOCK.min(hi - start);
+        fill_features(q, x, n, start, len, &mut z);
+        match body {
+            #[cfg(target_arch = "x86_64")]
+            Body::Avx2Fma => simd::log_densities_avx2_fma(&q.coef, f, k, &z, &mut lp),
+            _ => log_densities_sse2(&q.coef, f, k, &z, &mut lp),
+        }
+        normalise_block(k, len, &mut lp, &mut lnorm);
+        for v in &lnorm[..len] {
+            loglik += v;
+        }
+        accumulate(f, k, &lp, &z, &mut acc);
+        start += len;
+    }
+    (acc, loglik)
+}
+
+/// [`e_step_stats`] on a given body. Panics when the CPU cannot run it
+/// (a caller bug: check [`Body::available`]).
+pub(crate) fn e_step_stats_on(body: Body, q: &QuadForm, k: usize, data: &DMatrix<f64>) -> Stats {
+    assert!(body.available(), "the {body:?} body does not run on this CPU");
     let (n, d, f) = (data.nrows(), q.d, q.f);
     let x = data.as_slice();
     let parts: Vec<(Vec<f64>, f64)> = chunks(n)
         .into_par_iter()
-        .map(|(lo, hi)| {
-            let mut acc = vec![0.0; k * f];
-            let mut loglik = 0.0;
-            let mut z = vec![0.0; f * BLOCK];
-            let mut lp = vec![0.0; k * BLOCK];
-            let mut lnorm = vec![0.0; BLOCK];
-            let mut start = lo;
-            while start < hi {
-                let len = BLOCK.min(hi - start);
-                q.block_log_densities(x, n, (start, len), &mut z, &mut lp);
-                normalise_block(k, len, &mut lp, &mut lnorm);
-                for v in &lnorm[..len] {
-                    loglik += v;
-                }
-                accumulate(f, k, &lp, &z, &mut acc);
-                start += len;
-            }
-            (acc, loglik)
+        .map(|range| match body {
+            #[cfg(target_arch = "x86_64")]
+            Body::Avx512 => simd::e_step_chunk(q, k, x, n, range),
+            _ => chunk_two_lane(body, q, k, x, n, range),
         })
         .collect();
     let mut acc = vec![0.0; k * f];
@@ -397,7 +475,10 @@ pub(crate) fn e_step_stats(q: &QuadForm, k: usize, data: &DMatrix<f64>) -> Stats
 
 #[cfg(test)]
 mod tests {
-    use super::{Basis, QuadForm, e_step_stats, log_densities_fused, log_densities_sse2};
+    use super::{
+        Basis, Body, QuadForm, e_step_stats, e_step_stats_on, log_densities_fused,
+        log_densities_sse2,
+    };
     use crate::em::fit::m_step;
     use crate::kernel::exact::{self, BLOCK, Comps};
     use nalgebra::DMatrix;
@@ -453,31 +534,57 @@ mod tests {
         (a - b).abs() / b.abs().max(1.0)
     }
 
+    /// The bodies this CPU runs, each forced explicitly by the tests.
+    fn bodies() -> Vec<Body> {
+        let b: Vec<Body> = Body::ALL.into_iter().filter(|b| b.available()).collect();
+        eprintln!("bodies exercised on this CPU: {b:?}");
+        b
+    }
+
     #[test]
-    fn fast_pass_gives_the_exact_pass_m_step() {
-        // 9 000 rows: two full chunks, a partial chunk and a partial block.
-        for diag in [false, true] {
-            for k in [1, 4, 5] {
-                let (data, comps) = problem(9_000, 5, k, 6.0, 1.0, diag);
-                let q = QuadForm::new(&comps, &Basis::new(&data)).expect("well conditioned");
-                let fast = e_step_stats(&q, k, &data);
-                let slow = exact::e_step_stats(&comps, &data, None);
-                assert!(rel(fast.loglik, slow.loglik) < 1e-12);
-                let centers: Vec<Vec<f64>> = comps.comps.iter().map(|c| c.mean.clone()).collect();
-                let (a, redo_a) = m_step(&fast, &q.centers(k), 5, 0.0, diag, 1).unwrap();
-                let (b, redo_b) = m_step(&slow, &centers, 5, 0.0, diag, 1).unwrap();
-                assert!(!redo_a && !redo_b);
-                for c in 0..k {
-                    assert!(rel(a.weights[c], b.weights[c]) < 1e-12);
-                    for (x, y) in a.means[c].iter().zip(&b.means[c]) {
-                        assert!(rel(*x, *y) < 1e-12, "mean {x} vs {y}");
-                    }
-                    for (x, y) in a.covs[c].iter().zip(&b.covs[c]) {
-                        assert!((x - y).abs() < 1e-12 * b.covs[c][0].abs(), "cov {x} vs {y}");
+    fn fast_pass_gives_the_exact_pass_m_step_on_every_body() {
+        // 9 000 rows: two full chunks, a partial chunk and a partial
+        // block; K = 10 and D = 8 is the benchmark's shape (F = 45, K not a
+        // multiple of the AVX-512 component groups), D = 1 the smallest.
+        for body in bodies() {
+            for diag in [false, true] {
+                for (d, k) in [(5, 1), (5, 4), (5, 5), (8, 10), (1, 3)] {
+                    let (data, comps) = problem(9_000, d, k, 6.0, 1.0, diag);
+                    let q = QuadForm::new(&comps, &Basis::new(&data)).expect("well conditioned");
+                    let fast = e_step_stats_on(body, &q, k, &data);
+                    let slow = exact::e_step_stats(&comps, &data, None);
+                    assert!(rel(fast.loglik, slow.loglik) < 1e-12, "{body:?}: log-likelihood");
+                    let centers: Vec<Vec<f64>> =
+                        comps.comps.iter().map(|c| c.mean.clone()).collect();
+                    let (a, redo_a) = m_step(&fast, &q.centers(k), d, 0.0, diag, 1).unwrap();
+                    let (b, redo_b) = m_step(&slow, &centers, d, 0.0, diag, 1).unwrap();
+                    assert!(!redo_a && !redo_b);
+                    for c in 0..k {
+                        assert!(rel(a.weights[c], b.weights[c]) < 1e-12, "{body:?}: weight");
+                        for (x, y) in a.means[c].iter().zip(&b.means[c]) {
+                            assert!(rel(*x, *y) < 1e-12, "{body:?}: mean {x} vs {y}");
+                        }
+                        for (x, y) in a.covs[c].iter().zip(&b.covs[c]) {
+                            assert!(
+                                (x - y).abs() < 1e-12 * b.covs[c][0].abs(),
+                                "{body:?}: cov {x} vs {y}"
+                            );
+                        }
                     }
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_default_is_the_fastest_body_the_cpu_runs() {
+        let best = Body::best();
+        assert!(best.available());
+        assert_eq!(Some(&best), bodies().last());
+        let (data, comps) = problem(3_000, 3, 2, 6.0, 1.0, false);
+        let q = QuadForm::new(&comps, &Basis::new(&data)).expect("well conditioned");
+        let (a, b) = (e_step_stats(&q, 2, &data), e_step_stats_on(best, &q, 2, &data));
+        assert_eq!(a.loglik.to_bits(), b.loglik.to_bits());
     }
 
     #[test]
@@ -497,7 +604,15 @@ mod tests {
                 want[c * BLOCK + b] = (0..f).map(|i| coef[c * f + i] * z[i * BLOCK + b]).sum();
             }
         }
-        for kernel in [log_densities_sse2, log_densities_fused] {
+        #[cfg(target_arch = "x86_64")]
+        let avx2 = Body::Avx2Fma
+            .available()
+            .then_some(super::simd::log_densities_avx2_fma as fn(&[f64], usize, usize, &[f64], &mut [f64]));
+        #[cfg(not(target_arch = "x86_64"))]
+        let avx2 = None;
+        let plain: [fn(&[f64], usize, usize, &[f64], &mut [f64]); 2] =
+            [log_densities_sse2, log_densities_fused];
+        for kernel in plain.into_iter().chain(avx2) {
             let mut lp = vec![f64::NAN; k * BLOCK];
             kernel(&coef, f, k, &z, &mut lp);
             for (a, b) in lp.iter().zip(&want) {
@@ -507,20 +622,26 @@ mod tests {
     }
 
     #[test]
-    fn fast_pass_is_bit_identical_for_any_thread_count() {
+    fn fast_pass_is_bit_identical_for_any_thread_count_on_every_body() {
         let (data, comps) = problem(9_000, 4, 3, 6.0, 1.0, false);
         let q = QuadForm::new(&comps, &Basis::new(&data)).expect("well conditioned");
-        let run = |threads: usize| {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
-            pool.install(|| e_step_stats(&q, 3, &data))
-        };
-        let (one, two) = (run(1), run(2));
-        assert_eq!(one.loglik.to_bits(), two.loglik.to_bits());
-        for (a, b) in one.s2.iter().zip(&two.s2) {
-            assert_eq!(a.to_bits(), b.to_bits());
+        for body in bodies() {
+            let run = |threads: usize| {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                pool.install(|| e_step_stats_on(body, &q, 3, &data))
+            };
+            let (one, two, three) = (run(1), run(2), run(3));
+            for other in [&two, &three] {
+                assert_eq!(one.loglik.to_bits(), other.loglik.to_bits(), "{body:?}");
+                for (a, b) in [(&one.nk, &other.nk), (&one.s1, &other.s1), (&one.s2, &other.s2)] {
+                    for (x, y) in a.iter().zip(b) {
+                        assert_eq!(x.to_bits(), y.to_bits(), "{body:?}");
+                    }
+                }
+            }
         }
     }
 
