@@ -151,6 +151,31 @@ fn store(v: &mut [f64], at: usize, x: __m512d) {
     unsafe { _mm512_storeu_pd(s.as_mut_ptr(), x) }
 }
 
+/// Eight f64 from `p + at`, unaligned.
+///
+/// # Safety
+/// `p + at .. p + at + 8` must be inside one allocation the caller reads:
+/// every caller asserts the lengths of its slices once, up front, for all
+/// the offsets it uses (the bounds checks of `load` per access were a
+/// third of the statistics step's instructions).
+#[target_feature(enable = "avx512f")]
+#[inline]
+unsafe fn ld(p: *const f64, at: usize) -> __m512d {
+    // SAFETY: as the function's contract.
+    unsafe { _mm512_loadu_pd(p.add(at)) }
+}
+
+/// Eight f64 to `p + at`, unaligned.
+///
+/// # Safety
+/// As [`ld`], for a slice the caller writes.
+#[target_feature(enable = "avx512f")]
+#[inline]
+unsafe fn st(p: *mut f64, at: usize, x: __m512d) {
+    // SAFETY: as the function's contract.
+    unsafe { _mm512_storeu_pd(p.add(at), x) }
+}
+
 /// Lanes `0..valid` set.
 #[inline(always)]
 fn lanes(valid: usize) -> __mmask8 {
@@ -166,10 +191,27 @@ fn lanes(valid: usize) -> __mmask8 {
 #[target_feature(enable = "avx512f")]
 #[inline(never)]
 pub(crate) fn features(q: &QuadForm, x: &[f64], n: usize, start: usize, len: usize, z: &mut [f64]) {
-    let d = q.d;
-    // The next block's samples, one cache line (eight f64) at a time: the
-    // hardware prefetcher left this loop waiting on the D column streams
-    // (the load of x was most of its time in a profile).
+    let full = q.pairs.len() == q.d * (q.d + 1) / 2 && q.d > 1;
+    match q.d {
+        2 if full => features_full::<2>(q, x, n, start, len, z),
+        3 if full => features_full::<3>(q, x, n, start, len, z),
+        4 if full => features_full::<4>(q, x, n, start, len, z),
+        5 if full => features_full::<5>(q, x, n, start, len, z),
+        6 if full => features_full::<6>(q, x, n, start, len, z),
+        7 if full => features_full::<7>(q, x, n, start, len, z),
+        8 if full => features_full::<8>(q, x, n, start, len, z),
+        9 if full => features_full::<9>(q, x, n, start, len, z),
+        10 if full => features_full::<10>(q, x, n, start, len, z),
+        _ => features_any(q, x, n, start, len, z),
+    }
+}
+
+/// Prefetches the next block's samples, one cache line (eight f64) at a
+/// time: the hardware prefetcher left the features waiting on the D
+/// column streams (the load of x was most of their time in a profile).
+#[target_feature(enable = "avx512f")]
+#[inline]
+fn prefetch_next(x: &[f64], n: usize, d: usize, start: usize) {
     for j in 0..d {
         for line in (0..BLOCK).step_by(L) {
             let p = x.as_ptr().wrapping_add(j * n + start + BLOCK + line);
@@ -178,6 +220,61 @@ pub(crate) fn features(q: &QuadForm, x: &[f64], n: usize, start: usize, len: usi
             _mm_prefetch::<_MM_HINT_T0>(p.cast());
         }
     }
+}
+
+/// Tile `o` of x − c for D columns, zero in the padding lanes.
+#[target_feature(enable = "avx512f")]
+#[inline]
+fn centred(x: &[f64], n: usize, start: usize, o: usize, valid: usize, c: f64, j: usize) -> __m512d {
+    let m = lanes(valid);
+    let v = if valid == 0 {
+        _mm512_setzero_pd()
+    } else {
+        let src = &x[j * n + start + o..];
+        // SAFETY: lane l is read only when l < valid, and
+        // start + o + valid ≤ n, so inside column j.
+        unsafe { _mm512_maskz_loadu_pd(m, src.as_ptr()) }
+    };
+    _mm512_maskz_sub_pd(m, v, _mm512_set1_pd(c))
+}
+
+/// [`features`] for full covariances in D dimensions known at compile
+/// time: x − c stays in D registers and the D(D+1)/2 products are formed
+/// from them in the order of `q.pairs` (row by row of the upper triangle).
+#[target_feature(enable = "avx512f")]
+#[inline]
+fn features_full<const D: usize>(q: &QuadForm, x: &[f64], n: usize, start: usize, len: usize, z: &mut [f64]) {
+    prefetch_next(x, n, D, start);
+    assert!(z.len() >= (1 + D + D * (D + 1) / 2) * BLOCK && q.center.len() == D);
+    let zp = z.as_mut_ptr();
+    for t in 0..TILES {
+        let o = L * t;
+        let valid = len.saturating_sub(o).min(L);
+        let v: [__m512d; D] = std::array::from_fn(|j| centred(x, n, start, o, valid, q.center[j], j));
+        // SAFETY: every row index is below 1 + D + D(D+1)/2 and o + 8 ≤
+        // BLOCK: inside z (asserted above).
+        unsafe {
+            st(zp, o, _mm512_maskz_mov_pd(lanes(valid), _mm512_set1_pd(1.0)));
+            for j in 0..D {
+                st(zp, (1 + j) * BLOCK + o, v[j]);
+            }
+            let mut i = 1 + D;
+            for a in 0..D {
+                for b in a..D {
+                    st(zp, i * BLOCK + o, _mm512_mul_pd(v[a], v[b]));
+                    i += 1;
+                }
+            }
+        }
+    }
+}
+
+/// [`features`] for any D and for diagonal models.
+#[target_feature(enable = "avx512f")]
+#[inline]
+fn features_any(q: &QuadForm, x: &[f64], n: usize, start: usize, len: usize, z: &mut [f64]) {
+    let d = q.d;
+    prefetch_next(x, n, d, start);
     for t in 0..TILES {
         let o = L * t;
         let valid = len.saturating_sub(o).min(L);
@@ -230,22 +327,28 @@ pub(crate) fn products(coef: &[f64], f: usize, k: usize, z: &[f64], lp: &mut [f6
 #[target_feature(enable = "avx512f")]
 #[inline]
 fn product_group<const G: usize>(coef: &[f64], f: usize, c0: usize, z: &[f64], lp: &mut [f64]) {
-    let rows: [&[f64]; G] = std::array::from_fn(|g| &coef[(c0 + g) * f..(c0 + g + 1) * f]);
+    assert!(coef.len() >= (c0 + G) * f && z.len() >= f * BLOCK && lp.len() >= (c0 + G) * BLOCK);
+    let (cp, zp, lpp) = (coef.as_ptr(), z.as_ptr(), lp.as_mut_ptr());
     for t0 in (0..TILES).step_by(4) {
         let mut s = [[_mm512_setzero_pd(); 4]; G];
         for fi in 0..f {
             let zb = fi * BLOCK + L * t0;
-            let zv = [load(z, zb), load(z, zb + L), load(z, zb + 2 * L), load(z, zb + 3 * L)];
-            for g in 0..G {
-                let a = _mm512_set1_pd(rows[g][fi]);
-                for t in 0..4 {
-                    s[g][t] = _mm512_fmadd_pd(a, zv[t], s[g][t]);
+            // SAFETY: fi < f and t0 + 3 < TILES, so every read is inside
+            // z (asserted above), and (c0 + g) * f + fi inside coef.
+            unsafe {
+                let zv = [ld(zp, zb), ld(zp, zb + L), ld(zp, zb + 2 * L), ld(zp, zb + 3 * L)];
+                for g in 0..G {
+                    let a = _mm512_set1_pd(*cp.add((c0 + g) * f + fi));
+                    for t in 0..4 {
+                        s[g][t] = _mm512_fmadd_pd(a, zv[t], s[g][t]);
+                    }
                 }
             }
         }
         for g in 0..G {
             for t in 0..4 {
-                store(lp, (c0 + g) * BLOCK + L * (t0 + t), s[g][t]);
+                // SAFETY: inside lp (asserted above).
+                unsafe { st(lpp, (c0 + g) * BLOCK + L * (t0 + t), s[g][t]) };
             }
         }
     }
@@ -341,22 +444,31 @@ fn accumulate_tile<const G: usize, const E: usize>(
     z: &[f64],
     acc: &mut [f64],
 ) {
+    assert!(
+        gamma.len() >= (c0 + G) * BLOCK
+            && z.len() >= (f0 + E) * BLOCK
+            && acc.len() >= ((c0 + G - 1) * f + f0 + E) * L
+    );
+    let (gp, zp, ap) = (gamma.as_ptr(), z.as_ptr(), acc.as_mut_ptr());
     let mut a = [[_mm512_setzero_pd(); E]; G];
     for t in 0..TILES {
         let o = L * t;
-        let g: [__m512d; G] = std::array::from_fn(|i| load(gamma, (c0 + i) * BLOCK + o));
-        for e in 0..E {
-            let zv = load(z, (f0 + e) * BLOCK + o);
-            for i in 0..G {
-                a[i][e] = _mm512_fmadd_pd(g[i], zv, a[i][e]);
+        // SAFETY: every offset is inside the slices (asserted above).
+        unsafe {
+            let g: [__m512d; G] = std::array::from_fn(|i| ld(gp, (c0 + i) * BLOCK + o));
+            for e in 0..E {
+                let zv = ld(zp, (f0 + e) * BLOCK + o);
+                for i in 0..G {
+                    a[i][e] = _mm512_fmadd_pd(g[i], zv, a[i][e]);
+                }
             }
         }
     }
     for i in 0..G {
         for e in 0..E {
             let at = ((c0 + i) * f + f0 + e) * L;
-            let v = _mm512_add_pd(load(acc, at), a[i][e]);
-            store(acc, at, v);
+            // SAFETY: inside acc (asserted above).
+            unsafe { st(ap, at, _mm512_add_pd(ld(ap, at), a[i][e])) };
         }
     }
 }
