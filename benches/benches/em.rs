@@ -45,13 +45,9 @@ fn em_kernels(c: &mut Criterion) {
     else {
         unreachable!("em_data::synthetic gives a Given init")
     };
-    let model = GaussianMixture::from_params(
-        weights,
-        means,
-        covariances,
-        gmm_core::CovarianceType::Full,
-    )
-    .expect("valid initial mixture");
+    let model =
+        GaussianMixture::from_params(weights, means, covariances, gmm_core::CovarianceType::Full)
+            .expect("valid initial mixture");
     let pass = FastPass::new(&model, data).expect("the benchmark mixture takes the fast pass");
 
     let mut g = c.benchmark_group("em_fast_pass_n100000_d8_k10");
@@ -69,7 +65,9 @@ fn em_kernels(c: &mut Criterion) {
     g.throughput(Throughput::Elements(BlockSteps::BLOCK as u64));
     if let Some(mut steps) = pass.avx512_block(4096) {
         for step in Step::ALL {
-            g.bench_function(format!("{step:?}"), |b| b.iter(|| black_box(steps.run(step))));
+            g.bench_function(format!("{step:?}"), |b| {
+                b.iter(|| black_box(steps.run(step)))
+            });
         }
     }
     g.finish();

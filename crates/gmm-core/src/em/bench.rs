@@ -140,7 +140,5 @@ impl BlockSteps<'_> {
 /// compare the steps with. Returns a value for `black_box`; `None` without
 /// AVX-512F.
 pub fn avx512_fma_peak(iters: u64) -> Option<f64> {
-    Body::Avx512
-        .available()
-        .then(|| simd::fma_chains(iters))
+    Body::Avx512.available().then(|| simd::fma_chains(iters))
 }

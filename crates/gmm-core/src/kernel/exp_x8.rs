@@ -82,7 +82,7 @@ mod tests {
             .map(|i| -750.0 * (i as f64 / 80_000.0).powi(3))
             .collect();
         xs.extend([0.0, -0.0, f64::NEG_INFINITY, -708.0, -707.999, -1e-300]);
-        while xs.len() % 8 != 0 {
+        while !xs.len().is_multiple_of(8) {
             xs.push(-1.0);
         }
         for c in xs.chunks_exact(8) {

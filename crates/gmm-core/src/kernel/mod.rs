@@ -10,12 +10,17 @@
 //!   component's log-density as a linear function of shared quadratic
 //!   features, with the precision bound that decides when it may run.
 //! - [`lanes`]: dot-product micro-kernels on explicit two-lane vectors.
+//!   Its AVX-512 body (`quadratic::simd`) runs the whole chunk pass on
+//!   512-bit registers where the CPU has AVX-512F.
 //! - [`fast_exp`]: e^x for x ≤ 0 on two lanes, for the log-sum-exp.
+//! - [`exp_x8`]: the same e^x on the eight lanes of an AVX-512 register,
+//!   bit for bit (a shared helper for any AVX-512 kernel).
 //! - [`linalg`]: a Cholesky factorisation that refuses matrices singular
 //!   to working precision, and the inverse of its lower factor.
 //!
 //! # Rules
-//! Everything here is crate-private and trusts its inputs: the callers
+//! Everything here is crate-private (but `quadratic::Body`, re-exported
+//! by `em::bench`) and trusts its inputs: the callers
 //! (`em`, `queries`, `gmr`) check shapes and finiteness first, through
 //! [`crate::checks`].
 

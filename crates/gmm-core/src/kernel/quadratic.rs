@@ -441,7 +441,10 @@ fn chunk_two_lane(
 /// [`e_step_stats`] on a given body. Panics when the CPU cannot run it
 /// (a caller bug: check [`Body::available`]).
 pub(crate) fn e_step_stats_on(body: Body, q: &QuadForm, k: usize, data: &DMatrix<f64>) -> Stats {
-    assert!(body.available(), "the {body:?} body does not run on this CPU");
+    assert!(
+        body.available(),
+        "the {body:?} body does not run on this CPU"
+    );
     let (n, d, f) = (data.nrows(), q.d, q.f);
     let x = data.as_slice();
     let parts: Vec<(Vec<f64>, f64)> = chunks(n)
@@ -553,7 +556,10 @@ mod tests {
                     let q = QuadForm::new(&comps, &Basis::new(&data)).expect("well conditioned");
                     let fast = e_step_stats_on(body, &q, k, &data);
                     let slow = exact::e_step_stats(&comps, &data, None);
-                    assert!(rel(fast.loglik, slow.loglik) < 1e-12, "{body:?}: log-likelihood");
+                    assert!(
+                        rel(fast.loglik, slow.loglik) < 1e-12,
+                        "{body:?}: log-likelihood"
+                    );
                     let centers: Vec<Vec<f64>> =
                         comps.comps.iter().map(|c| c.mean.clone()).collect();
                     let (a, redo_a) = m_step(&fast, &q.centers(k), d, 0.0, diag, 1).unwrap();
@@ -583,9 +589,15 @@ mod tests {
         assert_eq!(Some(&best), bodies().last());
         let (data, comps) = problem(3_000, 3, 2, 6.0, 1.0, false);
         let q = QuadForm::new(&comps, &Basis::new(&data)).expect("well conditioned");
-        let (a, b) = (e_step_stats(&q, 2, &data), e_step_stats_on(best, &q, 2, &data));
+        let (a, b) = (
+            e_step_stats(&q, 2, &data),
+            e_step_stats_on(best, &q, 2, &data),
+        );
         assert_eq!(a.loglik.to_bits(), b.loglik.to_bits());
     }
+
+    /// A log-density product body: (coef, F, K, z, lp).
+    type Product = fn(&[f64], usize, usize, &[f64], &mut [f64]);
 
     #[test]
     fn both_log_density_kernels_compute_the_products() {
@@ -607,11 +619,10 @@ mod tests {
         #[cfg(target_arch = "x86_64")]
         let avx2 = Body::Avx2Fma
             .available()
-            .then_some(super::simd::log_densities_avx2_fma as fn(&[f64], usize, usize, &[f64], &mut [f64]));
+            .then_some(super::simd::log_densities_avx2_fma as Product);
         #[cfg(not(target_arch = "x86_64"))]
         let avx2 = None;
-        let plain: [fn(&[f64], usize, usize, &[f64], &mut [f64]); 2] =
-            [log_densities_sse2, log_densities_fused];
+        let plain: [Product; 2] = [log_densities_sse2, log_densities_fused];
         for kernel in plain.into_iter().chain(avx2) {
             let mut lp = vec![f64::NAN; k * BLOCK];
             kernel(&coef, f, k, &z, &mut lp);
@@ -636,7 +647,11 @@ mod tests {
             let (one, two, three) = (run(1), run(2), run(3));
             for other in [&two, &three] {
                 assert_eq!(one.loglik.to_bits(), other.loglik.to_bits(), "{body:?}");
-                for (a, b) in [(&one.nk, &other.nk), (&one.s1, &other.s1), (&one.s2, &other.s2)] {
+                for (a, b) in [
+                    (&one.nk, &other.nk),
+                    (&one.s1, &other.s1),
+                    (&one.s2, &other.s2),
+                ] {
                     for (x, y) in a.iter().zip(b) {
                         assert_eq!(x.to_bits(), y.to_bits(), "{body:?}");
                     }

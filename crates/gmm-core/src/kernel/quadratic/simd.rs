@@ -25,6 +25,10 @@
 //! the caller).
 
 #![allow(unsafe_code)]
+// Register tiles are indexed by compile-time bounds (components × tiles,
+// components × features): index loops state the tile's shape, and the
+// compiler unrolls them into registers either way.
+#![allow(clippy::needless_range_loop)]
 
 use std::arch::x86_64::*;
 
@@ -46,7 +50,10 @@ pub(crate) fn has_avx512() -> bool {
 /// directly. Panics when the CPU lacks them (a caller bug: check
 /// [`has_avx2_fma`] first).
 pub(crate) fn log_densities_avx2_fma(coef: &[f64], f: usize, k: usize, z: &[f64], lp: &mut [f64]) {
-    assert!(has_avx2_fma(), "the AVX2 + FMA body needs a CPU with AVX2 and FMA");
+    assert!(
+        has_avx2_fma(),
+        "the AVX2 + FMA body needs a CPU with AVX2 and FMA"
+    );
     // SAFETY: the CPU has AVX2 and FMA (checked above).
     unsafe { fused_avx2(coef, f, k, z, lp) }
 }
@@ -243,18 +250,30 @@ fn centred(x: &[f64], n: usize, start: usize, o: usize, valid: usize, c: f64, j:
 /// from them in the order of `q.pairs` (row by row of the upper triangle).
 #[target_feature(enable = "avx512f")]
 #[inline]
-fn features_full<const D: usize>(q: &QuadForm, x: &[f64], n: usize, start: usize, len: usize, z: &mut [f64]) {
+fn features_full<const D: usize>(
+    q: &QuadForm,
+    x: &[f64],
+    n: usize,
+    start: usize,
+    len: usize,
+    z: &mut [f64],
+) {
     prefetch_next(x, n, D, start);
     assert!(z.len() >= (1 + D + D * (D + 1) / 2) * BLOCK && q.center.len() == D);
     let zp = z.as_mut_ptr();
     for t in 0..TILES {
         let o = L * t;
         let valid = len.saturating_sub(o).min(L);
-        let v: [__m512d; D] = std::array::from_fn(|j| centred(x, n, start, o, valid, q.center[j], j));
+        let v: [__m512d; D] =
+            std::array::from_fn(|j| centred(x, n, start, o, valid, q.center[j], j));
         // SAFETY: every row index is below 1 + D + D(D+1)/2 and o + 8 ≤
         // BLOCK: inside z (asserted above).
         unsafe {
-            st(zp, o, _mm512_maskz_mov_pd(lanes(valid), _mm512_set1_pd(1.0)));
+            st(
+                zp,
+                o,
+                _mm512_maskz_mov_pd(lanes(valid), _mm512_set1_pd(1.0)),
+            );
             for j in 0..D {
                 st(zp, (1 + j) * BLOCK + o, v[j]);
             }
@@ -336,7 +355,12 @@ fn product_group<const G: usize>(coef: &[f64], f: usize, c0: usize, z: &[f64], l
             // SAFETY: fi < f and t0 + 3 < TILES, so every read is inside
             // z (asserted above), and (c0 + g) * f + fi inside coef.
             unsafe {
-                let zv = [ld(zp, zb), ld(zp, zb + L), ld(zp, zb + 2 * L), ld(zp, zb + 3 * L)];
+                let zv = [
+                    ld(zp, zb),
+                    ld(zp, zb + L),
+                    ld(zp, zb + 2 * L),
+                    ld(zp, zb + 3 * L),
+                ];
                 for g in 0..G {
                     let a = _mm512_set1_pd(*cp.add((c0 + g) * f + fi));
                     for t in 0..4 {
@@ -421,7 +445,13 @@ pub(crate) fn accumulate(f: usize, k: usize, gamma: &[f64], z: &[f64], acc: &mut
 
 #[target_feature(enable = "avx512f")]
 #[inline]
-fn accumulate_group<const G: usize>(f: usize, c0: usize, gamma: &[f64], z: &[f64], acc: &mut [f64]) {
+fn accumulate_group<const G: usize>(
+    f: usize,
+    c0: usize,
+    gamma: &[f64],
+    z: &[f64],
+    acc: &mut [f64],
+) {
     let mut f0 = 0;
     while f0 + 5 <= f {
         accumulate_tile::<G, 5>(f, c0, f0, gamma, z, acc);
