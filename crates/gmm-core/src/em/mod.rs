@@ -45,7 +45,7 @@
 //! - `fit.rs`: [`GmmParams::fit`], the EM loop and the M-step;
 //! - `init.rs`: the initial parameters of each method;
 //! - `result.rs`: [`FittedGmm`], the fitted model and how EM went;
-//! - `bench.rs`: [`bench`], entry points into the fast pass's bodies and
+//! - `bench.rs`: [`bench`](mod@bench), entry points into the fast pass's bodies and
 //!   steps for the benchmarks (x86-64).
 //!
 //! The per-sample passes (E-step and M-step statistics) are in
