@@ -1,7 +1,8 @@
 //! GMR query cost at (D, K, inputs) = (9, 10, 1): one query with the
 //! covariance (allocation-free `predict_into`), one with the mean's
-//! derivative too, a batch of 1000 queries, and the same batch for the
-//! means only.
+//! derivative too, a batch of 1000 queries by the exact path, the same
+//! batch by the fast path into the caller's buffers (mean and covariance,
+//! and means only), and `predict_mean_batch`.
 
 use std::hint::black_box;
 
@@ -42,6 +43,23 @@ fn bench(c: &mut Criterion) {
     });
     g.bench_function("predict_mean_batch_1000", |b| {
         b.iter(|| black_box(gmr.predict_mean_batch(black_box(&xs)).unwrap()))
+    });
+    let (n, d_o) = (xs.nrows(), output.len());
+    let mut means = nalgebra::DMatrix::zeros(n, d_o);
+    let mut covs = vec![0.0; n * d_o * d_o];
+    g.bench_function("predict_batch_into_1000_with_cov", |b| {
+        b.iter(|| {
+            gmr.predict_batch_into(black_box(&xs), &mut means, Some(&mut covs))
+                .unwrap();
+            black_box(covs[0])
+        })
+    });
+    g.bench_function("predict_batch_into_1000_means_only", |b| {
+        b.iter(|| {
+            gmr.predict_batch_into(black_box(&xs), &mut means, None)
+                .unwrap();
+            black_box(means[(0, 0)])
+        })
     });
     g.finish();
 }

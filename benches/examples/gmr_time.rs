@@ -98,6 +98,40 @@ fn main() {
     let mean_batch = time_rounds(BATCH_ROUNDS, || {
         black_box(gmr.predict_mean_batch(black_box(&xs)).expect("mean batch"));
     });
+    let d_o = output.len();
+    let mut fast_means = nalgebra::DMatrix::zeros(N_QUERIES, d_o);
+    let mut fast_covs = vec![0.0; N_QUERIES * d_o * d_o];
+    let fast = time_rounds(BATCH_ROUNDS, || {
+        gmr.predict_batch_into(black_box(&xs), &mut fast_means, Some(&mut fast_covs))
+            .expect("fast batch");
+        black_box(fast_covs[0]);
+    });
+    let fast_mean = time_rounds(BATCH_ROUNDS, || {
+        gmr.predict_batch_into(black_box(&xs), &mut fast_means, None)
+            .expect("fast mean batch");
+        black_box(fast_means[(0, 0)]);
+    });
+    // One thread: the cost per query without the parallel split.
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("one-thread pool");
+    let fast_one = one.install(|| {
+        time_rounds(BATCH_ROUNDS, || {
+            gmr.predict_batch_into(black_box(&xs), &mut fast_means, Some(&mut fast_covs))
+                .expect("fast batch");
+            black_box(fast_covs[0]);
+        })
+    });
+    let fast_mean_one = one.install(|| {
+        time_rounds(BATCH_ROUNDS, || {
+            gmr.predict_batch_into(black_box(&xs), &mut fast_means, None)
+                .expect("fast mean batch");
+            black_box(fast_means[(0, 0)]);
+        })
+    });
+    gmr.predict_batch_into(&xs, &mut fast_means, Some(&mut fast_covs))
+        .expect("fast batch");
     let (means, covs) = gmr.predict_batch(&xs).expect("batch");
     let means_only = gmr.predict_mean_batch(&xs).expect("mean batch");
 
@@ -142,6 +176,27 @@ fn main() {
         s,
         "\"pred_cov_first\":{},",
         json_vec(covs[0].iter().copied())
+    )
+    .unwrap();
+    let pmf: Vec<String> = (0..N_QUERIES)
+        .map(|r| json_vec(fast_means.row(r).iter().copied()))
+        .collect();
+    write!(s, "\"pred_means_fast\":[{}],", pmf.join(",")).unwrap();
+    write!(
+        s,
+        "\"pred_cov_first_fast\":{},",
+        json_vec(fast_covs[..d_o * d_o].iter().copied())
+    )
+    .unwrap();
+    let pair = |(a, b): (f64, f64)| format!("{{\"min\":{a:.1},\"median\":{b:.1}}}");
+    write!(
+        s,
+        "\"fast_ns_per_query\":{{\"batch_with_cov\":{},\"batch_mean_only\":{},\
+         \"batch_with_cov_1thread\":{},\"batch_mean_only_1thread\":{}}},",
+        pair(fast),
+        pair(fast_mean),
+        pair(fast_one),
+        pair(fast_mean_one)
     )
     .unwrap();
     write!(

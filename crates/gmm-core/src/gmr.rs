@@ -10,8 +10,10 @@
 //! [`GmrPrediction`] the caller reuses.
 //!
 //! Over many queries, [`Gmr::predict_batch`] runs [`Gmr::predict_into`] in
-//! parallel, and [`Gmr::predict_mean_batch`] computes the means alone
-//! vectorised across queries (what `gmr`'s `GMM.predict` returns).
+//! parallel; [`Gmr::predict_batch_into`] is the fast batch path, the same
+//! arithmetic on vector lanes across queries, written into the caller's
+//! buffers (`gmr/batch.rs`); [`Gmr::predict_mean_batch`] computes the
+//! means alone (what `gmr`'s `GMM.predict` returns).
 //!
 //! The covariance is the exact law of total covariance (eq. 15), evaluated
 //! in the centred form Σ̂ = Σ_k h_k Σ̂_k + Σ_k h_k (μ̂_k − μ̂)(μ̂_k − μ̂)ᵀ, which
@@ -44,6 +46,7 @@ use crate::error::{GmmError, Result};
 use crate::kernel::exact::ranges;
 use crate::model::GaussianMixture;
 
+mod batch;
 mod mean_batch;
 
 /// Queries per parallel task in [`Gmr::predict_batch`].
@@ -86,6 +89,8 @@ pub struct Gmr {
     regression: Vec<f64>,
     /// Σ̂_k, K blocks of D_O×D_O (symmetric, so the layout does not matter).
     cond_cov: Vec<f64>,
+    /// The same data in the layout of the fast batch kernels.
+    lanes: batch::BatchLayout,
 }
 
 /// The result of one GMR query, and the scratch space that makes
@@ -138,6 +143,7 @@ impl Gmr {
             chol_in: Vec::with_capacity(k * di * di),
             regression: Vec::with_capacity(k * d_o * di),
             cond_cov: Vec::with_capacity(k * d_o * d_o),
+            lanes: batch::BatchLayout::default(),
         };
         for c in 0..k {
             let blocks = ComponentBlocks::new(model, c, input, output)?;
@@ -160,6 +166,7 @@ impl Gmr {
             }
             g.cond_cov.extend(blocks.cond_cov.iter());
         }
+        g.lanes = batch::BatchLayout::new(&g);
         Ok(g)
     }
 

@@ -1,6 +1,12 @@
 //! Conditional means only, for many queries at once, vectorised across
 //! queries: what `gmr`'s `GMM.predict` computes.
 //!
+//! With one input dimension (time, the common case) the means come from
+//! the fast batch path of `batch.rs` without its covariances: the
+//! log-weights about each component's own mean need no bound there, and
+//! it is faster. With more inputs they come from the quadratic features
+//! below.
+//!
 //! The input marginal of every component is evaluated as in the fast EM
 //! pass ([`crate::kernel::quadratic`]): about the centre c of the batch, ln
 //! π_k N(ξ; μ_k^I, Σ_k^I) is linear in the quadratic features of ξ − c, so
@@ -38,6 +44,9 @@ impl Gmr {
     /// that all weights underflow (the error names the row).
     pub fn predict_mean_batch(&self, x_in: &DMatrix<f64>) -> Result<DMatrix<f64>> {
         self.check_batch(x_in)?;
+        if self.input.len() == 1 {
+            return self.lane_means(x_in);
+        }
         let (n, di, d_o, k) = (
             x_in.nrows(),
             self.input.len(),

@@ -11,6 +11,8 @@
 //!   features, with the precision bound that decides when it may run.
 //! - [`lanes`]: dot-product micro-kernels on explicit two-lane vectors.
 //! - [`fast_exp`]: e^x for x ≤ 0 on two lanes, for the log-sum-exp.
+//! - [`exp_lanes`]: e^x for x ≤ 0 on eight lanes without a table, for
+//!   GMR's batch (and any kernel written on eight-lane arrays).
 //! - [`linalg`]: a Cholesky factorisation that refuses matrices singular
 //!   to working precision, and the inverse of its lower factor.
 //!
@@ -20,6 +22,7 @@
 //! [`crate::checks`].
 
 pub(crate) mod exact;
+pub(crate) mod exp_lanes;
 pub(crate) mod fast_exp;
 pub(crate) mod lanes;
 pub(crate) mod linalg;

@@ -1,0 +1,512 @@
+//! Many GMR queries at once, mean and covariance, written straight into the
+//! caller's buffers: [`Gmr::predict_batch_into`].
+//!
+//! The arithmetic is the exact path's ([`Gmr::predict_into`]): every
+//! component's input marginal is evaluated about its own mean through its
+//! inverse Cholesky factor, its conditional mean as
+//! μ̂_k = μ_k^O + A_k (ξ_I − μ_k^I), and the covariance in the centred form
+//! Σ̂ = Σ_k h_k (Σ̂_k + d_k d_kᵀ), d_k = μ̂_k − μ̂. Nothing is expanded about a
+//! shared centre, so no precision bound is needed; only the order of the
+//! operations and the exponential differ, and the results agree with the
+//! exact path to about 1e−15 relative (tested to 1e−12).
+//!
+//! What makes it fast:
+//! - the per-component data are laid out once per model ([`BatchLayout`],
+//!   built by [`Gmr::new`]), the output dimensions padded to whole vectors;
+//! - the log-weights, the exponentials and the means run on
+//!   [`LANES`] queries at a time, one query per lane (structure of
+//!   arrays), with the exponential on the lanes too
+//!   ([`crate::kernel::exp_lanes`]);
+//! - the covariance runs query by query on whole padded rows, each row
+//!   one vector: Σ̂_i· += h_k (Σ̂_k,i· + d_k,i d_k) is two fused
+//!   multiply–adds per row and component, and exactly symmetric because
+//!   d_k,i d_k,j is;
+//! - the bodies are compiled for AVX-512, for AVX2 + FMA and for baseline
+//!   x86-64 and chosen at run time (`multiversion`);
+//! - nothing is allocated per query: the scratch lives per parallel task
+//!   and the covariances go straight into the caller's slice.
+//!
+//! A query whose log-weights are all −∞ (or NaN: so far from every
+//! component that the Mahalanobis distances overflow) is recomputed by the
+//! exact path, which either gives its finite answer or the error naming
+//! the row. Far queries whose weights merely underflow are no problem:
+//! the weights are normalised by the largest log-weight first, as in the
+//! exact path, so the nearest component keeps a weight of order 1.
+
+use multiversion::multiversion;
+use multiversion::target::match_target;
+use nalgebra::DMatrix;
+use rayon::prelude::*;
+
+use super::{Gmr, weights_underflow};
+use crate::error::{GmmError, Result};
+use crate::kernel::exact::ranges;
+use crate::kernel::exp_lanes::{LANES, Lanes, exp_nonpositive, madd};
+use crate::kernel::linalg::invert_lower;
+
+/// Queries per parallel task: a batch of a thousand still spreads over
+/// the threads; fixed, so the result does not depend on their number.
+const CHUNK: usize = 32 * LANES;
+
+/// The per-component data of a [`Gmr`] in the layout the batch kernels
+/// read, built once per model.
+#[derive(Debug, Clone, Default)]
+pub(super) struct BatchLayout {
+    k: usize,
+    di: usize,
+    d_o: usize,
+    /// D_O rounded up to a multiple of [`LANES`]; the padding is zero.
+    p: usize,
+    /// ln π_k − ½ D_I ln 2π − ½ ln det Σ_k^I (K).
+    log_norm: Vec<f64>,
+    /// μ_k^I (K × D_I).
+    mu_in: Vec<f64>,
+    /// L_k⁻¹, row-major lower triangular (K × D_I × D_I).
+    prec: Vec<f64>,
+    /// μ_k^O, padded (K × P).
+    mu_out: Vec<f64>,
+    /// Column j of A_k, padded, at (k·D_I + j)·P (K × D_I × P).
+    reg: Vec<f64>,
+    /// Row i of Σ̂_k, padded, at (k·D_O + i)·P (K × D_O × P).
+    cov: Vec<f64>,
+}
+
+impl BatchLayout {
+    /// From the fields [`Gmr::new`] has filled.
+    pub(super) fn new(g: &Gmr) -> Self {
+        let (k, di, d_o) = (g.n_components, g.input.len(), g.output.len());
+        let p = d_o.div_ceil(LANES) * LANES;
+        let mut l = Self {
+            k,
+            di,
+            d_o,
+            p,
+            log_norm: g.log_norm.clone(),
+            mu_in: g.mu_in.clone(),
+            prec: Vec::with_capacity(k * di * di),
+            mu_out: vec![0.0; k * p],
+            reg: vec![0.0; k * di * p],
+            cov: vec![0.0; k * d_o * p],
+        };
+        for c in 0..k {
+            l.prec
+                .extend(invert_lower(&g.chol_in[c * di * di..(c + 1) * di * di], di));
+            for o in 0..d_o {
+                l.mu_out[c * p + o] = g.mu_out[c * d_o + o];
+                for j in 0..di {
+                    l.reg[(c * di + j) * p + o] = g.regression[(c * d_o + o) * di + j];
+                }
+                for i in 0..d_o {
+                    l.cov[(c * d_o + i) * p + o] = g.cond_cov[(c * d_o + i) * d_o + o];
+                }
+            }
+        }
+        l
+    }
+}
+
+impl Gmr {
+    /// Predicts every row of `x_in` (N × D_I) into the caller's buffers:
+    /// the means into `means` (N × D_O) and, when `covs` is given, the
+    /// covariances into it, query r's D_O × D_O matrix (symmetric, so row-
+    /// and column-major alike) at `covs[r·D_O²..(r + 1)·D_O²]`.
+    ///
+    /// The fast batch path: equal to [`Gmr::predict_batch`] to rounding
+    /// (tested to 1e−12 relative), many times faster, allocation-free per
+    /// query, and independent of the thread count. Errors as
+    /// [`Gmr::predict_batch`] (a wrong width, a non-finite value, or a
+    /// query so far from every component that all weights underflow, the
+    /// error naming its row), and when `means` is not N × D_O or `covs`
+    /// does not hold N·D_O² values.
+    pub fn predict_batch_into(
+        &self,
+        x_in: &DMatrix<f64>,
+        means: &mut DMatrix<f64>,
+        covs: Option<&mut [f64]>,
+    ) -> Result<()> {
+        self.check_batch(x_in)?;
+        let (n, d_o) = (x_in.nrows(), self.output.len());
+        if means.shape() != (n, d_o) {
+            return Err(GmmError::ShapeMismatch {
+                what: "means buffer".into(),
+                expected: format!("{n} × {d_o} (one row per query, one column per output)"),
+                got: format!("{} × {}", means.nrows(), means.ncols()),
+            });
+        }
+        if let Some(c) = &covs
+            && c.len() != n * d_o * d_o
+        {
+            return Err(GmmError::ShapeMismatch {
+                what: "covariance buffer".into(),
+                expected: format!("{} values ({n} queries × {d_o} × {d_o})", n * d_o * d_o),
+                got: format!("{} values", c.len()),
+            });
+        }
+        if n == 0 {
+            return Ok(());
+        }
+        let x = x_in.as_slice();
+        let tasks = ranges(n, CHUNK);
+        let per_task = CHUNK * d_o * d_o;
+        let mut covs = covs;
+        let cov_parts: Vec<Option<&mut [f64]>> = match covs.as_deref_mut() {
+            Some(c) => c.chunks_mut(per_task).map(Some).collect(),
+            None => tasks.iter().map(|_| None).collect(),
+        };
+        let parts: Vec<(Vec<f64>, Vec<usize>)> = tasks
+            .par_iter()
+            .zip(cov_parts)
+            .map(|(&(lo, hi), cov)| {
+                let mut m = vec![0.0; d_o * (hi - lo)];
+                let mut bad = Vec::new();
+                run_chunk(&self.lanes, x, n, (lo, hi), &mut m, cov, &mut bad);
+                (m, bad)
+            })
+            .collect();
+        let out = means.as_mut_slice();
+        for (&(lo, hi), (m, _)) in tasks.iter().zip(&parts) {
+            let rows = hi - lo;
+            for o in 0..d_o {
+                out[o * n + lo..o * n + hi].copy_from_slice(&m[o * rows..(o + 1) * rows]);
+            }
+        }
+        // The exact path for the rows the lanes could not weigh: it gives
+        // their finite answer or the error, in row order.
+        let bad: Vec<usize> = parts.into_iter().flat_map(|(_, b)| b).collect();
+        if bad.is_empty() {
+            return Ok(());
+        }
+        let di = self.input.len();
+        let mut pred = self.new_prediction();
+        let mut q = vec![0.0; di];
+        for r in bad {
+            for (j, v) in q.iter_mut().enumerate() {
+                *v = x[j * n + r];
+            }
+            // The query is checked already, so underflow is the only
+            // error left.
+            self.predict_into(&q, &mut pred)
+                .map_err(|_| weights_underflow(Some(r)))?;
+            for o in 0..d_o {
+                out[o * n + r] = pred.mean[o];
+            }
+            if let Some(c) = covs.as_deref_mut() {
+                c[r * d_o * d_o..(r + 1) * d_o * d_o].copy_from_slice(pred.cov.as_slice());
+            }
+        }
+        Ok(())
+    }
+
+    /// The means alone by the fast batch path, for one input dimension
+    /// (see `mean_batch.rs` for more).
+    pub(super) fn lane_means(&self, x_in: &DMatrix<f64>) -> Result<DMatrix<f64>> {
+        let mut means = DMatrix::zeros(x_in.nrows(), self.output.len());
+        self.predict_batch_into(x_in, &mut means, None)?;
+        Ok(means)
+    }
+}
+
+/// Rows `lo..hi` of the column-major `x` (`n` rows): the means into `means`
+/// (column-major, D_O × (hi − lo) rows), the covariances into `covs` (this
+/// task's part of the caller's slice), and the rows to redo by the exact
+/// path into `bad`; on the best body the CPU has.
+#[multiversion(targets("x86_64+avx2+fma+avx512f+avx512vl+avx512dq", "x86_64+avx2+fma"))]
+fn run_chunk(
+    l: &BatchLayout,
+    x: &[f64],
+    n: usize,
+    rows: (usize, usize),
+    means: &mut [f64],
+    covs: Option<&mut [f64]>,
+    bad: &mut Vec<usize>,
+) {
+    match_target! {
+        "x86_64+avx2+fma" => by_inputs::<true>(l, x, n, rows, means, covs, bad),
+        _ => by_inputs::<false>(l, x, n, rows, means, covs, bad),
+    }
+}
+
+/// One input dimension (the common case: time) gets its own copy of the
+/// body with D_I a constant, so its loops over the input disappear.
+#[inline(always)]
+fn by_inputs<const F: bool>(
+    l: &BatchLayout,
+    x: &[f64],
+    n: usize,
+    rows: (usize, usize),
+    means: &mut [f64],
+    covs: Option<&mut [f64]>,
+    bad: &mut Vec<usize>,
+) {
+    if l.di == 1 {
+        chunk_body::<F, true>(l, x, n, rows, means, covs, bad);
+    } else {
+        chunk_body::<F, false>(l, x, n, rows, means, covs, bad);
+    }
+}
+
+/// Per-task scratch: allocated once per chunk of queries, never per query.
+struct Scratch {
+    /// The block's queries, one lane each (D_I).
+    x: Vec<Lanes>,
+    /// ξ_I − μ_k^I (K × D_I).
+    diff: Vec<Lanes>,
+    /// Log-weights, then weights h_k (K).
+    h: Vec<Lanes>,
+    /// μ̂ (P; the padding stays zero).
+    mean: Vec<Lanes>,
+    /// One query's μ̂ and d_k (P each).
+    row_mean: Vec<f64>,
+    dev: Vec<f64>,
+    /// One query's covariance rows (D_O × P).
+    c: Vec<f64>,
+}
+
+#[inline(always)]
+fn lanes_of(v: &mut [f64]) -> &mut Lanes {
+    v.try_into().expect("LANES-long chunk")
+}
+
+#[inline(always)]
+fn lanes_ref(v: &[f64]) -> &Lanes {
+    v.try_into().expect("LANES-long chunk")
+}
+
+/// The kernel for one task; `ONE` fixes D_I = 1. See the module docs.
+#[inline(always)]
+fn chunk_body<const F: bool, const ONE: bool>(
+    l: &BatchLayout,
+    x: &[f64],
+    n: usize,
+    (lo, hi): (usize, usize),
+    means: &mut [f64],
+    mut covs: Option<&mut [f64]>,
+    bad: &mut Vec<usize>,
+) {
+    let (k, d_o, p) = (l.k, l.d_o, l.p);
+    let di = if ONE { 1 } else { l.di };
+    let rows = hi - lo;
+    let mut s = Scratch {
+        x: vec![[0.0; LANES]; di],
+        diff: vec![[0.0; LANES]; k * di],
+        h: vec![[0.0; LANES]; k],
+        mean: vec![[0.0; LANES]; p],
+        row_mean: vec![0.0; p],
+        dev: vec![0.0; p],
+        c: vec![0.0; d_o * p],
+    };
+    let mut start = lo;
+    while start < hi {
+        let len = LANES.min(hi - start);
+        // The padding lanes repeat the block's first query: finite values
+        // whose results are dropped.
+        for (j, xj) in s.x.iter_mut().enumerate() {
+            for (q, v) in xj.iter_mut().enumerate() {
+                *v = x[j * n + start + if q < len { q } else { 0 }];
+            }
+        }
+        // Log-weights about each component's mean, and their maximum.
+        let mut mx = [f64::NEG_INFINITY; LANES];
+        let mut nan = [false; LANES];
+        for c in 0..k {
+            let mut sq = [0.0; LANES];
+            for j in 0..di {
+                let m = l.mu_in[c * di + j];
+                let d = &mut s.diff[c * di + j];
+                for q in 0..LANES {
+                    d[q] = s.x[j][q] - m;
+                }
+            }
+            for r in 0..di {
+                let mut z = [0.0; LANES];
+                for j in 0..=r {
+                    let a = l.prec[(c * di + r) * di + j];
+                    let d = &s.diff[c * di + j];
+                    for q in 0..LANES {
+                        z[q] = madd::<F>(a, d[q], z[q]);
+                    }
+                }
+                for q in 0..LANES {
+                    sq[q] = madd::<F>(z[q], z[q], sq[q]);
+                }
+            }
+            let h = &mut s.h[c];
+            for q in 0..LANES {
+                h[q] = madd::<F>(-0.5, sq[q], l.log_norm[c]);
+                nan[q] |= h[q].is_nan();
+                mx[q] = if h[q] > mx[q] { h[q] } else { mx[q] };
+            }
+        }
+        let mut any_bad = false;
+        for q in 0..len {
+            if nan[q] || !mx[q].is_finite() {
+                bad.push(start + q);
+                any_bad = true;
+            }
+        }
+        // Weights: exp(lp − max) ∈ [0, 1] with the largest 1, so the sum is
+        // at least 1 and the division is safe.
+        let mut sum = [0.0; LANES];
+        for h in s.h.iter_mut() {
+            let mut t = [0.0; LANES];
+            for q in 0..LANES {
+                t[q] = h[q] - mx[q];
+            }
+            *h = exp_nonpositive::<F>(&t);
+            for q in 0..LANES {
+                sum[q] += h[q];
+            }
+        }
+        let inv = sum.map(|v| 1.0 / v);
+        for h in s.h.iter_mut() {
+            for q in 0..LANES {
+                h[q] *= inv[q];
+            }
+        }
+        // Means, one output at a time across the lanes.
+        let at = start - lo;
+        for o in 0..d_o {
+            let mut m = [0.0; LANES];
+            for c in 0..k {
+                let mut mk = [l.mu_out[c * p + o]; LANES];
+                for j in 0..di {
+                    let (a, d) = (l.reg[(c * di + j) * p + o], &s.diff[c * di + j]);
+                    for q in 0..LANES {
+                        mk[q] = madd::<F>(a, d[q], mk[q]);
+                    }
+                }
+                let h = &s.h[c];
+                for q in 0..LANES {
+                    m[q] = madd::<F>(h[q], mk[q], m[q]);
+                }
+            }
+            s.mean[o] = m;
+            means[o * rows + at..o * rows + at + len].copy_from_slice(&m[..len]);
+        }
+        if let Some(out) = covs.as_deref_mut() {
+            for q in 0..len {
+                if any_bad && bad.contains(&(start + q)) {
+                    continue;
+                }
+                for (rm, m) in s.row_mean.iter_mut().zip(&s.mean) {
+                    *rm = m[q];
+                }
+                s.c.fill(0.0);
+                for c in 0..k {
+                    let hk = s.h[c][q];
+                    // d_k = μ_k^O + A_k (ξ − μ_k^I) − μ̂ on whole vectors.
+                    for v in 0..p / LANES {
+                        let span = v * LANES..(v + 1) * LANES;
+                        let mut mk = *lanes_ref(&l.mu_out[c * p..(c + 1) * p][span.clone()]);
+                        for j in 0..di {
+                            let dj = s.diff[c * di + j][q];
+                            let col = &l.reg[(c * di + j) * p..(c * di + j + 1) * p];
+                            let a = lanes_ref(&col[span.clone()]);
+                            for t in 0..LANES {
+                                mk[t] = madd::<F>(a[t], dj, mk[t]);
+                            }
+                        }
+                        let mv = lanes_ref(&s.row_mean[span.clone()]);
+                        let dv = lanes_of(&mut s.dev[span]);
+                        for t in 0..LANES {
+                            dv[t] = mk[t] - mv[t];
+                        }
+                    }
+                    // Σ̂_i· += h_k (Σ̂_k,i· + d_k,i d_k).
+                    let sk = &l.cov[c * d_o * p..(c + 1) * d_o * p];
+                    for i in 0..d_o {
+                        let dvi = s.dev[i];
+                        let row = &mut s.c[i * p..(i + 1) * p];
+                        let srow = &sk[i * p..(i + 1) * p];
+                        for ((rc, sc), dc) in row
+                            .chunks_exact_mut(LANES)
+                            .zip(srow.chunks_exact(LANES))
+                            .zip(s.dev.chunks_exact(LANES))
+                        {
+                            let (rc, sc, dc) = (lanes_of(rc), lanes_ref(sc), lanes_ref(dc));
+                            for t in 0..LANES {
+                                rc[t] = madd::<F>(hk, madd::<F>(dvi, dc[t], sc[t]), rc[t]);
+                            }
+                        }
+                    }
+                }
+                let dst = &mut out[(at + q) * d_o * d_o..(at + q + 1) * d_o * d_o];
+                for (i, r) in dst.chunks_exact_mut(d_o).enumerate() {
+                    r.copy_from_slice(&s.c[i * p..i * p + d_o]);
+                }
+            }
+        }
+        start += len;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{LANES, chunk_body};
+    use crate::gmr::Gmr;
+    use crate::{CovarianceType, GaussianMixture};
+    use nalgebra::{DMatrix, DVector};
+
+    fn model(d: usize, k: usize) -> GaussianMixture {
+        let weights = DVector::from_fn(k, |c, _| (1 + c % 3) as f64 / 2.0);
+        let weights = &weights / weights.sum();
+        let means = (0..k)
+            .map(|c| DVector::from_fn(d, |i, _| ((c * 7 + i * 3) % 5) as f64 - 2.0))
+            .collect();
+        let covs = (0..k)
+            .map(|c| {
+                let a =
+                    DMatrix::from_fn(d, d, |i, j| ((i * 5 + j * 3 + c) % 7) as f64 / 7.0 - 0.4);
+                let s = &a * a.transpose() + DMatrix::identity(d, d) * 0.2;
+                (&s + s.transpose()) * 0.5
+            })
+            .collect();
+        GaussianMixture::from_params(weights, means, covs, CovarianceType::Full).unwrap()
+    }
+
+    #[test]
+    fn every_body_equals_the_exact_path() {
+        // The dispatcher runs one body per CPU; run each directly (the
+        // fused ones are slow but exact on a CPU without FMA).
+        for (d, input) in [(9, vec![0]), (6, vec![1, 4])] {
+            let gmr = Gmr::new(&model(d, 10), &input, &(0..d).filter(|j| !input.contains(j)).collect::<Vec<_>>()).unwrap();
+            let (di, d_o, n) = (input.len(), d - input.len(), 3 * LANES + 5);
+            let xs = DMatrix::from_fn(n, di, |r, j| -3.0 + 0.21 * r as f64 + j as f64);
+            let (want_m, want_c) = gmr.predict_batch(&xs).unwrap();
+            type Body = fn(
+                &super::BatchLayout,
+                &[f64],
+                usize,
+                (usize, usize),
+                &mut [f64],
+                Option<&mut [f64]>,
+                &mut Vec<usize>,
+            );
+            let bodies: [Body; 4] = [
+                chunk_body::<false, false>,
+                chunk_body::<true, false>,
+                chunk_body::<false, true>,
+                chunk_body::<true, true>,
+            ];
+            for (b, body) in bodies.iter().enumerate() {
+                if di != 1 && b >= 2 {
+                    continue;
+                }
+                let mut m = vec![f64::NAN; n * d_o];
+                let mut c = vec![f64::NAN; n * d_o * d_o];
+                let mut bad = Vec::new();
+                body(&gmr.lanes, xs.as_slice(), n, (0, n), &mut m, Some(&mut c), &mut bad);
+                assert!(bad.is_empty());
+                for r in 0..n {
+                    for o in 0..d_o {
+                        let (a, w) = (m[o * n + r], want_m[(r, o)]);
+                        assert!((a - w).abs() < 1e-12 * w.abs().max(1.0), "body {b}: {a} vs {w}");
+                    }
+                    for (a, w) in c[r * d_o * d_o..(r + 1) * d_o * d_o].iter().zip(want_c[r].iter()) {
+                        assert!((a - w).abs() < 1e-12 * w.abs().max(1.0), "body {b}: {a} vs {w}");
+                    }
+                }
+            }
+        }
+    }
+}
