@@ -11,11 +11,15 @@ builds the same model in `gmr` and times
   * ``gmr.GMM.condition([0], x).to_mvn()`` one query at a time (mean and
     covariance, what our single query returns),
 
-against our single query (mean and covariance), our batch (mean and
-covariance) and our mean-only batch (``Gmr::predict_mean_batch``, what
-``GMM.predict`` computes),
+against our fast batch path (``Gmr::predict_batch_into``: mean and
+covariance, and means only, into the caller's buffers; on 2 threads and on
+one), our exact batch (``Gmr::predict_batch``), our mean-only batch
+(``Gmr::predict_mean_batch``, what ``GMM.predict`` computes) and our single
+query (mean and covariance),
 
-checks that the means agree, and prints per-query times and speed-ups.
+checks that the means and the covariance agree, and prints per-query times.
+The headline ratios are against gmr's *batched* ``GMM.predict`` (how anyone
+calls it over many queries); the one-query-per-call ratio is a footnote.
 
 Requirements: ``pip install gmr numpy`` (the project venv has them).
 Run from the repository root:
@@ -83,37 +87,52 @@ def main():
     cond_ns = best_per_query(lambda: [model.condition(inp, q).to_mvn() for q in few], len(few), 5)
 
     ns = r["ns_per_query"]
-    ours_single = ns["single_with_cov"]["min"]
-    ours_single_d = ns["single_with_cov_and_derivative"]["min"]
-    ours_batch = ns["batch_with_cov"]["min"]
-    ours_mean_batch = ns["batch_mean_only"]["min"]
-    ours_cpu = r.get("cpu_ns_per_query", {}).get("single_with_cov")
+    fast = r["fast_ns_per_query"]
+    fast_rel = np.max(np.abs(np.array(r["pred_means_fast"]) - ref)) / np.max(np.abs(ref))
+    fast_cov_rel = np.max(np.abs(np.array(r["pred_cov_first_fast"]).reshape(mvn.covariance.shape)
+                                 - mvn.covariance)) / np.max(np.abs(mvn.covariance))
+    t = r["threads"]
     rows = [
         ("gmr GMM.predict, 1000 queries batched (mean only)", batch_ns),
+        (f"gmrnav predict_batch_into, 1000 queries ({t} threads, mean+cov)",
+         fast["batch_with_cov"]["median"]),
+        ("gmrnav predict_batch_into, 1000 queries (1 thread, mean+cov)",
+         fast["batch_with_cov_1thread"]["median"]),
+        (f"gmrnav predict_batch_into, 1000 queries ({t} threads, mean only)",
+         fast["batch_mean_only"]["median"]),
+        ("gmrnav predict_batch_into, 1000 queries (1 thread, mean only)",
+         fast["batch_mean_only_1thread"]["median"]),
+        (f"gmrnav predict_mean_batch, 1000 queries ({t} threads, mean only)",
+         ns["batch_mean_only"]["median"]),
+        (f"gmrnav predict_batch (exact path), 1000 queries ({t} threads, mean+cov)",
+         ns["batch_with_cov"]["median"]),
+        ("gmrnav predict_into, one query (mean+cov)", ns["single_with_cov"]["median"]),
+        ("gmrnav predict_into, one query (mean+cov+dmean)",
+         ns["single_with_cov_and_derivative"]["median"]),
         ("gmr GMM.predict, one query per call (mean only)", single_ns),
         ("gmr GMM.condition(...).to_mvn(), one query (mean+cov)", cond_ns),
-        ("gmrnav Gmr::predict_into, one query (mean+cov)", ours_single),
-        ("gmrnav Gmr::predict_into, one query (mean+cov+dmean)", ours_single_d),
-        (f"gmrnav Gmr::predict_batch, 1000 queries ({r['threads']} threads, mean+cov)", ours_batch),
-        (f"gmrnav Gmr::predict_mean_batch, 1000 queries ({r['threads']} threads, mean only)",
-         ours_mean_batch),
     ]
-    if ours_cpu is not None:
-        rows.append(("gmrnav Gmr::predict_into, one query, thread CPU time (mean+cov)", ours_cpu))
     print(f"GMR D={r['d']} K={r['k']} 1 input, {n} queries; machine: {os.cpu_count()} cpus, "
           f"load average {os.getloadavg()[0]:.1f}")
-    print("times are the minimum over repeated rounds of wall time unless marked CPU time")
-    print(f"agreement with gmr: mean max rel err {rel:.2e} (mean-only batch {rel_only:.2e}), "
-          f"covariance (query 0) {cov_rel:.2e}")
-    print(f"{'':66s} {'ns/query':>12s}")
+    print("gmr: best of 20 rounds; gmrnav: median of 60 rounds (min in the JSON), wall time")
+    print(f"agreement with gmr: mean max rel err {rel:.2e} (exact batch), {fast_rel:.2e} (fast batch), "
+          f"{rel_only:.2e} (mean-only batch); covariance of query 0 {cov_rel:.2e} (exact), "
+          f"{fast_cov_rel:.2e} (fast)")
+    print(f"{'':72s} {'ns/query':>10s} {'vs gmr batched':>15s}")
     for name, v in rows:
-        print(f"{name:66s} {v:12.1f}")
+        print(f"{name:72s} {v:10.1f} {batch_ns / v:14.1f}x")
     print()
-    print(f"speed-up, our single query (with cov) vs gmr batched predict (mean only): {batch_ns / ours_single:8.1f}x")
-    print(f"speed-up, our single query (with cov) vs gmr single predict (mean only):  {single_ns / ours_single:8.1f}x")
-    print(f"speed-up, our batch (with cov) vs gmr batched predict (mean only):        {batch_ns / ours_batch:8.1f}x")
-    print(f"speed-up, our single query vs gmr condition().to_mvn() (both mean+cov):   {cond_ns / ours_single:8.1f}x")
-    print(f"speed-up, our mean-only batch vs gmr batched predict (both mean only):    {batch_ns / ours_mean_batch:8.1f}x")
+    print(f"HEADLINE vs gmr batched GMM.predict (mean only): our fast batch with covariance "
+          f"{batch_ns / fast['batch_with_cov']['median']:.1f}x faster, our fast mean-only batch "
+          f"{batch_ns / fast['batch_mean_only']['median']:.1f}x faster")
+    print(f"footnote: vs gmr called one query per call, our fast batch with covariance is "
+          f"{single_ns / fast['batch_with_cov']['median']:.0f}x faster and our single query "
+          f"{single_ns / ns['single_with_cov']['median']:.0f}x; vs gmr condition().to_mvn() per "
+          f"query (both mean+cov) {cond_ns / fast['batch_with_cov']['median']:.0f}x")
+    rel = max(rel, fast_rel)
+    cov_rel = max(cov_rel, fast_cov_rel)
+    if cov_rel > 1e-9:
+        sys.exit(f"covariance disagrees with gmr (relative error {cov_rel:.2e})")
     if max(rel, rel_only) > 1e-9:
         sys.exit(f"means disagree with gmr (relative error {max(rel, rel_only):.2e})")
 

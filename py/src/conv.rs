@@ -262,6 +262,20 @@ pub fn mats_out<'py>(
         .into_pyarray(py)
 }
 
+/// `n` row-major `rows × cols` matrices laid end to end → (n, rows, cols)
+/// numpy array, without a copy.
+pub fn cube_out<'py>(
+    py: Python<'py>,
+    v: Vec<f64>,
+    rows: usize,
+    cols: usize,
+) -> Bound<'py, PyArray3<f64>> {
+    let n = v.len() / (rows * cols).max(1);
+    Array3::from_shape_vec((n, rows, cols), v)
+        .expect("n * rows * cols values")
+        .into_pyarray(py)
+}
+
 /// Rows of `n × width` values → (n, width) numpy array.
 pub fn rows_out<'py, const W: usize>(
     py: Python<'py>,

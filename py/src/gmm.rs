@@ -16,7 +16,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
 use crate::conv::{
-    Int, Seed, array, dvec_out, indices, mat_out, matrix, matrix_cols, mats_out, vector_len,
+    Int, Seed, array, cube_out, dvec_out, indices, mat_out, matrix, matrix_cols, mats_out,
+    vector_len,
 };
 use crate::errors::{IntoPyResult, ParameterError, ShapeError, guard};
 
@@ -308,12 +309,20 @@ impl Mixture {
             )));
         }
         let x = query_matrix(x_in, input.len())?;
-        // Without covariances the vectorised mean-only batch is used.
+        // Both branches are vectorised across queries: with covariances
+        // the fast batch path, without them the mean-only batch.
         let (mean, covs) = py.detach(|| {
             guard(|| {
                 let gmr = Gmr::new(&self.inner, &input, &output).py()?;
                 if return_cov {
-                    gmr.predict_batch(&x).py().map(|(m, c)| (m, Some(c)))
+                    // The fast batch path, the covariances written straight
+                    // into the buffer that becomes the numpy array.
+                    let (n, d_o) = (x.nrows(), output.len());
+                    let mut means = DMatrix::zeros(n, d_o);
+                    let mut covs = vec![0.0; n * d_o * d_o];
+                    gmr.predict_batch_into(&x, &mut means, Some(&mut covs))
+                        .py()
+                        .map(|()| (means, Some(covs)))
                 } else {
                     gmr.predict_mean_batch(&x).py().map(|m| (m, None))
                 }
@@ -322,7 +331,7 @@ impl Mixture {
         let d_out = output.len();
         let mean = mat_out(py, &mean).into_any();
         let cov = match covs {
-            Some(covs) => mats_out(py, &covs, d_out, d_out).into_any(),
+            Some(covs) => cube_out(py, covs, d_out, d_out).into_any(),
             None => py.None().into_bound(py),
         };
         PyTuple::new(py, [mean, cov])

@@ -179,7 +179,10 @@ fn overflowing_queries_are_the_exact_paths_error_with_the_row() {
         .predict_batch_into(&xs, &mut means, Some(&mut covs))
         .unwrap_err()
         .to_string();
-    assert!(err.contains("row 266") && err.contains("underflow"), "{err}");
+    assert!(
+        err.contains("row 266") && err.contains("underflow"),
+        "{err}"
+    );
     assert!(gmr.predict_batch(&xs).is_err());
 }
 
@@ -199,7 +202,12 @@ fn matches_the_gmr_package_fixtures() {
         DMatrix::from_fn(rows.len(), rows[0].len(), |r, c| rows[r][c])
     };
     for (ci, case) in fx["cases"].as_array().unwrap().iter().enumerate() {
-        let covs = case["covariances"].as_array().unwrap().iter().map(mat).collect();
+        let covs = case["covariances"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(mat)
+            .collect();
         let means = case["means"]
             .as_array()
             .unwrap()

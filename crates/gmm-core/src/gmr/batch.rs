@@ -13,9 +13,9 @@
 //! What makes it fast:
 //! - the per-component data are laid out once per model ([`BatchLayout`],
 //!   built by [`Gmr::new`]), the output dimensions padded to whole vectors;
-//! - the log-weights, the exponentials and the means run on
-//!   [`LANES`] queries at a time, one query per lane (structure of
-//!   arrays), with the exponential on the lanes too
+//! - the log-weights, the exponentials and the means run on blocks of
+//!   [`W`] queries, one query per vector lane (structure of arrays), in
+//!   plain loops the compiler vectorises, the exponential included
 //!   ([`crate::kernel::exp_lanes`]);
 //! - the covariance runs query by query on whole padded rows, each row
 //!   one vector: Σ̂_i· += h_k (Σ̂_k,i· + d_k,i d_k) is two fused
@@ -41,12 +41,22 @@ use rayon::prelude::*;
 use super::{Gmr, weights_underflow};
 use crate::error::{GmmError, Result};
 use crate::kernel::exact::ranges;
-use crate::kernel::exp_lanes::{LANES, Lanes, exp_nonpositive, madd};
+use crate::kernel::exp_lanes::{exp_nonpositive, madd};
 use crate::kernel::linalg::invert_lower;
+
+/// Width of a covariance row vector: one AVX-512 register of f64.
+const LANES: usize = 8;
+
+/// Queries per block of the weights and means: the loops over a block
+/// are what the compiler vectorises, and its scratch stays in L1.
+const W: usize = 64;
+
+/// One value per query of a block.
+type Block = [f64; W];
 
 /// Queries per parallel task: a batch of a thousand still spreads over
 /// the threads; fixed, so the result does not depend on their number.
-const CHUNK: usize = 32 * LANES;
+const CHUNK: usize = 4 * W;
 
 /// The per-component data of a [`Gmr`] in the layout the batch kernels
 /// read, built once per model.
@@ -67,8 +77,14 @@ pub(super) struct BatchLayout {
     mu_out: Vec<f64>,
     /// Column j of A_k, padded, at (k·D_I + j)·P (K × D_I × P).
     reg: Vec<f64>,
-    /// Row i of Σ̂_k, padded, at (k·D_O + i)·P (K × D_O × P).
+    /// Row i of Σ̂_k, padded, at (k·P + i)·P (K × P × P; the padding
+    /// rows and columns are zero).
     cov: Vec<f64>,
+    /// For D_O ≤ [`LANES`] (else empty): μ_k^O, the columns of A_k and
+    /// Σ̂_k as whole padded rows, one bounds check per component.
+    tile_mu: Vec<[f64; LANES]>,
+    tile_reg: Vec<[f64; LANES]>,
+    tile_cov: Vec<[[f64; LANES]; LANES]>,
 }
 
 impl BatchLayout {
@@ -86,7 +102,10 @@ impl BatchLayout {
             prec: Vec::with_capacity(k * di * di),
             mu_out: vec![0.0; k * p],
             reg: vec![0.0; k * di * p],
-            cov: vec![0.0; k * d_o * p],
+            cov: vec![0.0; k * p * p],
+            tile_mu: Vec::new(),
+            tile_reg: Vec::new(),
+            tile_cov: Vec::new(),
         };
         for c in 0..k {
             l.prec
@@ -97,9 +116,19 @@ impl BatchLayout {
                     l.reg[(c * di + j) * p + o] = g.regression[(c * d_o + o) * di + j];
                 }
                 for i in 0..d_o {
-                    l.cov[(c * d_o + i) * p + o] = g.cond_cov[(c * d_o + i) * d_o + o];
+                    l.cov[(c * p + i) * p + o] = g.cond_cov[(c * d_o + i) * d_o + o];
                 }
             }
+        }
+        if p == LANES {
+            let row = |v: &[f64]| -> [f64; LANES] { v.try_into().expect("LANES-long row") };
+            l.tile_mu = l.mu_out.chunks_exact(LANES).map(row).collect();
+            l.tile_reg = l.reg.chunks_exact(LANES).map(row).collect();
+            l.tile_cov = l
+                .cov
+                .chunks_exact(LANES * LANES)
+                .map(|m| std::array::from_fn(|i| row(&m[i * LANES..(i + 1) * LANES])))
+                .collect();
         }
         l
     }
@@ -247,29 +276,24 @@ fn by_inputs<const F: bool>(
 
 /// Per-task scratch: allocated once per chunk of queries, never per query.
 struct Scratch {
-    /// The block's queries, one lane each (D_I).
-    x: Vec<Lanes>,
+    /// The block's queries (D_I).
+    x: Vec<Block>,
     /// ξ_I − μ_k^I (K × D_I).
-    diff: Vec<Lanes>,
+    diff: Vec<Block>,
     /// Log-weights, then weights h_k (K).
-    h: Vec<Lanes>,
+    h: Vec<Block>,
     /// μ̂ (P; the padding stays zero).
-    mean: Vec<Lanes>,
-    /// One query's μ̂ and d_k (P each).
+    mean: Vec<Block>,
+    /// One query's μ̂ and d_k (P each), and its covariance rows (P × P),
+    /// for more than [`LANES`] outputs.
     row_mean: Vec<f64>,
     dev: Vec<f64>,
-    /// One query's covariance rows (D_O × P).
     c: Vec<f64>,
 }
 
 #[inline(always)]
-fn lanes_of(v: &mut [f64]) -> &mut Lanes {
-    v.try_into().expect("LANES-long chunk")
-}
-
-#[inline(always)]
-fn lanes_ref(v: &[f64]) -> &Lanes {
-    v.try_into().expect("LANES-long chunk")
+fn lanes_at(v: &[f64], at: usize) -> [f64; LANES] {
+    v[at..at + LANES].try_into().expect("LANES-long chunk")
 }
 
 /// The kernel for one task; `ONE` fixes D_I = 1. See the module docs.
@@ -287,100 +311,107 @@ fn chunk_body<const F: bool, const ONE: bool>(
     let di = if ONE { 1 } else { l.di };
     let rows = hi - lo;
     let mut s = Scratch {
-        x: vec![[0.0; LANES]; di],
-        diff: vec![[0.0; LANES]; k * di],
-        h: vec![[0.0; LANES]; k],
-        mean: vec![[0.0; LANES]; p],
+        x: vec![[0.0; W]; di],
+        diff: vec![[0.0; W]; k * di],
+        h: vec![[0.0; W]; k],
+        mean: vec![[0.0; W]; p],
         row_mean: vec![0.0; p],
         dev: vec![0.0; p],
-        c: vec![0.0; d_o * p],
+        c: vec![0.0; p * p],
     };
     let mut start = lo;
     while start < hi {
-        let len = LANES.min(hi - start);
-        // The padding lanes repeat the block's first query: finite values
-        // whose results are dropped.
+        let len = W.min(hi - start);
+        // The padding repeats the block's first query: finite values whose
+        // results are dropped.
         for (j, xj) in s.x.iter_mut().enumerate() {
-            for (q, v) in xj.iter_mut().enumerate() {
-                *v = x[j * n + start + if q < len { q } else { 0 }];
-            }
+            let col = &x[j * n + start..j * n + start + len];
+            xj[..len].copy_from_slice(col);
+            xj[len..].fill(col[0]);
         }
         // Log-weights about each component's mean, and their maximum.
-        let mut mx = [f64::NEG_INFINITY; LANES];
-        let mut nan = [false; LANES];
+        let mut mx = [f64::NEG_INFINITY; W];
         for c in 0..k {
-            let mut sq = [0.0; LANES];
             for j in 0..di {
                 let m = l.mu_in[c * di + j];
-                let d = &mut s.diff[c * di + j];
-                for q in 0..LANES {
-                    d[q] = s.x[j][q] - m;
+                let (xj, d) = (&s.x[j], &mut s.diff[c * di + j]);
+                for q in 0..W {
+                    d[q] = xj[q] - m;
                 }
             }
+            let mut sq = [0.0; W];
             for r in 0..di {
-                let mut z = [0.0; LANES];
+                let mut z = [0.0; W];
                 for j in 0..=r {
-                    let a = l.prec[(c * di + r) * di + j];
-                    let d = &s.diff[c * di + j];
-                    for q in 0..LANES {
+                    let (a, d) = (l.prec[(c * di + r) * di + j], &s.diff[c * di + j]);
+                    for q in 0..W {
                         z[q] = madd::<F>(a, d[q], z[q]);
                     }
                 }
-                for q in 0..LANES {
+                for q in 0..W {
                     sq[q] = madd::<F>(z[q], z[q], sq[q]);
                 }
             }
-            let h = &mut s.h[c];
-            for q in 0..LANES {
-                h[q] = madd::<F>(-0.5, sq[q], l.log_norm[c]);
-                nan[q] |= h[q].is_nan();
-                mx[q] = if h[q] > mx[q] { h[q] } else { mx[q] };
+            let (ln, h) = (l.log_norm[c], &mut s.h[c]);
+            for q in 0..W {
+                let lp = madd::<F>(-0.5, sq[q], ln);
+                h[q] = lp;
+                mx[q] = if lp > mx[q] { lp } else { mx[q] };
+            }
+        }
+        // Weights: exp(lp − max) ∈ [0, 1] with the largest 1, so the sum is
+        // at least 1. A NaN log-weight or an all −∞ query makes it NaN.
+        let mut sum = [0.0; W];
+        for h in s.h.iter_mut() {
+            for q in 0..W {
+                let e = exp_nonpositive::<F>(h[q] - mx[q]);
+                h[q] = e;
+                sum[q] += e;
             }
         }
         let mut any_bad = false;
-        for q in 0..len {
-            if nan[q] || !mx[q].is_finite() {
+        for (q, v) in sum.iter().enumerate().take(len) {
+            if !v.is_finite() {
                 bad.push(start + q);
                 any_bad = true;
             }
         }
-        // Weights: exp(lp − max) ∈ [0, 1] with the largest 1, so the sum is
-        // at least 1 and the division is safe.
-        let mut sum = [0.0; LANES];
-        for h in s.h.iter_mut() {
-            let mut t = [0.0; LANES];
-            for q in 0..LANES {
-                t[q] = h[q] - mx[q];
-            }
-            *h = exp_nonpositive::<F>(&t);
-            for q in 0..LANES {
-                sum[q] += h[q];
-            }
+        let mut inv = [0.0; W];
+        for q in 0..W {
+            inv[q] = 1.0 / sum[q];
         }
-        let inv = sum.map(|v| 1.0 / v);
         for h in s.h.iter_mut() {
-            for q in 0..LANES {
+            for q in 0..W {
                 h[q] *= inv[q];
             }
         }
-        // Means, one output at a time across the lanes.
+        // Means, one output at a time across the block, accumulated in
+        // place (local block-sized arrays were copied with memset and
+        // memcpy calls, a third of the mean-only time).
         let at = start - lo;
         for o in 0..d_o {
-            let mut m = [0.0; LANES];
+            let m = &mut s.mean[o];
+            m.fill(0.0);
             for c in 0..k {
-                let mut mk = [l.mu_out[c * p + o]; LANES];
-                for j in 0..di {
-                    let (a, d) = (l.reg[(c * di + j) * p + o], &s.diff[c * di + j]);
-                    for q in 0..LANES {
-                        mk[q] = madd::<F>(a, d[q], mk[q]);
+                let (mu, h) = (l.mu_out[c * p + o], &s.h[c]);
+                if ONE {
+                    let (a, d) = (l.reg[c * p + o], &s.diff[c]);
+                    for q in 0..W {
+                        m[q] = madd::<F>(h[q], madd::<F>(a, d[q], mu), m[q]);
+                    }
+                } else {
+                    let mut mk = [mu; W];
+                    for j in 0..di {
+                        let (a, d) = (l.reg[(c * di + j) * p + o], &s.diff[c * di + j]);
+                        for q in 0..W {
+                            mk[q] = madd::<F>(a, d[q], mk[q]);
+                        }
+                    }
+                    for q in 0..W {
+                        m[q] = madd::<F>(h[q], mk[q], m[q]);
                     }
                 }
-                let h = &s.h[c];
-                for q in 0..LANES {
-                    m[q] = madd::<F>(h[q], mk[q], m[q]);
-                }
             }
-            s.mean[o] = m;
             means[o * rows + at..o * rows + at + len].copy_from_slice(&m[..len]);
         }
         if let Some(out) = covs.as_deref_mut() {
@@ -388,51 +419,11 @@ fn chunk_body<const F: bool, const ONE: bool>(
                 if any_bad && bad.contains(&(start + q)) {
                     continue;
                 }
-                for (rm, m) in s.row_mean.iter_mut().zip(&s.mean) {
-                    *rm = m[q];
-                }
-                s.c.fill(0.0);
-                for c in 0..k {
-                    let hk = s.h[c][q];
-                    // d_k = μ_k^O + A_k (ξ − μ_k^I) − μ̂ on whole vectors.
-                    for v in 0..p / LANES {
-                        let span = v * LANES..(v + 1) * LANES;
-                        let mut mk = *lanes_ref(&l.mu_out[c * p..(c + 1) * p][span.clone()]);
-                        for j in 0..di {
-                            let dj = s.diff[c * di + j][q];
-                            let col = &l.reg[(c * di + j) * p..(c * di + j + 1) * p];
-                            let a = lanes_ref(&col[span.clone()]);
-                            for t in 0..LANES {
-                                mk[t] = madd::<F>(a[t], dj, mk[t]);
-                            }
-                        }
-                        let mv = lanes_ref(&s.row_mean[span.clone()]);
-                        let dv = lanes_of(&mut s.dev[span]);
-                        for t in 0..LANES {
-                            dv[t] = mk[t] - mv[t];
-                        }
-                    }
-                    // Σ̂_i· += h_k (Σ̂_k,i· + d_k,i d_k).
-                    let sk = &l.cov[c * d_o * p..(c + 1) * d_o * p];
-                    for i in 0..d_o {
-                        let dvi = s.dev[i];
-                        let row = &mut s.c[i * p..(i + 1) * p];
-                        let srow = &sk[i * p..(i + 1) * p];
-                        for ((rc, sc), dc) in row
-                            .chunks_exact_mut(LANES)
-                            .zip(srow.chunks_exact(LANES))
-                            .zip(s.dev.chunks_exact(LANES))
-                        {
-                            let (rc, sc, dc) = (lanes_of(rc), lanes_ref(sc), lanes_ref(dc));
-                            for t in 0..LANES {
-                                rc[t] = madd::<F>(hk, madd::<F>(dvi, dc[t], sc[t]), rc[t]);
-                            }
-                        }
-                    }
-                }
                 let dst = &mut out[(at + q) * d_o * d_o..(at + q + 1) * d_o * d_o];
-                for (i, r) in dst.chunks_exact_mut(d_o).enumerate() {
-                    r.copy_from_slice(&s.c[i * p..i * p + d_o]);
+                if p == LANES {
+                    cov_tile::<F, ONE>(l, &s, q, dst);
+                } else {
+                    cov_rows::<F, ONE>(l, &mut s, q, dst);
                 }
             }
         }
@@ -440,9 +431,127 @@ fn chunk_body<const F: bool, const ONE: bool>(
     }
 }
 
+/// Half a covariance row.
+const HALF: usize = LANES / 2;
+
+/// One query's covariance for D_O ≤ [`LANES`]: the padded LANES × LANES
+/// matrix in registers, Σ̂_i· += h_k (Σ̂_k,i· + d_k,i d_k) two fused
+/// multiply–adds per row and component. Rows 0..4 are computed whole,
+/// rows 4..8 only on columns 4..8 (half vectors): the rest of them is
+/// the mirror of rows 0..4, so a quarter of the work is saved. Every
+/// entry is symmetric to the bit (d_k,i d_k,j = d_k,j d_k,i and Σ̂_k is
+/// exactly symmetric), so the mirror changes nothing.
+#[inline(always)]
+fn cov_tile<const F: bool, const ONE: bool>(
+    l: &BatchLayout,
+    s: &Scratch,
+    q: usize,
+    dst: &mut [f64],
+) {
+    let (k, d_o) = (l.k, l.d_o);
+    let di = if ONE { 1 } else { l.di };
+    let mut mean = [0.0; LANES];
+    for (o, m) in mean.iter_mut().enumerate() {
+        *m = s.mean[o][q];
+    }
+    let mut top = [[0.0; LANES]; HALF];
+    let mut low = [[0.0; HALF]; HALF];
+    for c in 0..k {
+        let hk = s.h[c][q];
+        // d_k = μ_k^O + A_k (ξ − μ_k^I) − μ̂.
+        let mut dev = l.tile_mu[c];
+        for j in 0..di {
+            let (a, dj) = (&l.tile_reg[c * di + j], s.diff[c * di + j][q]);
+            for t in 0..LANES {
+                dev[t] = madd::<F>(a[t], dj, dev[t]);
+            }
+        }
+        for t in 0..LANES {
+            dev[t] -= mean[t];
+        }
+        let sk = &l.tile_cov[c];
+        for (i, row) in top.iter_mut().enumerate() {
+            let (dvi, sr) = (dev[i], &sk[i]);
+            for t in 0..LANES {
+                row[t] = madd::<F>(hk, madd::<F>(dvi, dev[t], sr[t]), row[t]);
+            }
+        }
+        for (i, row) in low.iter_mut().enumerate() {
+            let (dvi, sr) = (dev[HALF + i], &sk[HALF + i]);
+            for t in 0..HALF {
+                row[t] = madd::<F>(hk, madd::<F>(dvi, dev[HALF + t], sr[HALF + t]), row[t]);
+            }
+        }
+    }
+    for (i, r) in dst.chunks_exact_mut(d_o).enumerate() {
+        if i < HALF {
+            r.copy_from_slice(&top[i][..d_o]);
+        } else {
+            for (j, v) in r.iter_mut().enumerate() {
+                *v = if j < HALF {
+                    top[j][i]
+                } else {
+                    low[i - HALF][j - HALF]
+                };
+            }
+        }
+    }
+}
+
+/// [`cov_tile`] for more than [`LANES`] outputs: the same sums, the rows
+/// in the scratch instead of registers.
+#[inline(always)]
+fn cov_rows<const F: bool, const ONE: bool>(
+    l: &BatchLayout,
+    s: &mut Scratch,
+    q: usize,
+    dst: &mut [f64],
+) {
+    let (k, d_o, p) = (l.k, l.d_o, l.p);
+    let di = if ONE { 1 } else { l.di };
+    for (rm, m) in s.row_mean.iter_mut().zip(&s.mean) {
+        *rm = m[q];
+    }
+    s.c.fill(0.0);
+    for c in 0..k {
+        let hk = s.h[c][q];
+        for v in (0..p).step_by(LANES) {
+            let mut dev = lanes_at(&l.mu_out, c * p + v);
+            for j in 0..di {
+                let (a, dj) = (
+                    lanes_at(&l.reg, (c * di + j) * p + v),
+                    s.diff[c * di + j][q],
+                );
+                for t in 0..LANES {
+                    dev[t] = madd::<F>(a[t], dj, dev[t]);
+                }
+            }
+            let m = lanes_at(&s.row_mean, v);
+            for t in 0..LANES {
+                dev[t] -= m[t];
+            }
+            s.dev[v..v + LANES].copy_from_slice(&dev);
+        }
+        for i in 0..d_o {
+            let dvi = s.dev[i];
+            for v in (0..p).step_by(LANES) {
+                let (sk, dv) = (lanes_at(&l.cov, (c * p + i) * p + v), lanes_at(&s.dev, v));
+                let mut row = lanes_at(&s.c, i * p + v);
+                for t in 0..LANES {
+                    row[t] = madd::<F>(hk, madd::<F>(dvi, dv[t], sk[t]), row[t]);
+                }
+                s.c[i * p + v..i * p + v + LANES].copy_from_slice(&row);
+            }
+        }
+    }
+    for (i, r) in dst.chunks_exact_mut(d_o).enumerate() {
+        r.copy_from_slice(&s.c[i * p..i * p + d_o]);
+    }
+}
+
 #[cfg(test)]
 mod tests {
-    use super::{LANES, chunk_body};
+    use super::{W, chunk_body};
     use crate::gmr::Gmr;
     use crate::{CovarianceType, GaussianMixture};
     use nalgebra::{DMatrix, DVector};
@@ -455,8 +564,7 @@ mod tests {
             .collect();
         let covs = (0..k)
             .map(|c| {
-                let a =
-                    DMatrix::from_fn(d, d, |i, j| ((i * 5 + j * 3 + c) % 7) as f64 / 7.0 - 0.4);
+                let a = DMatrix::from_fn(d, d, |i, j| ((i * 5 + j * 3 + c) % 7) as f64 / 7.0 - 0.4);
                 let s = &a * a.transpose() + DMatrix::identity(d, d) * 0.2;
                 (&s + s.transpose()) * 0.5
             })
@@ -469,8 +577,13 @@ mod tests {
         // The dispatcher runs one body per CPU; run each directly (the
         // fused ones are slow but exact on a CPU without FMA).
         for (d, input) in [(9, vec![0]), (6, vec![1, 4])] {
-            let gmr = Gmr::new(&model(d, 10), &input, &(0..d).filter(|j| !input.contains(j)).collect::<Vec<_>>()).unwrap();
-            let (di, d_o, n) = (input.len(), d - input.len(), 3 * LANES + 5);
+            let gmr = Gmr::new(
+                &model(d, 10),
+                &input,
+                &(0..d).filter(|j| !input.contains(j)).collect::<Vec<_>>(),
+            )
+            .unwrap();
+            let (di, d_o, n) = (input.len(), d - input.len(), 3 * W + 5);
             let xs = DMatrix::from_fn(n, di, |r, j| -3.0 + 0.21 * r as f64 + j as f64);
             let (want_m, want_c) = gmr.predict_batch(&xs).unwrap();
             type Body = fn(
@@ -495,15 +608,32 @@ mod tests {
                 let mut m = vec![f64::NAN; n * d_o];
                 let mut c = vec![f64::NAN; n * d_o * d_o];
                 let mut bad = Vec::new();
-                body(&gmr.lanes, xs.as_slice(), n, (0, n), &mut m, Some(&mut c), &mut bad);
+                body(
+                    &gmr.lanes,
+                    xs.as_slice(),
+                    n,
+                    (0, n),
+                    &mut m,
+                    Some(&mut c),
+                    &mut bad,
+                );
                 assert!(bad.is_empty());
                 for r in 0..n {
                     for o in 0..d_o {
                         let (a, w) = (m[o * n + r], want_m[(r, o)]);
-                        assert!((a - w).abs() < 1e-12 * w.abs().max(1.0), "body {b}: {a} vs {w}");
+                        assert!(
+                            (a - w).abs() < 1e-12 * w.abs().max(1.0),
+                            "body {b}: {a} vs {w}"
+                        );
                     }
-                    for (a, w) in c[r * d_o * d_o..(r + 1) * d_o * d_o].iter().zip(want_c[r].iter()) {
-                        assert!((a - w).abs() < 1e-12 * w.abs().max(1.0), "body {b}: {a} vs {w}");
+                    for (a, w) in c[r * d_o * d_o..(r + 1) * d_o * d_o]
+                        .iter()
+                        .zip(want_c[r].iter())
+                    {
+                        assert!(
+                            (a - w).abs() < 1e-12 * w.abs().max(1.0),
+                            "body {b}: {a} vs {w}"
+                        );
                     }
                 }
             }
