@@ -14,7 +14,14 @@
 //!   512-bit registers where the CPU has AVX-512F.
 //! - [`fast_exp`]: e^x for x ≤ 0 on two lanes, for the log-sum-exp.
 //! - [`exp_x8`]: the same e^x on the eight lanes of an AVX-512 register,
-//!   bit for bit (a shared helper for any AVX-512 kernel).
+//!   bit for bit (EM's AVX-512 body: its log-sum-exp then equals the
+//!   other bodies').
+//! - [`exp_lanes`]: e^x for x ≤ 0 on eight lanes without a table, written
+//!   as plain loops the compiler vectorises for whichever body
+//!   `multiversion` picks (GMR's batch). Two kernels for one function: the
+//!   first must match the table-based two-lane exp bit for bit inside
+//!   hand-written AVX-512 code; the second must compile for every body
+//!   without `unsafe`. Unifying them is left to do.
 //! - [`linalg`]: a Cholesky factorisation that refuses matrices singular
 //!   to working precision, and the inverse of its lower factor.
 //!
@@ -25,6 +32,7 @@
 //! [`crate::checks`].
 
 pub(crate) mod exact;
+pub(crate) mod exp_lanes;
 pub(crate) mod exp_x8;
 pub(crate) mod fast_exp;
 pub(crate) mod lanes;
