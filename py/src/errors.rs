@@ -70,7 +70,9 @@ pub fn control(e: ControlError) -> PyErr {
     match e {
         ControlError::InvalidArgument { .. } => ParameterError::new_err(msg),
         ControlError::Blocked { .. } | ControlError::NoPath { .. } => PlanningError::new_err(msg),
-        ControlError::NotReset(_) => ControllerError::new_err(msg),
+        ControlError::NotReset(_) | ControlError::NonFiniteCommand { .. } => {
+            ControllerError::new_err(msg)
+        }
         ControlError::Sim(s) => sim(s),
         ControlError::Gmm(g) => gmm(g),
         ControlError::Dataset { .. } => InvalidInputError::new_err(msg),

@@ -146,7 +146,8 @@ fn command(
 /// `recorder` when given (the caller finishes it).
 ///
 /// Errors come from the world (a bad start pose), the controller (e.g. a start
-/// the demonstrator cannot plan from), a non-finite command, or the recorder.
+/// the demonstrator cannot plan from), a non-finite command
+/// ([`ControlError::NonFiniteCommand`], naming the controller), or the recorder.
 ///
 /// ```
 /// use control::demonstrator::{Demonstrator, DemonstratorConfig};
@@ -187,14 +188,15 @@ pub fn run_episode(
     let mut reached = false;
     loop {
         let cmd = command(controller, &obs, goal, &spec)?;
+        // Asserted here for every controller (learned, wrapped, baseline,
+        // demonstrator): a broken command is an error naming it, never a
+        // panic and never a NaN reaching the world.
         if !(cmd.v.is_finite() && cmd.omega.is_finite()) {
-            return Err(ControlError::InvalidArgument {
-                name: "command",
-                reason: format!(
-                    "controller `{}` returned {cmd:?} at t = {:.2} s: commands must be finite",
-                    controller.name(),
-                    obs.t
-                ),
+            return Err(ControlError::NonFiniteCommand {
+                controller: controller.name().to_string(),
+                t_s: obs.t,
+                v: cmd.v,
+                omega: cmd.omega,
             });
         }
         if let Some(rec) = recorder.as_deref_mut() {

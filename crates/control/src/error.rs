@@ -51,6 +51,21 @@ pub enum ControlError {
         "controller `{0}` was not reset: call its reset before its first command (run_episode does)"
     )]
     NotReset(String),
+    /// A controller returned a NaN or infinite command in an episode: a bug
+    /// of that controller, caught before the command reaches the world.
+    #[error(
+        "controller `{controller}` returned a non-finite command (v = {v}, ω = {omega}) at t = {t_s:.2} s: commands must be finite; the controller is broken on this input (a NaN in its computation, e.g. from a NaN range of the scan)"
+    )]
+    NonFiniteCommand {
+        /// The controller's name.
+        controller: String,
+        /// Simulated time of the step (s).
+        t_s: f64,
+        /// The forward speed it returned.
+        v: f64,
+        /// The yaw rate it returned.
+        omega: f64,
+    },
     /// An error from the simulator.
     #[error(transparent)]
     Sim(#[from] sim2d::SimError),

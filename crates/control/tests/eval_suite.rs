@@ -140,7 +140,14 @@ fn case_names_carry_the_radius() {
             "moving_crossing",
             "moving_head_on",
             "moving_two",
-            "moving_from_behind"
+            "moving_from_behind",
+            "fault_scan_dropout",
+            "fault_corrupt_beams",
+            "fault_noise_3x",
+            "fault_odom_slip",
+            "fault_odom_jump",
+            "fault_latency",
+            "fault_weak_wheel"
         ]
     );
     for c in Case::ALL {

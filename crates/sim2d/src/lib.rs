@@ -12,6 +12,7 @@
 
 mod caster;
 pub mod error;
+pub mod fault;
 pub mod map;
 pub mod moving;
 pub mod odometry;
@@ -23,5 +24,6 @@ pub mod types;
 pub mod world;
 
 pub use error::SimError;
+pub use fault::FaultConfig;
 pub use map::Map;
 pub use types::{LaserScan, Observation, Odometry, Pose2, Twist};

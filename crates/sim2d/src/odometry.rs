@@ -21,6 +21,8 @@ pub struct OdometryIntegrator {
     odom: Odometry,
     slip: f64,
     rng: ChaCha8Rng,
+    /// Systematic encoder factor per wheel (`crate::fault`).
+    wheel_scale: [f64; 2],
 }
 
 impl OdometryIntegrator {
@@ -34,7 +36,24 @@ impl OdometryIntegrator {
             },
             slip,
             rng,
+            wheel_scale: [1.0, 1.0],
         }
+    }
+
+    /// The same integrator whose encoders read `scale` `[left, right]` times
+    /// each wheel's true travel (a systematic slip, [`crate::fault`]).
+    pub fn with_wheel_scale(self, scale: [f64; 2]) -> Self {
+        Self {
+            wheel_scale: scale,
+            ..self
+        }
+    }
+
+    /// Moves the estimate's position by `d` (m, odometry frame): a sudden
+    /// odometry jump ([`crate::fault`]).
+    pub fn jump(&mut self, d: [f64; 2]) {
+        self.odom.pose.x += d[0];
+        self.odom.pose.y += d[1];
     }
 
     /// The current estimate.
@@ -51,6 +70,10 @@ impl OdometryIntegrator {
             let zr: f64 = StandardNormal.sample(&mut self.rng);
             left *= 1.0 + self.slip * zl;
             right *= 1.0 + self.slip * zr;
+        }
+        if self.wheel_scale != [1.0, 1.0] {
+            left *= self.wheel_scale[0];
+            right *= self.wheel_scale[1];
         }
         let tw = cfg.twist_from_wheels(left, right);
         let mut pose = integrate_arc(self.odom.pose, tw, dt);

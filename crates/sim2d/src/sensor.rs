@@ -183,14 +183,15 @@ pub enum SensorBackend {
 
 /// Casts the fan of rays (`dirs` from [`beam_directions`]) from `pose`
 /// with `cast(origin, unit direction, max_toi)` (which must not see the
-/// robot itself) into `out`, reusing its allocation.
+/// robot itself) into `out`, reusing its allocation; `noise` is the range
+/// noise's generator and coefficient k of σ(r) = k · r².
 pub(crate) fn cast_scan(
     cfg: &SensorConfig,
     dirs: &[[f64; 2]],
     mut cast: impl FnMut([f64; 2], [f64; 2], f64) -> Option<f64>,
     pose: Pose2,
     stamp: f64,
-    mut noise: Option<&mut ChaCha8Rng>,
+    mut noise: Option<(&mut ChaCha8Rng, f64)>,
     out: &mut ScanResult,
 ) {
     let (angle_min, angle_max, inc) = cfg.angles();
@@ -211,10 +212,10 @@ pub(crate) fn cast_scan(
         let range = match cast(origin, [c, s], cfg.range_max) {
             None => f64::INFINITY,
             Some(toi) => {
-                let r = match noise.as_deref_mut() {
-                    Some(rng) => {
-                        let z: f64 = StandardNormal.sample(rng);
-                        toi + KINECT_NOISE_COEFF * toi * toi * z
+                let r = match noise.as_mut() {
+                    Some((rng, coeff)) => {
+                        let z: f64 = StandardNormal.sample(*rng);
+                        toi + *coeff * toi * toi * z
                     }
                     None => toi,
                 };

@@ -14,13 +14,16 @@
 //! map, the configuration, the reset pose, the seed and the commands: never
 //! on earlier runs.
 
+use std::collections::VecDeque;
+
 use base::angle::wrap_angle;
-use rand::SeedableRng;
+use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rapier2d_f64::prelude::*;
 
 use crate::caster::{Caster, Scene};
 use crate::error::{Result, SimError};
+use crate::fault::{self, FaultConfig};
 use crate::map::{Map, Shape, is_convex, polygon_area, triangulate};
 use crate::moving::PathFollower;
 use crate::odometry::OdometryIntegrator;
@@ -47,6 +50,8 @@ pub struct WorldConfig {
     /// Relative wheel-speed slip noise σ of the odometry (0 = none), see
     /// [`crate::odometry`].
     pub odom_slip: f64,
+    /// Injected sensor and actuator faults (default none), see [`crate::fault`].
+    pub faults: FaultConfig,
 }
 
 impl Default for WorldConfig {
@@ -57,6 +62,7 @@ impl Default for WorldConfig {
             physics_hz: 100.0,
             control_hz: 20.0,
             odom_slip: 0.0,
+            faults: FaultConfig::NONE,
         }
     }
 }
@@ -67,6 +73,7 @@ impl WorldConfig {
         self.robot.validate()?;
         self.sensor.validate()?;
         self.substeps().map(|_| ())?;
+        self.faults.validate(self.physics_hz)?;
         if !(self.odom_slip.is_finite() && self.odom_slip >= 0.0) {
             return Err(SimError::InvalidArgument {
                 name: "odom_slip",
@@ -157,6 +164,30 @@ pub struct World {
     touching_scratch: Vec<ColliderHandle>,
     contact_count: u64,
     obs: Observation,
+    /// The faults' state for the current run (empty without faults).
+    faults: FaultState,
+}
+
+impl FaultState {
+    /// Whether a scan due at `t` is lost to a dropout.
+    fn in_dropout(&self, t: f64) -> bool {
+        self.dropouts.iter().any(|&[a, b]| t >= a && t < b)
+    }
+}
+
+/// What the faults of a run need between steps, drawn at reset.
+#[derive(Debug, Clone, Default)]
+struct FaultState {
+    /// `[start, end)` of each scan dropout (s).
+    dropouts: Vec<[f64; 2]>,
+    /// The odometry jump: its time (s) and displacement (m), until done.
+    jump: Option<(f64, [f64; 2])>,
+    /// Commands issued but not yet at the base, oldest first.
+    latency: VecDeque<Twist>,
+    /// Draws the corrupted beams.
+    corrupt_rng: Option<ChaCha8Rng>,
+    /// Scratch: beam indices for the per-scan draw.
+    beam_order: Vec<usize>,
 }
 
 impl std::fmt::Debug for World {
@@ -265,6 +296,85 @@ fn stream(seed: u64, stream: u64) -> ChaCha8Rng {
     rng
 }
 
+/// The Kinect noise coefficient of `config`, its fault's scale applied.
+fn sim2d_noise_coeff(config: &WorldConfig) -> f64 {
+    crate::sensor::KINECT_NOISE_COEFF * config.faults.range_noise_scale
+}
+
+/// The faults' schedule of a run reset with `seed` (module [`crate::fault`]):
+/// nothing is drawn for a fault that is off.
+fn draw_faults(config: &WorldConfig, seed: u64) -> FaultState {
+    let f = &config.faults;
+    let mut out = FaultState::default();
+    if !f.any() {
+        return out;
+    }
+    let mut rng = stream(seed, fault::SCHEDULE_STREAM);
+    let [t0, t1] = f.window_s;
+    if f.scan_dropouts > 0 && f.scan_dropout_s > 0.0 {
+        let part = (t1 - t0) / f64::from(f.scan_dropouts);
+        for i in 0..f.scan_dropouts {
+            let lo = t0 + part * f64::from(i);
+            let start = lo + rng.random::<f64>() * (part - f.scan_dropout_s);
+            out.dropouts.push([start, start + f.scan_dropout_s]);
+        }
+    }
+    if f.odom_jump_m > 0.0 {
+        let at = t0 + rng.random::<f64>() * (t1 - t0);
+        let phi = rng.random::<f64>() * std::f64::consts::TAU;
+        let (s, c) = phi.sin_cos();
+        out.jump = Some((at, [f.odom_jump_m * c, f.odom_jump_m * s]));
+    }
+    let n = f.latency_steps(config.physics_hz);
+    out.latency = std::iter::repeat_n(Twist::default(), n).collect();
+    if f.corrupt_beam_fraction > 0.0 {
+        out.corrupt_rng = Some(stream(seed, fault::CORRUPT_STREAM));
+    }
+    out
+}
+
+/// Corrupts `round(fraction · n)` distinct beams of `out`'s scan, drawn
+/// from `rng` (module [`crate::fault`] says with what), and recomputes its
+/// closest point from the corrupted ranges.
+fn corrupt_scan(
+    cfg: &SensorConfig,
+    dirs: &[[f64; 2]],
+    pose: Pose2,
+    fraction: f64,
+    rng: &mut ChaCha8Rng,
+    order: &mut Vec<usize>,
+    out: &mut ScanResult,
+) {
+    let ranges = &mut out.scan.ranges;
+    let n = ranges.len();
+    let k = ((fraction * n as f64).round() as usize).min(n);
+    order.clear();
+    order.extend(0..n);
+    // A partial Fisher–Yates shuffle: the first k are a uniform draw.
+    for i in 0..k {
+        let j = i + ((rng.random::<f64>() * (n - i) as f64) as usize).min(n - i - 1);
+        order.swap(i, j);
+        let u: f64 = rng.random();
+        let v = 1.0 - rng.random::<f64>(); // (0, 1]
+        ranges[order[i]] = match (u * 4.0) as u32 {
+            0 => f64::NAN,
+            1 => -v * cfg.range_max,
+            2 => (10.0 + 990.0 * v) * cfg.range_max,
+            _ => cfg.range_min + v * (cfg.range_max - cfg.range_min),
+        };
+    }
+    let origin = cfg.origin(pose);
+    let (hs, hc) = pose.theta.sin_cos();
+    let mut best: Option<(f64, [f64; 2])> = None;
+    for (&r, &[bc, bs]) in ranges.iter().zip(dirs) {
+        if r.is_finite() && r >= cfg.range_min && r <= cfg.range_max && best.is_none_or(|(b, _)| r < b) {
+            let (c, s) = (hc * bc - hs * bs, hs * bc + hc * bs);
+            best = Some((r, [origin[0] + r * c, origin[1] + r * s]));
+        }
+    }
+    out.closest_point = best.map(|(_, p)| p);
+}
+
 impl World {
     /// Builds a world for `map` (validated against the robot radius) and
     /// resets it to the centre of the start region with seed 0.
@@ -296,6 +406,7 @@ impl World {
             touching_scratch: Vec::new(),
             contact_count: 0,
             obs: Observation::default(),
+            faults: FaultState::default(),
         };
         // The start region's centre may be covered by an obstacle (maps do
         // not forbid it); the caller resets to a real start anyway, so the
@@ -406,8 +517,10 @@ impl World {
         self.robot_body = body;
         self.robot_collider = collider;
         self.limiter.reset(Twist::default());
-        self.odom = OdometryIntegrator::new(pose, self.config.odom_slip, stream(seed, 2));
+        self.odom = OdometryIntegrator::new(pose, self.config.odom_slip, stream(seed, 2))
+            .with_wheel_scale(self.config.faults.odom_wheel_scale);
         self.sensor_rng = stream(seed, 1);
+        self.faults = draw_faults(&self.config, seed);
         self.step_index = 0;
         self.scans_taken = 0;
         self.contact_count = 0;
@@ -431,7 +544,10 @@ impl World {
         for j in 1..=self.substeps {
             let t = (self.step_index + u64::from(j)) as f64 * self.dt;
             if t * rate + 1e-9 >= taken as f64 {
-                scan_at = Some(j);
+                // A scan lost to a dropout does not replace an earlier one.
+                if !self.faults.in_dropout(t) {
+                    scan_at = Some(j);
+                }
                 taken = (t * rate + 1e-9).floor() as u64 + 1;
             }
         }
@@ -442,13 +558,32 @@ impl World {
                 self.take_scan();
             }
         }
+        self.scans_taken = taken;
         self.obs = self.make_observation(collided);
         Ok(self.obs.clone())
     }
 
     fn physics_step(&mut self, cmd: Twist) -> bool {
         let dt = self.dt;
-        let lim = self.limiter.step(&self.config.robot, cmd, dt);
+        // Latency: the base gets the command issued `latency.len()` steps ago.
+        let cmd = match self.faults.latency.pop_front() {
+            Some(old) => {
+                self.faults.latency.push_back(cmd);
+                old
+            }
+            None => cmd,
+        };
+        let mut lim = self.limiter.step(&self.config.robot, cmd, dt);
+        let gain = self.config.faults.wheel_gain;
+        if gain != [1.0, 1.0] {
+            // A weak wheel: the smoother tracks the command, the wheel
+            // delivers its gain of what it is driven at.
+            let (l, r) = self.config.robot.wheel_speeds(lim);
+            lim = self
+                .config
+                .robot
+                .twist_from_wheels(gain[0] * l, gain[1] * r);
+        }
         let body = &mut self.phys.bodies[self.robot_body];
         // Rapier moves the body in a straight line over dt. Aiming that line
         // at mid-step heading with the chord's length (v·dt·sinc(ω·dt/2)) puts
@@ -479,6 +614,12 @@ impl World {
             omega,
         };
         self.odom.update(&self.config.robot, actual, dt);
+        if let Some((at, d)) = self.faults.jump
+            && self.time() + 1e-9 >= at
+        {
+            self.odom.jump(d);
+            self.faults.jump = None;
+        }
         self.update_contacts()
     }
 
@@ -518,7 +659,14 @@ impl World {
     fn take_scan(&mut self) {
         let pose = self.pose();
         let t = self.time();
-        let noise = self.config.sensor.noise.then_some(&mut self.sensor_rng);
+        let rate = self.config.sensor.rate_hz;
+        // × 1.0 without the fault: the nominal coefficient to the bit.
+        let coeff = sim2d_noise_coeff(&self.config);
+        let noise = self
+            .config
+            .sensor
+            .noise
+            .then_some((&mut self.sensor_rng, coeff));
         match self.backend {
             SensorBackend::Analytic => {
                 self.mover_poses.clear();
@@ -556,7 +704,18 @@ impl World {
                 );
             }
         }
-        self.scans_taken = (t * self.config.sensor.rate_hz + 1e-9).floor() as u64 + 1;
+        if let Some(rng) = self.faults.corrupt_rng.as_mut() {
+            corrupt_scan(
+                &self.config.sensor,
+                &self.beam_dirs,
+                pose,
+                self.config.faults.corrupt_beam_fraction,
+                rng,
+                &mut self.faults.beam_order,
+                &mut self.scan,
+            );
+        }
+        self.scans_taken = (t * rate + 1e-9).floor() as u64 + 1;
     }
 
     fn make_observation(&self, collided: bool) -> Observation {

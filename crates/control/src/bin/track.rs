@@ -11,6 +11,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use control::jobs::cli::{exit_code, with_bar};
+use control::eval::Case;
 use control::jobs::track::{Options, run};
 use control::policy::PolicySelection;
 use control::safety::SafetyMode;
@@ -39,9 +40,16 @@ struct Args {
     /// Run the whole generalisation suite (in_region, beyond_region,
     /// goal_moved_0.5, goal_moved_1.0, obstacle_moved_0.2, obstacle_moved_0.4,
     /// moving_obstacle, moving_crossing, moving_head_on, moving_two,
-    /// moving_from_behind), not only the in-region case.
+    /// moving_from_behind, and the fault cases fault_scan_dropout,
+    /// fault_corrupt_beams, fault_noise_3x, fault_odom_slip, fault_odom_jump,
+    /// fault_latency, fault_weak_wheel), not only the in-region case.
     #[arg(long)]
     eval: bool,
+    /// The cases to run, comma-separated: case names and the groups all,
+    /// nominal (the cases without a fault) and faults (the fault_* cases).
+    /// Default: all with --eval, in_region without.
+    #[arg(long, value_parser = parse_cases)]
+    cases: Option<Cases>,
     /// Output folder (default: the model's folder + /track).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -76,6 +84,14 @@ struct Args {
     safety: Option<SafetyMode>,
 }
 
+/// A parsed `--cases` list.
+#[derive(Debug, Clone)]
+struct Cases(Vec<Case>);
+
+fn parse_cases(s: &str) -> Result<Cases, String> {
+    Case::parse_list(s).map(Cases).map_err(|e| e.to_string())
+}
+
 fn main() -> ExitCode {
     let args = Args::parse();
     let opts = Options {
@@ -93,6 +109,7 @@ fn main() -> ExitCode {
         policy: args.policy,
         noise: !args.no_noise,
         safety: args.safety,
+        cases: args.cases.map(|c| c.0),
     };
     let result = with_bar(|progress| run(&opts, progress));
     if let Ok(out) = &result {

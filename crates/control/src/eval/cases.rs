@@ -37,6 +37,18 @@
 //!   static obstacle, starting from that obstacle's side. A crossing reaches
 //!   at least 0.6 m of free floor on each side of the plan.
 //!
+//! - The fault cases ([`Case::FAULTS`], `fault_*`, seed indices 11–17):
+//!   an in-region start, and the world of the run gets the case's sim2d
+//!   faults ([`Case::faults`], [`Case::world_config`]) on top of the suite's
+//!   nominal noise: `fault_scan_dropout` (two 0.5 s dropouts, the stale scan
+//!   kept with its old stamp), `fault_corrupt_beams` (10 % of every scan
+//!   NaN, negative, huge or a random range), `fault_noise_3x` (3× the
+//!   Kinect coefficient, on even with `--no-noise`), `fault_odom_slip` (both
+//!   encoders read 5 % more travel than the wheels made), `fault_odom_jump`
+//!   (one 0.2 m jump of the odometry position), `fault_latency` (commands
+//!   reach the wheels 100 ms late), `fault_weak_wheel` (the left wheel turns
+//!   at 80 % of its command). Timed faults fall in [`FAULT_WINDOW_S`].
+//!
 //! Every drawn start and goal keeps at least the demonstrator's inflation
 //! radius (robot radius + margin, 0.277 m) plus 1 cm from the static geometry
 //! (rejection sampling, at most [`MAX_DRAWS`] draws): a start a planner would
@@ -57,6 +69,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use sim2d::Pose2;
 use sim2d::map::{Map, MovingObstacle, Shape};
+use sim2d::fault::FaultConfig;
 use sim2d::world::WorldConfig;
 
 use crate::demonstrator::DemonstratorConfig;
@@ -76,6 +89,27 @@ pub const GOAL_SHIFT_FAR_M: f64 = 1.0;
 pub const OBSTACLE_SHIFT_NEAR_M: f64 = 0.2;
 /// Radius of the obstacle shift of [`Case::ObstacleMoved04`] (m).
 pub const OBSTACLE_SHIFT_FAR_M: f64 = 0.4;
+
+/// The window in which the fault cases draw their fault times (s): the
+/// first ten seconds of driving, after the first second (task1's runs take
+/// 12–20 s), so a timed fault hits a robot under way.
+pub const FAULT_WINDOW_S: [f64; 2] = [1.0, 10.0];
+/// Scan dropouts per run of [`Case::FaultScanDropout`].
+pub const FAULT_SCAN_DROPOUTS: u32 = 2;
+/// Duration of each scan dropout (s).
+pub const FAULT_SCAN_DROPOUT_S: f64 = 0.5;
+/// Fraction of every scan's beams [`Case::FaultCorruptBeams`] corrupts.
+pub const FAULT_CORRUPT_BEAM_FRACTION: f64 = 0.1;
+/// Factor on the Kinect noise coefficient of [`Case::FaultNoise3x`].
+pub const FAULT_NOISE_SCALE: f64 = 3.0;
+/// Systematic encoder over-read of [`Case::FaultOdomSlip`] (both wheels).
+pub const FAULT_ODOM_SLIP: f64 = 0.05;
+/// Size of the odometry jump of [`Case::FaultOdomJump`] (m).
+pub const FAULT_ODOM_JUMP_M: f64 = 0.2;
+/// Command latency of [`Case::FaultLatency`] (s).
+pub const FAULT_LATENCY_S: f64 = 0.1;
+/// Actuation gain of the weak (left) wheel of [`Case::FaultWeakWheel`].
+pub const FAULT_WEAK_WHEEL_GAIN: f64 = 0.8;
 
 /// One case of the suite.
 ///
@@ -106,6 +140,20 @@ pub enum Case {
     MovingTwo,
     /// An obstacle coming out from behind a static obstacle across the path.
     MovingFromBehind,
+    /// No new scan for [`FAULT_SCAN_DROPOUT_S`], [`FAULT_SCAN_DROPOUTS`] times.
+    FaultScanDropout,
+    /// [`FAULT_CORRUPT_BEAM_FRACTION`] of every scan's ranges NaN or garbage.
+    FaultCorruptBeams,
+    /// [`FAULT_NOISE_SCALE`] × the Kinect range noise.
+    FaultNoise3x,
+    /// Both wheels' encoders read [`FAULT_ODOM_SLIP`] more travel than the wheels made.
+    FaultOdomSlip,
+    /// Once, the odometry jumps by [`FAULT_ODOM_JUMP_M`].
+    FaultOdomJump,
+    /// Commands reach the wheels [`FAULT_LATENCY_S`] after they are issued.
+    FaultLatency,
+    /// The left wheel turns at [`FAULT_WEAK_WHEEL_GAIN`] of its command.
+    FaultWeakWheel,
 }
 
 impl Serialize for Case {
@@ -115,8 +163,41 @@ impl Serialize for Case {
 }
 
 impl Case {
-    /// All the cases, in report order.
-    pub const ALL: [Case; 11] = [
+    /// All the cases, in report order: the nominal ones, then the faults.
+    pub const ALL: [Case; 18] = [
+        Case::InRegion,
+        Case::BeyondRegion,
+        Case::GoalMoved05,
+        Case::GoalMoved10,
+        Case::ObstacleMoved02,
+        Case::ObstacleMoved04,
+        Case::MovingObstacle,
+        Case::MovingCrossing,
+        Case::MovingHeadOn,
+        Case::MovingTwo,
+        Case::MovingFromBehind,
+        Case::FaultScanDropout,
+        Case::FaultCorruptBeams,
+        Case::FaultNoise3x,
+        Case::FaultOdomSlip,
+        Case::FaultOdomJump,
+        Case::FaultLatency,
+        Case::FaultWeakWheel,
+    ];
+
+    /// The fault cases (`fault_*`), in report order.
+    pub const FAULTS: [Case; 7] = [
+        Case::FaultScanDropout,
+        Case::FaultCorruptBeams,
+        Case::FaultNoise3x,
+        Case::FaultOdomSlip,
+        Case::FaultOdomJump,
+        Case::FaultLatency,
+        Case::FaultWeakWheel,
+    ];
+
+    /// The cases without a fault, in report order.
+    pub const NOMINAL: [Case; 11] = [
         Case::InRegion,
         Case::BeyondRegion,
         Case::GoalMoved05,
@@ -144,12 +225,118 @@ impl Case {
             Case::MovingHeadOn => "moving_head_on",
             Case::MovingTwo => "moving_two",
             Case::MovingFromBehind => "moving_from_behind",
+            Case::FaultScanDropout => "fault_scan_dropout",
+            Case::FaultCorruptBeams => "fault_corrupt_beams",
+            Case::FaultNoise3x => "fault_noise_3x",
+            Case::FaultOdomSlip => "fault_odom_slip",
+            Case::FaultOdomJump => "fault_odom_jump",
+            Case::FaultLatency => "fault_latency",
+            Case::FaultWeakWheel => "fault_weak_wheel",
         }
     }
 
     /// The case named `name` ([`Case::name`]), if any.
     pub fn from_name(name: &str) -> Option<Case> {
         Case::ALL.into_iter().find(|c| c.name() == name)
+    }
+
+    /// The cases `spec` names: a comma-separated list of case names
+    /// ([`Case::name`]) and groups (`all`, `nominal`, `faults`), in report
+    /// order, each once.
+    ///
+    /// # Errors
+    /// An unknown name, named with the valid ones.
+    pub fn parse_list(spec: &str) -> Result<Vec<Case>> {
+        let mut want = std::collections::BTreeSet::new();
+        for item in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+            match item {
+                "all" => want.extend(Case::ALL),
+                "nominal" => want.extend(Case::NOMINAL),
+                "faults" => want.extend(Case::FAULTS),
+                name => match Case::from_name(name) {
+                    Some(c) => {
+                        want.insert(c);
+                    }
+                    None => {
+                        let names: Vec<&str> = Case::ALL.iter().map(|c| c.name()).collect();
+                        return Err(ControlError::InvalidArgument {
+                            name: "cases",
+                            reason: format!(
+                                "unknown case `{name}`: use all, nominal, faults or a comma-separated list of {}",
+                                names.join(", ")
+                            ),
+                        });
+                    }
+                },
+            }
+        }
+        if want.is_empty() {
+            return Err(ControlError::InvalidArgument {
+                name: "cases",
+                reason: format!("`{spec}` names no case: use all, nominal, faults or case names"),
+            });
+        }
+        Ok(Case::ALL.into_iter().filter(|c| want.contains(c)).collect())
+    }
+
+    /// Whether the case injects a fault (`fault_*`).
+    pub fn is_fault(self) -> bool {
+        self.faults().is_some()
+    }
+
+    /// The faults the case injects into sim2d (docs/method.md, "Fault cases").
+    pub fn faults(self) -> Option<FaultConfig> {
+        let none = FaultConfig {
+            window_s: FAULT_WINDOW_S,
+            ..FaultConfig::NONE
+        };
+        Some(match self {
+            Case::FaultScanDropout => FaultConfig {
+                scan_dropouts: FAULT_SCAN_DROPOUTS,
+                scan_dropout_s: FAULT_SCAN_DROPOUT_S,
+                ..none
+            },
+            Case::FaultCorruptBeams => FaultConfig {
+                corrupt_beam_fraction: FAULT_CORRUPT_BEAM_FRACTION,
+                ..none
+            },
+            Case::FaultNoise3x => FaultConfig {
+                range_noise_scale: FAULT_NOISE_SCALE,
+                ..none
+            },
+            Case::FaultOdomSlip => FaultConfig {
+                odom_wheel_scale: [1.0 + FAULT_ODOM_SLIP; 2],
+                ..none
+            },
+            Case::FaultOdomJump => FaultConfig {
+                odom_jump_m: FAULT_ODOM_JUMP_M,
+                ..none
+            },
+            Case::FaultLatency => FaultConfig {
+                command_latency_s: FAULT_LATENCY_S,
+                ..none
+            },
+            Case::FaultWeakWheel => FaultConfig {
+                wheel_gain: [FAULT_WEAK_WHEEL_GAIN, 1.0],
+                ..none
+            },
+            _ => return None,
+        })
+    }
+
+    /// The world of a run of this case: `base` (the suite's world, its
+    /// nominal noise included) with the case's faults. `fault_noise_3x`
+    /// turns the range noise on even when `base` has it off (`--no-noise`):
+    /// the case is the 3× noise, not 3× nothing.
+    pub fn world_config(self, base: &WorldConfig) -> WorldConfig {
+        let mut w = *base;
+        if let Some(f) = self.faults() {
+            w.faults = f;
+            if self == Case::FaultNoise3x {
+                w.sensor.noise = true;
+            }
+        }
+        w
     }
 
     /// The goal disc's radius of a goal-moved case (m).
@@ -206,6 +393,34 @@ impl Case {
                 "a circular obstacle (radius {} m, {}–{} m/s) coming out from behind the static obstacle the path passes nearest, across the path",
                 cfg.moving_radius_m, cfg.dynamic_speed_mps[0], cfg.dynamic_speed_mps[1]
             ),
+            Case::FaultScanDropout => format!(
+                "in-region start; no new scan for {FAULT_SCAN_DROPOUT_S} s, {FAULT_SCAN_DROPOUTS} times, at seeded times in the window {:?} s (one in each half); the observation keeps the stale scan with its old stamp",
+                FAULT_WINDOW_S
+            ),
+            Case::FaultCorruptBeams => format!(
+                "in-region start; {} % of every scan's beams (drawn per scan) NaN, negative, huge (10–1000 × range_max) or a random range in [range_min, range_max], a quarter each on average",
+                100.0 * FAULT_CORRUPT_BEAM_FRACTION
+            ),
+            Case::FaultNoise3x => format!(
+                "in-region start; Kinect range noise σ(r) = {FAULT_NOISE_SCALE} × {}·r² (on even with --no-noise)",
+                sim2d::sensor::KINECT_NOISE_COEFF
+            ),
+            Case::FaultOdomSlip => format!(
+                "in-region start; both wheels' encoders read {} % more travel than the wheels made (a floor they spin on), on top of the nominal slip noise",
+                100.0 * FAULT_ODOM_SLIP
+            ),
+            Case::FaultOdomJump => format!(
+                "in-region start; once, at a seeded time in {:?} s, the odometry position jumps {FAULT_ODOM_JUMP_M} m in a seeded direction",
+                FAULT_WINDOW_S
+            ),
+            Case::FaultLatency => format!(
+                "in-region start; commands reach the wheels {} ms after they are issued",
+                1000.0 * FAULT_LATENCY_S
+            ),
+            Case::FaultWeakWheel => format!(
+                "in-region start; the left wheel turns at {} % of its command (the odometry measures the true motion)",
+                100.0 * FAULT_WEAK_WHEEL_GAIN
+            ),
         }
     }
 
@@ -226,6 +441,13 @@ impl Case {
             Case::MovingHeadOn => 8,
             Case::MovingTwo => 9,
             Case::MovingFromBehind => 10,
+            Case::FaultScanDropout => 11,
+            Case::FaultCorruptBeams => 12,
+            Case::FaultNoise3x => 13,
+            Case::FaultOdomSlip => 14,
+            Case::FaultOdomJump => 15,
+            Case::FaultLatency => 16,
+            Case::FaultWeakWheel => 17,
         }
     }
 
@@ -253,6 +475,9 @@ pub struct CaseParams {
     /// Obstacle shift radius (m), for an obstacle-moved case.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub obstacle_shift_m: Option<f64>,
+    /// The faults injected (sim2d's `FaultConfig`, every field), for a fault case.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub faults: Option<FaultConfig>,
     /// What the case changes.
     pub description: String,
 }
@@ -264,6 +489,7 @@ impl CaseParams {
             case,
             goal_shift_m: case.goal_shift_m(),
             obstacle_shift_m: case.obstacle_shift_m(),
+            faults: case.faults(),
             description: case.description(cfg),
         }
     }
@@ -813,7 +1039,15 @@ pub fn setup_run(base: &Map, case: Case, k: usize, cfg: &SuiteConfig) -> Result<
     let clearance = cfg.min_clearance_m;
     let mut map = base.clone();
     let start = match case {
-        Case::InRegion => start_in_region(&map, &mut rng, clearance)?,
+        // A fault case changes the world, not the setup: an in-region start.
+        Case::InRegion
+        | Case::FaultScanDropout
+        | Case::FaultCorruptBeams
+        | Case::FaultNoise3x
+        | Case::FaultOdomSlip
+        | Case::FaultOdomJump
+        | Case::FaultLatency
+        | Case::FaultWeakWheel => start_in_region(&map, &mut rng, clearance)?,
         Case::BeyondRegion => start_beyond(&map, &mut rng, cfg.grow_m, clearance)?,
         Case::GoalMoved05 | Case::GoalMoved10 => {
             let shift = case.goal_shift_m().unwrap_or(0.0);

@@ -284,7 +284,7 @@ impl Report {
             |x: Option<f64>, p: usize| x.map_or_else(|| "-".to_string(), |v| format!("{v:.p$}"));
         let mut s = String::new();
         s.push_str(&format!(
-            "{:<18} {:<13} {:>5} {:>8} {:>15} {:>6} {:>6} {:>7} {:>10} {:>8} {:>7}\n",
+            "{:<20} {:<18} {:>5} {:>8} {:>15} {:>6} {:>6} {:>7} {:>10} {:>8} {:>7}\n",
             "case",
             "controller",
             "runs",
@@ -301,7 +301,7 @@ impl Report {
             for r in &c.controllers {
                 let st = &r.stats;
                 s.push_str(&format!(
-                    "{:<18} {:<13} {:>5} {:>7.1}% {:>15} {:>6} {:>6} {:>7} {:>10} {:>8} {:>7}\n",
+                    "{:<20} {:<18} {:>5} {:>7.1}% {:>15} {:>6} {:>6} {:>7} {:>10} {:>8} {:>7}\n",
                     c.case.name(),
                     st.controller,
                     st.runs,

@@ -72,6 +72,8 @@ pub fn run_one(
 ) -> Result<RunResult> {
     let mut controller = make()?;
     let name = controller.name().to_string();
+    // A fault case's faults on top of the suite's world (idempotent).
+    let world_config = &setup.case.world_config(world_config);
     let mut world = World::new(&setup.map, *world_config)?;
     let mut recorder = None;
     let mut file = None;

@@ -125,6 +125,9 @@ pub struct Options {
     /// with `eval` (the suite compares each controller with and without it),
     /// [`SafetyMode::Off`] without.
     pub safety: Option<SafetyMode>,
+    /// The cases to run (`--cases`); `None`: every case ([`Case::ALL`], the
+    /// fault cases included) with `eval`, the in-region case without.
+    pub cases: Option<Vec<Case>>,
 }
 
 /// Runs per case and controller of `track --eval` (`SuiteConfig::default().runs`).
@@ -140,6 +143,15 @@ impl Options {
         } else {
             SafetyMode::Off
         })
+    }
+
+    /// The cases these options ask for ([`Options::cases`]).
+    pub fn case_list(&self) -> Vec<Case> {
+        match &self.cases {
+            Some(c) => c.clone(),
+            None if self.eval => Case::ALL.to_vec(),
+            None => vec![Case::InRegion],
+        }
     }
 
     /// The runs per case and controller these options ask for.
@@ -170,6 +182,7 @@ impl Options {
             policy: PolicySelection::default(),
             noise: true,
             safety: None,
+            cases: None,
         }
     }
 }
@@ -563,11 +576,10 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
         suite = suite.noise_free();
     }
     let suite_world = suite.world_config(&world_config);
-    let cases: Vec<Case> = if opts.eval {
-        Case::ALL.to_vec()
-    } else {
-        vec![Case::InRegion]
-    };
+    let cases = opts.case_list();
+    if cases.is_empty() {
+        return Err(bad("--cases names no case: use all, nominal, faults or case names"));
+    }
     let staged = Staged::new(&out_dir).map_err(staging_err)?;
     let kinds = opts.policy.kinds();
     // A policy the model cannot make (e.g. a bundle trained without its

@@ -4,6 +4,7 @@ mod bad_input;
 mod caster;
 mod collision;
 mod determinism;
+mod faults;
 mod fuzz;
 mod kinematics;
 mod maps;
