@@ -4,15 +4,15 @@
 
 mod support;
 
+use control::ControlError;
+use control::baselines::BaselineKind;
 use control::controller::{Access, SensorController, SensorView};
 use control::demonstrator::{Demonstrator, DemonstratorConfig};
 use control::episode::{Controller, EpisodeLimits, run_episode};
 use control::eval::{Case, SuiteConfig, run_case, setup_run};
 use control::jobs::train;
 use control::policy::PolicyKind;
-use control::baselines::BaselineKind;
 use control::safety::{SafetyConfig, SafetyLayer};
-use control::ControlError;
 use sim2d::world::{World, WorldConfig};
 use sim2d::{Map, Twist};
 
@@ -64,7 +64,10 @@ fn a_nan_command_is_an_error_naming_the_controller() {
         other => panic!("wrong error: {other}"),
     }
     let msg = e.to_string();
-    assert!(msg.contains("breaks-at") && msg.contains("non-finite"), "{msg}");
+    assert!(
+        msg.contains("breaks-at") && msg.contains("non-finite"),
+        "{msg}"
+    );
     // The same through the suite's runner: an error, not a panic.
     let cfg = SuiteConfig {
         runs: 1,
@@ -153,7 +156,9 @@ fn every_controller_survives_every_fault_case() {
                 .unwrap_or_else(|e| panic!("{} / {name}: {e}", case.name()));
             for r in &runs {
                 assert!(
-                    r.cmds.iter().all(|c| c.v.is_finite() && c.omega.is_finite()),
+                    r.cmds
+                        .iter()
+                        .all(|c| c.v.is_finite() && c.omega.is_finite()),
                     "{} / {name}",
                     case.name()
                 );
@@ -181,7 +186,10 @@ fn fault_cases_set_the_world_and_keep_their_own_seeds() {
         let s = setup_run(&map, case, 0, &cfg).unwrap();
         assert_eq!(s.map, map);
         assert!(s.start.x >= r.x[0] && s.start.x <= r.x[1]);
-        assert_ne!(s.seed, setup_run(&map, Case::InRegion, 0, &cfg).unwrap().seed);
+        assert_ne!(
+            s.seed,
+            setup_run(&map, Case::InRegion, 0, &cfg).unwrap().seed
+        );
     }
     // --no-noise keeps the 3× noise on (the case is the noise).
     let quiet = cfg.noise_free().world_config(&WorldConfig::default());
@@ -196,5 +204,8 @@ fn fault_cases_set_the_world_and_keep_their_own_seeds() {
         vec![Case::InRegion, Case::FaultLatency]
     );
     let e = Case::parse_list("fault_nope").unwrap_err().to_string();
-    assert!(e.contains("fault_nope") && e.contains("fault_weak_wheel"), "{e}");
+    assert!(
+        e.contains("fault_nope") && e.contains("fault_weak_wheel"),
+        "{e}"
+    );
 }

@@ -123,10 +123,7 @@ impl FaultConfig {
         if self.scan_dropouts > MAX_SCAN_DROPOUTS {
             return bad(
                 "faults.scan_dropouts",
-                format!(
-                    "at most {MAX_SCAN_DROPOUTS}, found {}",
-                    self.scan_dropouts
-                ),
+                format!("at most {MAX_SCAN_DROPOUTS}, found {}", self.scan_dropouts),
             );
         }
         let d = self.scan_dropout_s;

@@ -367,7 +367,11 @@ fn corrupt_scan(
     let (hs, hc) = pose.theta.sin_cos();
     let mut best: Option<(f64, [f64; 2])> = None;
     for (&r, &[bc, bs]) in ranges.iter().zip(dirs) {
-        if r.is_finite() && r >= cfg.range_min && r <= cfg.range_max && best.is_none_or(|(b, _)| r < b) {
+        if r.is_finite()
+            && r >= cfg.range_min
+            && r <= cfg.range_max
+            && best.is_none_or(|(b, _)| r < b)
+        {
             let (c, s) = (hc * bc - hs * bs, hs * bc + hc * bs);
             best = Some((r, [origin[0] + r * c, origin[1] + r * s]));
         }

@@ -10,8 +10,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use control::jobs::cli::{exit_code, with_bar};
 use control::eval::Case;
+use control::jobs::cli::{exit_code, with_bar};
 use control::jobs::track::{Options, run};
 use control::policy::PolicySelection;
 use control::safety::SafetyMode;

@@ -68,8 +68,8 @@ use rand::{Rng, RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use sim2d::Pose2;
-use sim2d::map::{Map, MovingObstacle, Shape};
 use sim2d::fault::FaultConfig;
+use sim2d::map::{Map, MovingObstacle, Shape};
 use sim2d::world::WorldConfig;
 
 use crate::demonstrator::DemonstratorConfig;

@@ -578,7 +578,9 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
     let suite_world = suite.world_config(&world_config);
     let cases = opts.case_list();
     if cases.is_empty() {
-        return Err(bad("--cases names no case: use all, nominal, faults or case names"));
+        return Err(bad(
+            "--cases names no case: use all, nominal, faults or case names",
+        ));
     }
     let staged = Staged::new(&out_dir).map_err(staging_err)?;
     let kinds = opts.policy.kinds();

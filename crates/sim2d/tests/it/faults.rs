@@ -133,7 +133,12 @@ fn corrupt_beams_are_ten_percent_of_every_scan_of_each_kind() {
     // 20 scans (1 s at 30 Hz, rounded by the control steps) × 64 beams,
     // a quarter each kind on average.
     let total = nan + neg + huge + plausible;
-    for (what, k) in [("NaN", nan), ("negative", neg), ("huge", huge), ("plausible", plausible)] {
+    for (what, k) in [
+        ("NaN", nan),
+        ("negative", neg),
+        ("huge", huge),
+        ("plausible", plausible),
+    ] {
         let f = k as f64 / total as f64;
         assert!((0.18..0.32).contains(&f), "{what}: {k} of {total}");
     }
@@ -204,7 +209,10 @@ fn odometry_jumps_once_by_the_size_asked() {
     }
     assert_eq!(jumps, 1);
     // The heading is kept.
-    assert!(obs.iter().all(|o| (o.odom.pose.theta - o.pose.theta).abs() < 1e-9));
+    assert!(
+        obs.iter()
+            .all(|o| (o.odom.pose.theta - o.pose.theta).abs() < 1e-9)
+    );
     // Another seed, another direction.
     let other = drive(with(faults), 6, CRUISE, 240);
     assert_ne!(err(obs.last().unwrap()), err(other.last().unwrap()));
@@ -232,11 +240,9 @@ fn latency_delays_a_step_command_by_100_ms() {
     let now = speeds(cfg(FaultConfig::NONE));
     let late = speeds(cfg(faults));
     assert!(now[0] > 0.0);
-    for k in 0..10 {
-        assert_eq!(late[k], 0.0, "step {k}: nothing yet");
-    }
-    for k in 10..40 {
-        assert!((late[k] - now[k - 10]).abs() < 1e-12, "step {k}");
+    assert!(late[..10].iter().all(|&v| v == 0.0), "nothing before 100 ms");
+    for (k, (l, n)) in late[10..].iter().zip(&now).enumerate() {
+        assert!((l - n).abs() < 1e-12, "step {}", k + 10);
     }
     // Not a whole number of physics steps: a clear error.
     let e = World::new(
@@ -248,7 +254,10 @@ fn latency_delays_a_step_command_by_100_ms() {
     )
     .unwrap_err()
     .to_string();
-    assert!(e.contains("faults.command_latency_s") && e.contains("0.01"), "{e}");
+    assert!(
+        e.contains("faults.command_latency_s") && e.contains("0.01"),
+        "{e}"
+    );
 }
 
 #[test]
