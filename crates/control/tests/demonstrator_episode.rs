@@ -109,11 +109,8 @@ fn a_non_finite_command_is_an_error_naming_the_controller() {
     let e = run_episode(&mut w, &mut c, start, 0, EpisodeLimits::default(), None).unwrap_err();
     assert!(
         matches!(
-            e,
-            ControlError::InvalidArgument {
-                name: "command",
-                ..
-            }
+            &e,
+            ControlError::NonFiniteCommand { controller, .. } if controller == "constant"
         ),
         "{e}"
     );
