@@ -240,7 +240,10 @@ fn latency_delays_a_step_command_by_100_ms() {
     let now = speeds(cfg(FaultConfig::NONE));
     let late = speeds(cfg(faults));
     assert!(now[0] > 0.0);
-    assert!(late[..10].iter().all(|&v| v == 0.0), "nothing before 100 ms");
+    assert!(
+        late[..10].iter().all(|&v| v == 0.0),
+        "nothing before 100 ms"
+    );
     for (k, (l, n)) in late[10..].iter().zip(&now).enumerate() {
         assert!((l - n).abs() < 1e-12, "step {}", k + 10);
     }
