@@ -88,3 +88,29 @@ fn mcap_run_corpus_replays() {
 fn py_arrays_corpus_replays() {
     replay("py_arrays");
 }
+
+/// A corpus file's text (a crash reproducer kept under its `crash-` name).
+fn corpus_text(target: &str, file: &str) -> String {
+    let path = corpus_root().join(target).join(file);
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// Found by `policy_model`: a bundle whose `mean_duration_s` is 2e12 loaded,
+/// and building the tracking policy then asked for a 3.8 PB allocation for
+/// its reference curve (an abort, not an error).
+#[test]
+fn policy_bundle_with_huge_mean_duration_is_refused() {
+    use control::learn::policy_model::PolicyModel;
+    let text = corpus_text("policy_model", "crash-huge_mean_duration.json");
+    let e = PolicyModel::from_json(&text, "m.json")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("mean_duration_s") && e.contains("m.json") && e.contains("train"),
+        "{e}"
+    );
+    // The same bundle with a duration of an ordinary run still loads.
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["mean_duration_s"] = serde_json::json!(20.5);
+    PolicyModel::from_json(&v.to_string(), "m.json").unwrap();
+}

@@ -61,6 +61,13 @@ pub const OLD_VERSION: u32 = 1;
 pub const STATE_VERSION: u32 = 2;
 
 /// How a policy bundle's header is checked, and what a mismatch says.
+/// The longest mean demonstration duration a bundle may declare (s): one
+/// day. The tracking policy samples its reference curve over the duration
+/// (one point per few control periods), so a corrupt, huge duration would
+/// ask for an allocation of petabytes instead of failing (found by the
+/// `policy_model` fuzz target, fuzz/README.md).
+const MAX_MEAN_DURATION_S: f64 = 86_400.0;
+
 const HEADER: Header<'static> = Header {
     format: FORMAT,
     version: VERSION,
@@ -368,6 +375,16 @@ impl PolicyModel {
             }
         };
         pos("mean_duration_s", doc.mean_duration_s)?;
+        if doc.mean_duration_s > MAX_MEAN_DURATION_S {
+            return Err(model_err(
+                source,
+                format!(
+                    "\"mean_duration_s\" is {} s; no demonstration lasts more than {MAX_MEAN_DURATION_S} s \
+                     (one day): the file is corrupt, train the model again",
+                    doc.mean_duration_s
+                ),
+            ));
+        }
         pos("dt_s", doc.dt_s)?;
         if !doc.goal.iter().all(|g| g.is_finite()) {
             return Err(model_err(source, "\"goal\" must be finite"));
