@@ -7,6 +7,9 @@
 //!   the next view is timed: perception update, obstacle and path fields,
 //!   20 × 21 rollouts of 17 poses, critics.
 //! - `baselines/apf_step_640_beams`: the same for the potential field.
+//! - `baselines/nearest_field_build_80x80`: the DWA's per-step kernel alone,
+//!   the nearest-return field on its 4 m × 4 m, 5 cm grid (80 × 80 cells)
+//!   from 2 000 seeds: a wall, a box outline and scattered returns.
 //!
 //! Run: `cargo bench -p gmrnav-benches --bench baselines`.
 
@@ -14,6 +17,7 @@ use std::hint::black_box;
 
 use control::baselines::apf::{Apf, ApfConfig};
 use control::baselines::dwa::{Dwa, DwaConfig};
+use control::baselines::field::NearestField;
 use control::controller::{Localisation, MapAwareController, RobotSpec, SensorView};
 use criterion::{BatchSize, Criterion};
 use sim2d::map::{MovingObstacle, Shape};
@@ -82,6 +86,28 @@ fn bench(c: &mut Criterion) {
             },
             BatchSize::SmallInput,
         )
+    });
+    // 2 000 seeds as a memory holds them: a wall, a box and clutter
+    // (deterministic, no RNG needed).
+    let mut seeds: Vec<[f64; 2]> = (0..800).map(|i| [1.5, -2.0 + 0.005 * i as f64]).collect();
+    seeds.extend((0..800).map(|i| {
+        let a = i as f64 * std::f64::consts::TAU / 800.0;
+        [
+            0.4 + 0.3 * a.cos().signum() * a.cos().abs().sqrt(),
+            -0.6 + 0.3 * a.sin(),
+        ]
+    }));
+    seeds.extend((0..400).map(|i| {
+        let u = (i as f64 * 0.618_034).fract();
+        let w = (i as f64 * 0.414_214).fract();
+        [-1.9 + 3.8 * u, -1.9 + 3.8 * w]
+    }));
+    let mut field = NearestField::new();
+    g.bench_function("nearest_field_build_80x80", |b| {
+        b.iter(|| {
+            field.build([0.0, 0.0], 2.0, 0.05, black_box(&seeds).iter().copied());
+            black_box(field.distance([0.3, 0.2]))
+        })
     });
     g.finish();
 }

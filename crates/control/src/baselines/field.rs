@@ -37,6 +37,12 @@ pub struct NearestField {
     seeds: Vec<[f64; 2]>,
     /// Per cell (row-major, y rows), the index of its nearest seed, or [`NONE`].
     nearest: Vec<u32>,
+    /// Per cell, the squared distance from its centre to its seed (`+∞` for
+    /// [`NONE`]): kept so that a relaxation computes only its neighbours'.
+    d2: Vec<f64>,
+    /// Cell centres' x per column and y per row (m).
+    cx: Vec<f64>,
+    cy: Vec<f64>,
 }
 
 impl NearestField {
@@ -57,6 +63,7 @@ impl NearestField {
     ) {
         self.seeds.clear();
         self.nearest.clear();
+        self.d2.clear();
         self.n = 0;
         let usable = half.is_finite()
             && res.is_finite()
@@ -77,22 +84,35 @@ impl NearestField {
             centre[1] - 0.5 * n as f64 * res,
         ];
         self.nearest.resize(n * n, NONE);
+        self.d2.resize(n * n, f64::INFINITY);
+        // The centres as `d2_to_centre` computes them, once per column and row.
+        self.cx.clear();
+        self.cy.clear();
+        self.cx
+            .extend((0..n).map(|i| self.origin[0] + (i as f64 + 0.5) * res));
+        self.cy
+            .extend((0..n).map(|i| self.origin[1] + (i as f64 + 0.5) * res));
         for s in seeds {
             let Some(c) = self.cell_inside(s) else {
                 continue;
             };
             let k = self.seeds.len() as u32;
             self.seeds.push(s);
-            let cur = self.nearest[c];
-            if cur == NONE
-                || self.d2_to_centre(c, s) < self.d2_to_centre(c, self.seeds[cur as usize])
-            {
+            let d2 = self.d2_to_centre(c, s);
+            if self.nearest[c] == NONE || d2 < self.d2[c] {
                 self.nearest[c] = k;
+                self.d2[c] = d2;
             }
         }
         if self.seeds.is_empty() {
             return;
         }
+        // The two raster passes (module docs). The border cells check only
+        // their neighbours inside the grid, the inner ones all four without
+        // a bounds test; a neighbour holding the same seed as the cell, or
+        // as the neighbour checked just before, cannot be strictly nearer
+        // and is passed over. Each cell so takes the seed the plain
+        // neighbour-by-neighbour minimum takes, bit for bit.
         let n = n as isize;
         let up = [(-1, 0), (-1, -1), (0, -1), (1, -1)];
         let down = [(1, 0), (1, 1), (0, 1), (-1, 1)];
@@ -116,31 +136,34 @@ impl NearestField {
 
     /// Takes for cell `(ix, iy)` the nearest of its own seed and those of
     /// the neighbours at `offsets`.
+    #[inline]
     fn relax(&mut self, ix: isize, iy: isize, offsets: &[(isize, isize)]) {
         let n = self.n as isize;
         let c = (iy * n + ix) as usize;
         let mut best = self.nearest[c];
-        let mut best_d2 = if best == NONE {
-            f64::INFINITY
-        } else {
-            self.d2_to_centre(c, self.seeds[best as usize])
-        };
+        let mut best_d2 = self.d2[c];
+        let (cx, cy) = (self.cx[ix as usize], self.cy[iy as usize]);
+        let inner = ix > 0 && iy > 0 && ix < n - 1 && iy < n - 1;
+        let mut last = NONE;
         for &(dx, dy) in offsets {
             let (jx, jy) = (ix + dx, iy + dy);
-            if jx < 0 || jy < 0 || jx >= n || jy >= n {
+            if !inner && (jx < 0 || jy < 0 || jx >= n || jy >= n) {
                 continue;
             }
             let k = self.nearest[(jy * n + jx) as usize];
-            if k == NONE || k == best {
+            if k == NONE || k == best || k == last {
                 continue;
             }
-            let d2 = self.d2_to_centre(c, self.seeds[k as usize]);
+            last = k;
+            let s = self.seeds[k as usize];
+            let d2 = (s[0] - cx).powi(2) + (s[1] - cy).powi(2);
             if d2 < best_d2 {
                 best = k;
                 best_d2 = d2;
             }
         }
         self.nearest[c] = best;
+        self.d2[c] = best_d2;
     }
 
     fn d2_to_centre(&self, c: usize, s: [f64; 2]) -> f64 {

@@ -193,6 +193,79 @@ pub fn first_hit(kappa: f64, p: [f64; 2], d: f64) -> f64 {
     (delta - w).max(0.0) * r
 }
 
+/// Margin (m) of [`ArcBand::misses`]: far above the rounding of
+/// [`first_hit`] (about 1e-8 rad of `acos` near a tangent, times R ≤ 1e4 m:
+/// 0.1 mm), so that a point it skips would have had a computed first hit
+/// beyond the band's length too.
+const BAND_MARGIN: f64 = 0.01;
+
+/// The region swept by the first `len` metres of an arc from the origin, as
+/// the chord to the arc's end dilated by the sagitta: a cheap test, before
+/// [`first_hit`]'s `acos` and `atan2`, that a point cannot be met within
+/// `len`.
+///
+/// Why it is exact: for an arc of at most half a turn every point of it
+/// projects onto the chord segment within the sagitta `h = 2R sin²(φ/4)`
+/// (φ = |κ|·len), so a point farther than `d + h + BAND_MARGIN` from the
+/// chord is farther than `d + BAND_MARGIN` from the arc, and its first hit
+/// (true or as computed) lies beyond `len + BAND_MARGIN − 0.1 mm`. With
+/// `len` the candidate's reach under its continuations
+/// ([`Profile::reach`]), a hit beyond it gives no violation within the
+/// horizon (`time_at` is then `+∞` or past the horizon), as a skipped point
+/// gives none: the first violation time, and so the filter's decision, is
+/// the same bit for bit. Longer arcs (more than half a turn) skip nothing.
+#[derive(Debug, Clone, Copy)]
+struct ArcBand {
+    /// End of the chord (the arc's point at `len`).
+    end: [f64; 2],
+    /// `1/|end|²`, 0 for a zero chord.
+    inv_len2: f64,
+    /// Sagitta plus [`BAND_MARGIN`] (m); `+∞` when nothing may be skipped.
+    pad: f64,
+}
+
+impl ArcBand {
+    fn new(kappa: f64, len: f64) -> Self {
+        let nothing = Self {
+            end: [0.0, 0.0],
+            inv_len2: 0.0,
+            pad: f64::INFINITY,
+        };
+        if !(len.is_finite() && len >= 0.0 && kappa.is_finite()) {
+            return nothing;
+        }
+        // The same straight/curved split as `first_hit` and `arc_point`.
+        let sagitta = if kappa.abs() < KAPPA_STRAIGHT {
+            0.0
+        } else {
+            let phi = kappa.abs() * len;
+            if phi > std::f64::consts::PI {
+                return nothing;
+            }
+            let h = (0.25 * phi).sin();
+            2.0 * h * h / kappa.abs()
+        };
+        let end = arc_point(kappa, len);
+        let len2 = end[0] * end[0] + end[1] * end[1];
+        Self {
+            end,
+            inv_len2: if len2 > 0.0 { 1.0 / len2 } else { 0.0 },
+            pad: sagitta + BAND_MARGIN,
+        }
+    }
+
+    /// Whether `q` is certainly farther than `d` from the arc's first `len`
+    /// metres, by [`BAND_MARGIN`] at least.
+    #[inline]
+    fn misses(&self, q: [f64; 2], d: f64) -> bool {
+        let t = ((q[0] * self.end[0] + q[1] * self.end[1]) * self.inv_len2).clamp(0.0, 1.0);
+        let (dx, dy) = (q[0] - t * self.end[0], q[1] - t * self.end[1]);
+        let r = d + self.pad;
+        // NaN or an infinite pad compare false: nothing skipped.
+        dx * dx + dy * dy > r * r
+    }
+}
+
 /// The speed profile after the first control period.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Continuation {
@@ -323,11 +396,18 @@ fn violation_time(
     // The first static hit along the arc, over the points within reach.
     let mut s_hit = f64::INFINITY;
     if prof.s > 0.0 {
+        let band = ArcBand::new(
+            prof.kappa,
+            prof.reach(lim.horizon, !scene.movers.is_empty()),
+        );
         for &(p, d) in near {
             if p[0] * p[0] + p[1] * p[1] > (max_reach + d) * (max_reach + d) {
                 continue;
             }
             let q = [prof.mirror * p[0], p[1]];
+            if band.misses(q, d) {
+                continue;
+            }
             s_hit = s_hit.min(first_hit(prof.kappa, q, d));
         }
     }
@@ -541,6 +621,43 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// A point the band skips is never met within the band's length, as
+    /// `first_hit` computes it (what makes the skip exact).
+    #[test]
+    fn arc_band_skips_only_points_met_beyond_its_length() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let (mut skipped, mut kept) = (0usize, 0usize);
+        for _ in 0..20_000 {
+            let kappa = match rng.random_range(0..4) {
+                0 => rng.random_range(-5e-5..5e-5),
+                1 => rng.random_range(-1e-3..1e-3),
+                _ => rng.random_range(-8.0..8.0),
+            };
+            let len = rng.random_range(0.0..1.5);
+            let q = [rng.random_range(-2.5..2.5), rng.random_range(-2.5..2.5)];
+            let d = rng.random_range(0.05..0.4);
+            if q[0].hypot(q[1]) <= d {
+                continue;
+            }
+            let band = ArcBand::new(kappa, len);
+            if band.misses(q, d) {
+                skipped += 1;
+                let s = first_hit(kappa, q, d);
+                assert!(s > len, "κ {kappa}, len {len}, q {q:?}, d {d}: hit at {s}");
+            } else {
+                kept += 1;
+            }
+        }
+        assert!(
+            skipped > 5000 && kept > 1000,
+            "{skipped} skipped, {kept} kept"
+        );
+        // More than half a turn, or a non-finite length: nothing skipped.
+        assert!(!ArcBand::new(4.0, 1.0).misses([100.0, 0.0], 0.1));
+        assert!(!ArcBand::new(0.5, f64::INFINITY).misses([100.0, 0.0], 0.1));
     }
 
     fn limits() -> Limits {
