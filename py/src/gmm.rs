@@ -533,14 +533,10 @@ pub fn select_n_components<'py>(
     kbins_column: Int,
     seed: u64,
 ) -> PyResult<(Bound<'py, PyDict>, usize)> {
-    let data = matrix(x, "X")?;
-    let ks = ks
-        .into_iter()
-        .map(|k| count("ks", k, 1))
-        .collect::<PyResult<Vec<_>>>()?;
-    let n_folds = count("n_folds", n_folds, 2)?;
-    let params = gmm_params(
-        Int(1),
+    let s = Sweep::parse(
+        x,
+        ks,
+        n_folds,
         covariance_type,
         tol,
         reg_covar,
@@ -550,8 +546,57 @@ pub fn select_n_components<'py>(
         kbins_column,
         seed,
     )?;
-    let sel = py.detach(|| guard(|| select(&data, &groups, &ks, n_folds, &params).py()))?;
+    let sel = py.detach(|| guard(|| select(&s.data, &groups, &s.ks, s.n_folds, &s.params).py()))?;
     selection_table(py, &sel)
+}
+
+/// The inputs of the model-selection sweep, parsed and checked once for
+/// both of its entry points (the whole sweep, and one of its tasks).
+struct Sweep {
+    data: DMatrix<f64>,
+    ks: Vec<usize>,
+    n_folds: usize,
+    params: GmmParams,
+}
+
+impl Sweep {
+    #[allow(clippy::too_many_arguments)]
+    fn parse(
+        x: &Bound<'_, PyAny>,
+        ks: Vec<Int>,
+        n_folds: Int,
+        covariance_type: &str,
+        tol: f64,
+        reg_covar: f64,
+        max_iter: Int,
+        n_init: Int,
+        init_params: &str,
+        kbins_column: Int,
+        seed: u64,
+    ) -> PyResult<Self> {
+        Ok(Self {
+            data: matrix(x, "X")?,
+            ks: component_counts(ks)?,
+            n_folds: count("n_folds", n_folds, 2)?,
+            // The sweep sets each fit's K itself.
+            params: gmm_params(
+                Int(1),
+                covariance_type,
+                tol,
+                reg_covar,
+                max_iter,
+                n_init,
+                init_params,
+                kbins_column,
+                seed,
+            )?,
+        })
+    }
+}
+
+/// The candidate component counts `ks`, each checked to be >= 1.
+fn component_counts(ks: Vec<Int>) -> PyResult<Vec<usize>> {
+    ks.into_iter().map(|k| count("ks", k, 1)).collect()
 }
 
 /// The sweep's result as Python sees it: (dict of k, bic, cv_loglik, chosen k).
@@ -600,16 +645,10 @@ pub fn selection_task(
     k: Int,
     fold: Option<Int>,
 ) -> PyResult<f64> {
-    let data = matrix(x, "X")?;
-    let ks = ks
-        .into_iter()
-        .map(|k| count("ks", k, 1))
-        .collect::<PyResult<Vec<_>>>()?;
-    let n_folds = count("n_folds", n_folds, 2)?;
-    let k = count("k", k, 1)?;
-    let fold = fold.map(|f| count("fold", f, 0)).transpose()?;
-    let params = gmm_params(
-        Int(1),
+    let s = Sweep::parse(
+        x,
+        ks,
+        n_folds,
         covariance_type,
         tol,
         reg_covar,
@@ -619,11 +658,15 @@ pub fn selection_task(
         kbins_column,
         seed.0,
     )?;
+    let k = count("k", k, 1)?;
+    let fold = fold.map(|f| count("fold", f, 0)).transpose()?;
     py.detach(|| {
         guard(|| {
             let row_fold =
-                gmm_core::selection::selection_folds(&data, &groups, &ks, n_folds, &params).py()?;
-            gmm_core::selection::selection_task(&data, &row_fold, n_folds, &params, k, fold).py()
+                gmm_core::selection::selection_folds(&s.data, &groups, &s.ks, s.n_folds, &s.params)
+                    .py()?;
+            gmm_core::selection::selection_task(&s.data, &row_fold, s.n_folds, &s.params, k, fold)
+                .py()
         })
     })
 }
@@ -640,10 +683,7 @@ pub fn combine_selection<'py>(
     n_rows: Int,
     values: Vec<f64>,
 ) -> PyResult<(Bound<'py, PyDict>, usize)> {
-    let ks = ks
-        .into_iter()
-        .map(|k| count("ks", k, 1))
-        .collect::<PyResult<Vec<_>>>()?;
+    let ks = component_counts(ks)?;
     let n_folds = count("n_folds", n_folds, 2)?;
     let n_rows = count("n_rows", n_rows, 1)?;
     let sel = gmm_core::selection::selection_from_tasks(&ks, n_folds, n_rows, &values).py()?;

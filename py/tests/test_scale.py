@@ -42,6 +42,8 @@ def ray_cluster():
     ray = pytest.importorskip(
         "ray", reason='Ray is not installed: pip install "./py[ray]" to run the Ray tests'
     )
+    if not hasattr(ray, "init"):
+        pytest.skip(f"Ray is not installed (import ray found only the directory {list(ray.__path__)})")
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     # The workers cannot import this test module: its controller classes
     # travel by value (what a user's driver script gets from __main__).
@@ -190,6 +192,20 @@ def test_bad_arguments_are_named(model):
         scale.evaluate(path, "task1", cases=["in_region"], runs=1, controllers=[object()])
     with pytest.raises(errors.GmrnavError, match="task1|map"):
         scale.evaluate(path, "task2", cases=["in_region"], runs=1, controllers=["paper"])
+
+
+def test_a_directory_named_ray_is_not_taken_for_ray(model, tmp_path, monkeypatch):
+    # What `import ray` gives without Ray installed when Python runs from a
+    # directory holding Ray's session directory (/tmp/ray): an empty
+    # namespace package. The error must say so, not fail on ray.remote.
+    import types
+
+    fake = types.ModuleType("ray")
+    fake.__path__ = [str(tmp_path / "ray")]
+    monkeypatch.setitem(sys.modules, "ray", fake)
+    _, path = model
+    with pytest.raises(errors.ParameterError, match="found only the directory .*ray"):
+        scale.evaluate(path, "task1", cases=["in_region"], runs=1, backend="ray")
 
 
 def test_ray_gives_the_local_outcomes(model, ray_cluster):

@@ -65,6 +65,15 @@ def _ray() -> Any:
         raise ParameterError(
             'backend="ray" needs Ray: pip install "gmrnav[ray]" (or pip install ray)'
         ) from e
+    if not hasattr(ray, "remote"):
+        # Without Ray installed, a directory named `ray` on sys.path (Ray's
+        # own /tmp/ray session directory, when Python runs from /tmp)
+        # imports as an empty namespace package.
+        where = ", ".join(getattr(ray, "__path__", [])) or "?"
+        raise ParameterError(
+            f'backend="ray" needs Ray, but "import ray" found only the directory {where}: '
+            'pip install "gmrnav[ray]" (or pip install ray), or run from another directory'
+        )
     return ray
 
 
