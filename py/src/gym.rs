@@ -48,6 +48,7 @@ use sim2d::{Observation as SimObs, Pose2, Twist};
 use control::controller::{
     Access, Controller as RsController, Localisation, RobotSpec, SensorView as RsView,
 };
+use control::sanitise::ScanCheckConfig;
 
 use crate::control::AnyController;
 use crate::conv::array;
@@ -569,8 +570,9 @@ impl EnvState {
 }
 
 /// Resets `controller` (when `reset`) or asks it for a command, on
-/// `obs` with what its access allows (as the episode loop: a sensor view,
-/// plus the map and a ground-truth localisation for a map-aware one).
+/// `obs` with what its access allows (as the episode loop: a sensor view
+/// of the sanitised scan, `control::sanitise`, plus the map and a
+/// ground-truth localisation for a map-aware one).
 fn drive(
     obs: &SimObs,
     map: &Map,
@@ -578,7 +580,16 @@ fn drive(
     controller: &mut dyn RsController,
     reset: bool,
 ) -> control::Result<Twist> {
-    let view = RsView::from_observation(obs, map.goal, spec);
+    // The same sensor-side sanitising as the episode loop's.
+    let mut scan = sim2d::LaserScan::default();
+    control::sanitise::sanitise_scan(&ScanCheckConfig::default(), &obs.scan, &mut scan);
+    let view = RsView {
+        t: obs.t,
+        odom: obs.odom,
+        scan: &scan,
+        goal: map.goal,
+        spec,
+    };
     let loc = Localisation::ground_truth(obs);
     match (controller.access(), reset) {
         (Access::Sensors(c), true) => c.reset(&view).map(|_| Twist::default()),

@@ -3,12 +3,16 @@
 //!
 //! # Rules
 //! - Each control step: the controller sees what its [`Controller::access`]
-//!   allows (a [`SensorView`] of the observation; the map and a ground-truth
+//!   allows (a [`SensorView`](crate::controller::SensorView) of the observation; the map and a ground-truth
 //!   [`Localisation`] only for a
 //!   [`MapAwareController`](crate::controller::MapAwareController), see
 //!   [`crate::controller`]), returns a command, the frame (the whole
 //!   observation + command) is recorded, then the world advances one control
 //!   period with that command. The last observation is recorded too.
+//! - The view's scan is the world's scan **sanitised** at the sensor-side
+//!   boundary ([`crate::sanitise`]: impossible ranges and unsupported
+//!   returns of a faulty scan become NaN, "no information"), the same for
+//!   every controller; the recording keeps the raw scan.
 //! - The goal counts as *reached* when the ground-truth centre is within
 //!   `goal_tolerance_m` of it and the measured speed is at most `stop_speed_mps`
 //!   (set it to `f64::INFINITY` to accept passing through); the episode ends there.
@@ -30,8 +34,9 @@ use sim2d::{Observation, Pose2, Twist};
 
 // Re-exported: `run_episode` takes it, and its users import it from here.
 pub use crate::controller::Controller;
-use crate::controller::{Access, Localisation, RobotSpec, SensorView};
+use crate::controller::{Access, Localisation, RobotSpec};
 use crate::error::{ControlError, Result, positive};
+use crate::sanitise::{ScanCheckConfig, ScanSanitiser};
 
 /// When an episode ends.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -112,29 +117,33 @@ pub struct Episode {
     pub final_goal_distance_m: f64,
 }
 
-/// Resets `controller` with what its access allows of `obs` (module docs).
+/// Resets `controller` with what its access allows of `obs` (module docs),
+/// its scan sanitised by `sanitiser`.
 fn reset(
     controller: &mut dyn Controller,
+    sanitiser: &mut ScanSanitiser,
     map: &Map,
     obs: &Observation,
     goal: [f64; 2],
     spec: &RobotSpec,
 ) -> Result<()> {
-    let view = SensorView::from_observation(obs, goal, spec);
+    let view = sanitiser.view(obs, goal, spec);
     match controller.access() {
         Access::Sensors(c) => c.reset(&view),
         Access::MapAware(c) => c.reset(map, &view, &Localisation::ground_truth(obs)),
     }
 }
 
-/// The command of `controller` for what its access allows of `obs`.
+/// The command of `controller` for what its access allows of `obs`, its
+/// scan sanitised by `sanitiser`.
 fn command(
     controller: &mut dyn Controller,
+    sanitiser: &mut ScanSanitiser,
     obs: &Observation,
     goal: [f64; 2],
     spec: &RobotSpec,
 ) -> Result<Twist> {
-    let view = SensorView::from_observation(obs, goal, spec);
+    let view = sanitiser.view(obs, goal, spec);
     match controller.access() {
         Access::Sensors(c) => c.command(&view),
         Access::MapAware(c) => c.command(&view, &Localisation::ground_truth(obs)),
@@ -180,14 +189,15 @@ pub fn run_episode(
     let goal = map.goal;
     let has_moving = !map.moving.is_empty();
     let spec = RobotSpec::from_world(world.config());
-    reset(controller, &map, &obs, goal, &spec)?;
+    let mut sanitiser = ScanSanitiser::new(ScanCheckConfig::default())?;
+    reset(controller, &mut sanitiser, &map, &obs, goal, &spec)?;
     let contacts0 = obs.contact_count;
     let (mut t, mut poses, mut cmds) = (Vec::new(), Vec::new(), Vec::new());
     let mut min_clearance = f64::INFINITY;
     let mut path_length = 0.0;
     let mut reached = false;
     loop {
-        let cmd = command(controller, &obs, goal, &spec)?;
+        let cmd = command(controller, &mut sanitiser, &obs, goal, &spec)?;
         // Asserted here for every controller (learned, wrapped, baseline,
         // demonstrator): a broken command is an error naming it, never a
         // panic and never a NaN reaching the world.

@@ -5,6 +5,9 @@
 //! - [`controller`]: what a controller may see: the sensor-side view for
 //!   every controller, the map only for one that declares it needs it;
 //! - [`episode`]: closed-loop runs of a [`controller::Controller`];
+//! - [`sanitise`]: the sensor-side boundary: each scan sanitised once
+//!   (impossible ranges and a faulty scan's phantom returns made invalid)
+//!   before any controller sees it;
 //! - [`learn`]: recorded runs → dataset → one GMM per variable → the model file;
 //! - [`policy`]: the learned controllers;
 //! - [`baselines`]: the classical map-aware baselines (DWA, potential field);
@@ -33,5 +36,6 @@ pub mod perception;
 pub mod policy;
 pub mod safety;
 pub mod sampling;
+pub mod sanitise;
 
 pub use error::{ControlError, Result};

@@ -56,6 +56,22 @@ pub struct MemoryConfig {
     /// stopped at closer than `range_min` is forgotten after `retention`,
     /// though the robot is still in front of it.
     pub hold_too_close: bool,
+    /// Radius (m) round the sensor within which a point that no beam of
+    /// the current scan covers (outside its cone) is renewed with each scan
+    /// (0 = off, the default), ≥ 0, if its cell held returns for
+    /// `hold_min_seen_s` (a static surface, not a mover's trail). The
+    /// sensor cannot refresh or contradict
+    /// a point beside the robot, so its age says nothing about it: without
+    /// this, a robot that stands beside a box for `retention` forgets it
+    /// and may turn into it. Forgotten instead once the robot has moved
+    /// that far away, or the cone sweeps over it and sees through.
+    pub hold_unseen_m: f64,
+    /// How long (s) a point's cell must have held returns before it is held
+    /// unseen, ≥ 0 (default 1): a static surface stays put in its cell
+    /// for as long as it is in view, a moving obstacle's surface crosses a
+    /// 3 cm cell in about 0.1 s at 0.3 m/s, so its trail is not held (it
+    /// expires with `retention` as before).
+    pub hold_min_seen_s: f64,
 }
 
 impl Default for MemoryConfig {
@@ -67,6 +83,8 @@ impl Default for MemoryConfig {
             clear_margin: 0.04,
             clear_margin_quad: 3.0 * sim2d::sensor::KINECT_NOISE_COEFF,
             hold_too_close: false,
+            hold_unseen_m: 0.0,
+            hold_min_seen_s: 1.0,
         }
     }
 }
@@ -78,6 +96,8 @@ impl MemoryConfig {
         positive("MemoryConfig.cell", self.cell)?;
         non_negative("MemoryConfig.clear_margin", self.clear_margin)?;
         non_negative("MemoryConfig.clear_margin_quad", self.clear_margin_quad)?;
+        non_negative("MemoryConfig.hold_unseen_m", self.hold_unseen_m)?;
+        non_negative("MemoryConfig.hold_min_seen_s", self.hold_min_seen_s)?;
         if self.max_points == 0 {
             return Err(crate::ControlError::InvalidArgument {
                 name: "MemoryConfig.max_points",
@@ -95,6 +115,10 @@ pub struct MemoryPoint {
     pub p: [f64; 2],
     /// Stamp of the scan that saw it (s).
     pub t: f64,
+    /// Stamp of the first scan that saw a return in its cell, since the
+    /// cell was last empty (s): `t − since` is how long the surface stayed
+    /// put there.
+    pub since: f64,
 }
 
 type Cell = (i64, i64);
@@ -201,10 +225,13 @@ impl ObstacleMemory {
     pub(crate) fn insert(&mut self, p: [f64; 2], t: f64) {
         let cell = self.cell_of(p);
         match self.index.get(&cell) {
-            Some(&i) => self.points[i] = MemoryPoint { p, t },
+            Some(&i) => {
+                let since = self.points[i].since.min(t);
+                self.points[i] = MemoryPoint { p, t, since };
+            }
             None => {
                 self.index.insert(cell, self.points.len());
-                self.points.push(MemoryPoint { p, t });
+                self.points.push(MemoryPoint { p, t, since: t });
                 self.cells.push(cell);
             }
         }
@@ -295,6 +322,28 @@ impl ObstacleMemory {
         }
     }
 
+    /// Renews the points within `hold_unseen_m` of the sensor that no beam
+    /// of `frame` covers and whose cell held returns for at least
+    /// `hold_min_seen_s` (see [`MemoryConfig::hold_unseen_m`]).
+    pub(crate) fn hold_unseen(&mut self, frame: &ScanFrame, now: f64) {
+        let r = self.config.hold_unseen_m;
+        if r <= 0.0 {
+            return;
+        }
+        let min_seen = self.config.hold_min_seen_s;
+        let (hs, hc) = frame.heading.sin_cos();
+        for m in &mut self.points {
+            let (dx, dy) = (m.p[0] - frame.origin[0], m.p[1] - frame.origin[1]);
+            if dx * dx + dy * dy > r * r || m.t - m.since < min_seen {
+                continue;
+            }
+            let (x, y) = (hc * dx + hs * dy, -hs * dx + hc * dy);
+            if frame.beam_of(x, y).is_none() {
+                m.t = m.t.max(now);
+            }
+        }
+    }
+
     /// Drops the oldest points beyond `max_points`.
     pub(crate) fn enforce_capacity(&mut self) {
         let max = self.config.max_points;
@@ -344,7 +393,8 @@ mod tests {
             m.points(),
             &[MemoryPoint {
                 p: [2.0, 1.0],
-                t: 1.0
+                t: 1.0,
+                since: 1.0
             }]
         );
     }
@@ -373,7 +423,8 @@ mod tests {
             m.points(),
             &[MemoryPoint {
                 p: [0.0, 3.0],
-                t: 0.0
+                t: 0.0,
+                since: 0.0
             }]
         );
     }

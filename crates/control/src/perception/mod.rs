@@ -397,6 +397,7 @@ impl Perception {
             self.memory
                 .hold_too_close(frame, &self.beams, scan.range_min, now);
         }
+        self.memory.hold_unseen(frame, now);
         self.memory.expire(now);
         self.memory.clear_seen_through(frame, &self.beams);
         for (b, p) in self.beams.iter().zip(&self.points) {
@@ -550,6 +551,57 @@ mod tests {
             .update_parts(11.0, Pose2::default(), &scan, 0.0)
             .unwrap_err();
         assert!(e.to_string().contains("scan.stamp"), "{e}");
+    }
+
+    /// A point beside the robot that the cone no longer covers is kept
+    /// past the retention within `hold_unseen_m`, and forgotten without it
+    /// or once the robot is farther away than that.
+    #[test]
+    fn unseen_points_beside_the_robot_are_held() {
+        let scan = |stamp: f64, r: f64| LaserScan {
+            stamp,
+            angle_min: -0.5,
+            angle_max: 0.5,
+            angle_increment: 0.01,
+            range_min: 0.1,
+            range_max: 4.0,
+            ranges: vec![r; 101],
+        };
+        // (hold radius, distance moved away, scans that saw it, kept): a
+        // surface seen for one scan only (a mover's trail) is not held.
+        for (hold, x_then, seen, kept) in [
+            (0.6, 0.0, 45, true),
+            (0.0, 0.0, 45, false),
+            (0.6, 1.0, 45, false),
+            (0.6, 0.0, 1, false),
+        ] {
+            let mut config = PerceptionConfig::default();
+            config.memory.hold_unseen_m = hold;
+            let mut p = Perception::new(config).unwrap();
+            // A wall 0.4 m ahead for 1.5 s, then the robot turns to face away
+            // from it.
+            for k in 0..seen {
+                let t = k as f64 / 30.0;
+                p.update_parts(t, Pose2::default(), &scan(t, 0.4), 0.0)
+                    .unwrap();
+            }
+            assert!(!p.memory().is_empty());
+            let away = Pose2 {
+                x: -x_then,
+                y: 0.0,
+                theta: std::f64::consts::PI,
+            };
+            for k in seen..seen + 120 {
+                let t = k as f64 / 30.0;
+                p.update_parts(t, away, &scan(t, f64::INFINITY), 0.0)
+                    .unwrap();
+            }
+            assert_eq!(
+                !p.memory().is_empty(),
+                kept,
+                "hold {hold}, at {x_then} m, seen {seen}"
+            );
+        }
     }
 
     #[test]

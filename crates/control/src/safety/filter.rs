@@ -7,6 +7,8 @@ use std::f64::consts::{FRAC_PI_2, TAU};
 
 use sim2d::Twist;
 
+use super::response::Response;
+
 /// Below this curvature (1/m) an arc is taken as straight: over the 2 m of a
 /// horizon the two differ by at most `s²κ/2` = 0.2 mm.
 const KAPPA_STRAIGHT: f64 = 1e-4;
@@ -77,6 +79,10 @@ pub struct Limits {
     pub omega_samples: usize,
     /// Bisection steps from the best sample towards the wrapped command.
     pub refine_steps: u32,
+    /// The base's estimated response to commands (the twist it realises
+    /// per commanded twist), when it is confidently not nominal; `None`
+    /// predicts the commanded twist itself.
+    pub response: Option<Response>,
 }
 
 /// The filter's answer.
@@ -292,6 +298,41 @@ struct Profile {
 
 impl Profile {
     fn new(u: Twist, lim: &Limits) -> Self {
+        match lim.response {
+            None => Self::nominal(u, lim),
+            Some(r) => Self::with_response(u, &r, lim),
+        }
+    }
+
+    /// The travel of `u` under a non-nominal response: the base realises
+    /// `M·u` ([`super::response`]). Braking scales the command along its
+    /// ray, u(t) = σ(t)·u with σ falling from 1 to 0 in
+    /// `T_b = max(|v|/a, |ω|/α)` (each axis within its limit), so the
+    /// realised twist σ(t)·M·u keeps its curvature and its speed falls at
+    /// `|(M·u).v| / T_b`.
+    fn with_response(u: Twist, r: &Response, lim: &Limits) -> Self {
+        let m = r.motion(u);
+        let s = m.v.abs();
+        let mirror = if m.v < 0.0 { -1.0 } else { 1.0 };
+        let omega = mirror * m.omega;
+        let kappa = if s > 0.0 { omega / s } else { 0.0 };
+        let t_brake = (u.v.abs() / lim.max_accel).max(u.omega.abs() / lim.max_alpha);
+        let b = if t_brake > 0.0 {
+            s / t_brake
+        } else {
+            lim.max_accel
+        };
+        Self {
+            s,
+            kappa,
+            mirror,
+            b: if b > 0.0 { b } else { lim.max_accel },
+            dt: lim.dt,
+        }
+    }
+
+    /// The travel of `u` with nominal kinematics (the command is the motion).
+    fn nominal(u: Twist, lim: &Limits) -> Self {
         let s = u.v.abs();
         let mirror = if u.v < 0.0 { -1.0 } else { 1.0 };
         // Mirroring x turns reverse into forward travel with ω negated.
@@ -677,6 +718,7 @@ mod tests {
             v_samples: 11,
             omega_samples: 11,
             refine_steps: 8,
+            response: None,
         }
     }
 
@@ -869,6 +911,36 @@ mod tests {
             interventions >= 3 && infeasible >= 1,
             "the scenes should make the filter act: {interventions} {infeasible}"
         );
+    }
+
+    /// Under a weak left wheel a turn in place drives the robot forward
+    /// (0.1·h·ω): with the estimated response the filter refuses it beside
+    /// a point already inside the margin, which the nominal model (pure
+    /// rotation) lets through, and it still lets the robot leave.
+    #[test]
+    fn a_weak_wheel_turn_in_place_cannot_creep_in() {
+        let mut lim = limits();
+        lim.inside_tolerance = 1e-7;
+        let scene = Scene {
+            points: vec![[lim.radius + 0.02, 0.0]],
+            movers: Vec::new(),
+        };
+        let turn = Twist {
+            v: 0.0,
+            omega: 0.016,
+        };
+        assert!(admissible(turn, Twist::default(), &scene, &lim));
+        lim.response = Some(Response::from_gains([0.8, 1.0], 0.115));
+        assert!(!admissible(turn, Twist::default(), &scene, &lim));
+        // Turning the other way backs it off: admissible.
+        let back = Twist {
+            v: 0.0,
+            omega: -0.016,
+        };
+        assert!(admissible(back, Twist::default(), &scene, &lim));
+        // A response of exactly nominal gains is the nominal model.
+        lim.response = Some(Response::from_gains([1.0, 1.0], 0.115));
+        assert!(admissible(turn, Twist::default(), &scene, &lim));
     }
 
     #[test]

@@ -56,9 +56,12 @@
 //! `t ∈ [0, T]`:
 //! - every static point `p` stays at least `dₚ = min(r + m_s, |p| − ε)` from
 //!   the centre (r the robot's radius, m_s the static margin; a point already
-//!   closer than the margin may not come more than ε = 10 µm nearer, so a
+//!   closer than the margin may not come more than ε = 0.1 µm nearer, so a
 //!   robot that found itself close can still move away, but cannot creep
-//!   in: at ε per period it would close at most 0.2 mm/s);
+//!   in: at ε per period it would close at most 2 µm/s. The earlier 10 µm
+//!   let a weak wheel's turn in place, which translates the robot 9 µm a
+//!   period, creep 2 mm into sim2d's 2 cm contact distance, docs/method.md
+//!   §20);
 //! - every mover `j` stays at least
 //!   `min(r + r_j + m_m + k·σ_j·t, d_j(0) − ε)` from it, with `σ_j` its
 //!   speed's standard deviation (the prediction's spread grows as σ·t).
@@ -91,6 +94,7 @@
 //! scene, and a non-finite wrapped command is judged as a stop request.
 
 pub mod filter;
+pub mod response;
 
 use sim2d::Twist;
 use sim2d::map::Map;
@@ -101,6 +105,13 @@ use crate::controller::{
 use crate::error::{ControlError, Result, non_negative, positive};
 use crate::perception::{Beam, Perception, PerceptionConfig};
 use filter::{Decision, Limits, Mover, Scene, Scratch};
+use response::{ResponseConfig, ResponseEstimator};
+
+/// The layer's memory keeps the points beside the robot that the sensor
+/// cannot see within this radius of the sensor (m): the longest braking
+/// path from full speed, v·Δt + v²/2a = 0.035 + 0.245 m, plus the body
+/// (0.176 m) and the static margin (0.03 m) is 0.49 m; rounded up.
+pub const HOLD_UNSEEN_M: f64 = 0.6;
 
 /// Parameters of the [`SafetyLayer`] (module docs).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -134,7 +145,8 @@ pub struct SafetyConfig {
     /// end of a wall or box (0.3 m and more) is no mover.
     pub max_mover_extent: f64,
     /// How much nearer than now a point already inside the margin may come
-    /// per step (m), > 0: tiny, or the robot creeps in by it every period.
+    /// per step (m), > 0: tiny (1e-7), or the robot creeps in by it every
+    /// period; it only absorbs rounding in the arc test.
     pub inside_tolerance: f64,
     /// Whether the layer may choose a reverse command itself (the 57° sensor
     /// sees nothing behind: off by default). A wrapped reverse command is
@@ -146,6 +158,9 @@ pub struct SafetyConfig {
     pub omega_samples: usize,
     /// Bisection steps towards the wrapped command after the grid.
     pub refine_steps: u32,
+    /// The online estimate of the base's response to commands
+    /// ([`response`]): what the filter predicts a command's motion with.
+    pub response: ResponseConfig,
     /// The layer's own perception: the defaults, with
     /// [`MemoryConfig::hold_too_close`](crate::perception::memory::MemoryConfig::hold_too_close)
     /// on, so a box the robot stopped in front of is not forgotten while
@@ -165,14 +180,16 @@ impl Default for SafetyConfig {
             track_sigmas: 1.0,
             mover_speed: 0.1,
             max_mover_extent: 0.25,
-            inside_tolerance: 1e-5,
+            inside_tolerance: 1e-7,
             allow_reverse: false,
             v_samples: 11,
             omega_samples: 11,
             refine_steps: 8,
+            response: ResponseConfig::default(),
             perception: PerceptionConfig {
                 memory: crate::perception::memory::MemoryConfig {
                     hold_too_close: true,
+                    hold_unseen_m: HOLD_UNSEEN_M,
                     ..Default::default()
                 },
                 ..PerceptionConfig::default()
@@ -200,6 +217,7 @@ impl SafetyConfig {
             });
         }
         non_negative("SafetyConfig.track_sigmas", self.track_sigmas)?;
+        self.response.validate()?;
         non_negative("SafetyConfig.mover_speed", self.mover_speed)?;
         positive("SafetyConfig.max_mover_extent", self.max_mover_extent)?;
         positive("SafetyConfig.inside_tolerance", self.inside_tolerance)?;
@@ -239,6 +257,8 @@ pub struct SafetyLayer {
     scratch: Scratch,
     /// The rate limiter's state, replayed from the issued commands.
     current: Twist,
+    /// The base's response, estimated from `current` and the odometry.
+    response: ResponseEstimator,
     stats: SafetyStats,
     last: Option<Decision>,
 }
@@ -269,6 +289,7 @@ impl SafetyLayer {
             scene: Scene::default(),
             scratch: Scratch::default(),
             current: Twist::default(),
+            response: ResponseEstimator::new(config.response)?,
             stats: SafetyStats::default(),
             last: None,
         })
@@ -286,6 +307,7 @@ impl SafetyLayer {
             scene: self.scene.clone(),
             scratch: self.scratch.clone(),
             current: self.current,
+            response: self.response.clone(),
             stats: self.stats,
             last: self.last,
         }
@@ -340,11 +362,13 @@ impl SafetyLayer {
             v_samples: c.v_samples,
             omega_samples: c.omega_samples,
             refine_steps: c.refine_steps,
+            response: self.response.response(0.5 * b.wheel_separation),
         }
     }
 
     fn start(&mut self, view: &SensorView<'_>) -> Result<()> {
         self.perception.reset();
+        self.response.reset();
         self.stats = SafetyStats::default();
         self.last = None;
         let tw = view.odom.twist;
@@ -429,6 +453,14 @@ impl SafetyLayer {
     /// [`Perception::update`]).
     pub fn filter(&mut self, view: &SensorView<'_>, wrapped: Twist) -> Result<Twist> {
         self.perception.update(view)?;
+        // The period that just ended: the base tracked `current`, the
+        // odometry measured what the wheels made of it.
+        self.response.update(
+            self.current,
+            view.odom.twist,
+            0.5 * view.spec.body.wheel_separation,
+            view.spec.control_dt,
+        );
         self.build_scene(view);
         let lim = self.limits(view);
         let d = filter::choose(&mut self.scratch, &self.scene, self.current, wrapped, &lim);
