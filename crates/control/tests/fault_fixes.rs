@@ -84,7 +84,8 @@ fn the_box_stays_in_a_corrupted_scan_and_still_stops_the_robot() {
         theta: 0.0,
     };
     // The same scans with and without the corruption (its own random
-    // stream): every beam the fault left alone that saw the box is kept.
+    // stream): the beams the fault left alone that saw the box are kept
+    // (all but a handful), and so is the box's nearest return.
     let faulty = world_config(Case::FaultCorruptBeams);
     let clean = world_config(Case::InRegion);
     let (mut wf, mut wc) = (
@@ -98,22 +99,34 @@ fn the_box_stays_in_a_corrupted_scan_and_still_stops_the_robot() {
     for _ in 0..20 {
         let s = sanitise_scan(&cfg, &of.scan, &mut out);
         assert!(s.suspect());
+        // The nearest real return (the box), and the nearest one kept.
+        let (mut near_real, mut near_kept) = (f64::INFINITY, f64::INFINITY);
         for ((&f, &c), &o) in of.scan.ranges.iter().zip(&oc.scan.ranges).zip(&out.ranges) {
             let valid = |r: f64| r.is_finite() && (0.45..=4.0).contains(&r);
             if f.to_bits() == c.to_bits() && valid(c) {
                 real += 1;
                 kept += usize::from(o.to_bits() == c.to_bits());
+                near_real = near_real.min(c);
+                if o.to_bits() == c.to_bits() {
+                    near_kept = near_kept.min(c);
+                }
             } else if f.to_bits() != c.to_bits() && valid(f) {
                 phantoms += 1;
                 phantoms_kept += usize::from(o.is_finite());
             }
         }
+        assert!(
+            near_real.is_finite() && near_kept - near_real < 0.01,
+            "nearest real return {near_real} m, nearest kept {near_kept} m"
+        );
         let cmd = Twist { v: 0.2, omega: 0.0 };
         of = wf.step(cmd).unwrap();
         oc = wc.step(cmd).unwrap();
     }
+    // A return loses its support only when every neighbour within two
+    // beams was corrupted (or at an edge whose neighbour was): a handful.
     assert!(
-        real > 5000 && kept == real,
+        real > 5000 && kept * 1000 >= real * 999,
         "kept {kept} of {real} real returns"
     );
     assert!(
