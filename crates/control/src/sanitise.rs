@@ -45,7 +45,8 @@
 //! (the surface is continuous, and its incidence is below α except at a
 //! grazing edge). So each of its returns is supported unless all `2k`
 //! beams around it were corrupted (with 10 % corruption and k = 2, one in
-//! 10⁴), and the obstacle as a whole (tens of beams for the Kinect's
+//! 10⁴; at the obstacle's edge the `k` on its side, one in 10²), and the
+//! obstacle as a whole (tens of beams for the Kinect's
 //! 1.55 mrad at 4 m) always keeps supported returns. A phantom, uniform in
 //! `[range_min, range_max]`, survives only if it falls within the tolerance
 //! of a real neighbour's range, that is, right beside a real surface, where

@@ -212,7 +212,7 @@ impl ResponseEstimator {
                 s[3] >= c.min_samples && (g - 1.0).abs() > c.min_deviation.max(c.z * se)
             })
         });
-        if !off || !(half_track.is_finite() && half_track > 0.0) {
+        if !(off && half_track.is_finite() && half_track > 0.0) {
             return None;
         }
         let g = gains.map(|g| g.map_or(1.0, |(g, _)| g));
