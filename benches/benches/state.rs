@@ -34,7 +34,13 @@ fn model(k: usize) -> StateModel {
         CovarianceType::Full,
     )
     .unwrap();
-    StateModel::from_gmm(gmm, StateDataConfig::default(), 3000)
+    // The fan's features only (5 inputs): the side features' memory is
+    // perception's cost, benchmarked with the safety layer's.
+    let config = StateDataConfig {
+        side_memory: false,
+        ..StateDataConfig::default()
+    };
+    StateModel::from_gmm(gmm, config, 3000)
 }
 
 fn bench(c: &mut Criterion) {

@@ -16,7 +16,8 @@ use control::jobs::train;
 use control::learn::policy_model::PolicyModel;
 use control::learn::state_data::{StateDataConfig, StateModel};
 use control::policy::state::{
-    Fallback, StateConfig, StatePolicy, clamp_range, features_into, goal_polar, sector_minima,
+    Fallback, StateConfig, StatePolicy, clamp_range, features_into, goal_polar, half_fov,
+    sector_minima, side_minima,
 };
 use gmm_core::{CovarianceType, GaussianMixture};
 use nalgebra::{DMatrix, DVector};
@@ -118,6 +119,15 @@ fn sector_minima_are_finite_whatever_the_beams_report() {
     assert_eq!(&f[2..], &[3.0, 4.0, 0.45]);
 }
 
+/// The features of the models built by hand here: the fan's, without the
+/// side memory.
+fn fan_only() -> StateDataConfig {
+    StateDataConfig {
+        side_memory: false,
+        ..StateDataConfig::default()
+    }
+}
+
 /// A one-component state model centred on "goal 3 m ahead, nothing within
 /// the 1.5 m cap, drive at 0.3 m/s".
 fn toy_model() -> StateModel {
@@ -132,7 +142,7 @@ fn toy_model() -> StateModel {
         CovarianceType::Full,
     )
     .unwrap();
-    StateModel::from_gmm(gmm, StateDataConfig::default(), 100)
+    StateModel::from_gmm(gmm, fan_only(), 100)
 }
 
 fn command_at(policy: &mut StatePolicy, pose: Pose2, goal: [f64; 2], s: &LaserScan) -> Twist {
@@ -274,7 +284,7 @@ fn near_the_goal_the_policy_turns_to_it_rather_than_driving_past() {
             CovarianceType::Full,
         )
         .unwrap();
-        StateModel::from_gmm(gmm, StateDataConfig::default(), 100)
+        StateModel::from_gmm(gmm, fan_only(), 100)
     };
     let cfg = StateConfig::for_world(&WorldConfig::default());
     let free = scan(vec![f64::INFINITY; 11]);
@@ -463,4 +473,117 @@ fn with_varied_goal_demonstrations_the_state_policy_follows_a_moved_goal() {
             .all(|(e, _)| e.collisions == 0),
         "a collision"
     );
+}
+
+#[test]
+fn side_minima_keep_the_nearest_point_beside_the_robot_right_then_left() {
+    // Facing +y at (1, 1), a fan of ±0.5 rad.
+    let pose = Pose2 {
+        x: 1.0,
+        y: 1.0,
+        theta: FRAC_PI_2,
+    };
+    let points = [
+        [2.0, 1.0],                                           // right, 1 m
+        [1.0, 1.8],                                           // ahead, in the fan: not a side
+        [0.5, 1.0],                                           // left, 0.5 m
+        [0.4, 1.1],                                           // left, farther than 0.5 m
+        [1.0, 0.2],      // behind (180°): outside the ±135° band
+        [3.0, 1.0],      // right, beyond the 1.5 m cap
+        [f64::NAN, 1.0], // not a point
+        [1.0 + 0.4f64.sin() * 0.3, 1.0 + 0.4f64.cos() * 0.3], // 0.3 m, in the fan
+    ];
+    let mut out = [0.0; 2];
+    side_minima(points, &pose, 0.5, 1.5, &mut out);
+    assert!(close(out[0], 1.0) && close(out[1], 0.5), "{out:?}");
+    // Nothing beside: both at the cap.
+    side_minima([[1.0, 1.8]], &pose, 0.5, 1.5, &mut out);
+    assert_eq!(out, [1.5, 1.5]);
+    assert!(close(half_fov(&scan(vec![1.0; 11])), 0.5));
+}
+
+/// A one-component model of 2 + 3 + 2 inputs, for the side features.
+fn toy_side_model() -> StateModel {
+    let mean = DVector::from_vec(vec![3.0, 0.0, 1.5, 1.5, 1.5, 1.5, 1.5, 0.3, 0.0]);
+    let gmm = GaussianMixture::from_params(
+        DVector::from_vec(vec![1.0]),
+        vec![mean],
+        vec![DMatrix::identity(9, 9) * 0.01],
+        CovarianceType::Full,
+    )
+    .unwrap();
+    let config = StateDataConfig {
+        side_memory: true,
+        ..StateDataConfig::default()
+    };
+    StateModel::from_gmm(gmm, config, 100)
+}
+
+#[test]
+fn a_wall_that_left_the_fan_stays_in_the_side_features_until_reset() {
+    // The failure of docs/method.md §21: a corner beside the robot, out of
+    // the 57° fan, read as open floor. With the memory it is still there.
+    let spec = RobotSpec::from_world(&WorldConfig::default());
+    let cfg = StateConfig::for_world(&WorldConfig::default());
+    let mut policy = StatePolicy::new(toy_side_model(), cfg).unwrap();
+    assert_eq!(policy.model().n_inputs(), 7);
+    let view_at = |t: f64, theta: f64, s: &LaserScan| {
+        (
+            Odometry {
+                pose: Pose2 {
+                    x: 0.0,
+                    y: 0.0,
+                    theta,
+                },
+                ..Odometry::default()
+            },
+            t,
+            s.clone(),
+        )
+    };
+    let step = |policy: &mut StatePolicy, (odom, t, s): (Odometry, f64, LaserScan), reset: bool| {
+        let view = SensorView {
+            t,
+            odom,
+            scan: &s,
+            goal: [3.0, 0.0],
+            spec: &spec,
+        };
+        if reset {
+            policy.reset(&view).unwrap();
+        }
+        policy.command(&view).unwrap();
+        policy.last_step().unwrap().features.clone()
+    };
+    // Facing +x, a wall 1 m ahead across the whole fan.
+    let wall = LaserScan {
+        stamp: 0.0,
+        ..scan(vec![1.0; 11])
+    };
+    let f = step(&mut policy, view_at(0.0, 0.0, &wall), true);
+    assert_eq!(&f[2..5], &[1.0, 1.0, 1.0], "the fan sees it");
+    assert_eq!(&f[5..], &[1.5, 1.5], "nothing beside yet");
+    // Turned left to face +y, the fan sees nothing: the wall is on the right.
+    let free = LaserScan {
+        stamp: 0.05,
+        ..scan(vec![f64::INFINITY; 11])
+    };
+    let f = step(&mut policy, view_at(0.05, FRAC_PI_2, &free), false);
+    assert_eq!(&f[2..5], &[1.5, 1.5, 1.5], "out of the fan");
+    assert!((f[5] - 1.0).abs() < 1e-9, "remembered on the right: {f:?}");
+    assert_eq!(f[6], 1.5);
+    // A new run forgets it.
+    let f = step(
+        &mut policy,
+        view_at(
+            0.0,
+            FRAC_PI_2,
+            &LaserScan {
+                stamp: 0.0,
+                ..free.clone()
+            },
+        ),
+        true,
+    );
+    assert_eq!(&f[5..], &[1.5, 1.5]);
 }

@@ -56,10 +56,21 @@ struct Args {
     /// Scan sectors of the state model's features (1 to 16).
     #[arg(long, default_value_t = 3)]
     state_sectors: usize,
+    /// Add two inputs to the state model: the nearest remembered return right
+    /// and left of the Kinect's fan (the short-term obstacle memory), so a
+    /// wall the robot is passing stays in its inputs (docs/method.md §21).
+    #[arg(long)]
+    state_side_memory: bool,
     /// Skip the TP-GMMs of the tpgmm and tpgmm-map policies (the bundle's
     /// optional `tpgmm` and `tpgmm_map` sections).
     #[arg(long)]
     no_tpgmm: bool,
+    /// Fit the time-indexed models on every demonstration even when they
+    /// went different ways round the obstacles (default: on the largest
+    /// group that went one way, since the mean of two routes crosses the
+    /// obstacle between them).
+    #[arg(long)]
+    all_routes: bool,
 }
 
 fn main() -> ExitCode {
@@ -75,7 +86,9 @@ fn main() -> ExitCode {
         out: args.out,
         state: !args.no_state,
         state_sectors: args.state_sectors,
+        state_side_memory: args.state_side_memory,
         tpgmm: !args.no_tpgmm,
+        all_routes: args.all_routes,
     };
     let result = with_bar(|progress| run(&opts, progress));
     if let Ok(out) = &result {

@@ -17,6 +17,7 @@ use crate::ControlError;
 use crate::jobs::{Event, JobError, Progress};
 use crate::learn::dataset::{Dataset, Filter, PreprocessConfig, build_dataset, read_runs};
 use crate::learn::policy_model::PolicyModel;
+use crate::learn::routes;
 use crate::learn::state_data::{StateDataConfig, build_state_dataset, fit_state};
 use crate::learn::tpgmm_data::{build_tp_dataset, fit_tpgmm};
 use crate::learn::training::{self, TrainConfig, VariableFit, format_table};
@@ -45,9 +46,17 @@ pub struct Options {
     pub state: bool,
     /// Scan sectors of the state model's features (default 3).
     pub state_sectors: usize,
+    /// Add the side features from the obstacle memory to the state model's
+    /// inputs (`train --state-side-memory`; default off, docs/method.md §21).
+    pub state_side_memory: bool,
     /// Also fit the TP-GMMs (the bundle's `tpgmm` and `tpgmm_map`
     /// sections; default on).
     pub tpgmm: bool,
+    /// Fit the time-indexed models (x, θ, d_ro, d_rg and the TP-GMMs) on
+    /// every demonstration even when they went different ways round the
+    /// obstacles (`train --all-routes`); default off: on the largest group
+    /// that went one way ([`crate::learn::routes`], docs/method.md §21).
+    pub all_routes: bool,
 }
 
 impl Options {
@@ -65,7 +74,9 @@ impl Options {
             out: None,
             state: true,
             state_sectors: 3,
+            state_side_memory: false,
             tpgmm: true,
+            all_routes: false,
         }
     }
 }
@@ -73,7 +84,9 @@ impl Options {
 /// What [`run`] produced.
 #[derive(Debug, Clone)]
 pub struct Output {
-    /// The training set's summary line (demonstrations, map, duration, T, N).
+    /// The training set's summary line (demonstrations, map, duration, T, N),
+    /// and, when the demonstrations took more than one route round the
+    /// obstacles, a second line saying which the time-indexed fits use.
     pub dataset_summary: String,
     /// Per variable, its selection table (from [`format_table`]), followed
     /// by a note when EM stopped without converging; then the state model's
@@ -175,6 +188,7 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
     cfg.validate().map_err(classify)?;
     let state_cfg = StateDataConfig {
         n_sectors: opts.state_sectors,
+        side_memory: opts.state_side_memory,
         ..StateDataConfig::default()
     };
     if opts.state {
@@ -183,8 +197,42 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
     // Read once: both the time-indexed dataset and the state rows come from
     // the same runs.
     let runs = read_runs(&opts.runs).map_err(classify)?;
-    let dataset = build_dataset(&runs, &pre).map_err(classify)?;
-    let dataset_summary = summary(&dataset);
+    // The state model is time-free and takes every run; the time-indexed
+    // fits average the runs at each t, which is a path only over runs that
+    // went the same way round every obstacle (docs/method.md §21).
+    let full = build_dataset(&runs, &pre).map_err(classify)?;
+    let found = routes::run_routes(&runs, &full.map);
+    let keep = routes::largest_route(&found);
+    let kept: Option<Vec<(String, sim2d::read::RecordedRun)>> = (!opts.all_routes
+        && keep.len() < runs.len())
+    .then(|| keep.iter().map(|&i| runs[i].clone()).collect());
+    let (dataset, time_runs) = match &kept {
+        Some(k) => (build_dataset(k, &pre).map_err(classify)?, k.as_slice()),
+        None => (full, runs.as_slice()),
+    };
+    let mut dataset_summary = summary(&dataset);
+    if found.counts.len() > 1 {
+        dataset_summary += &format!(
+            "\nthe {} demonstrations went {} ways round the obstacles ({} runs each); {}",
+            runs.len(),
+            found.counts.len(),
+            found
+                .counts
+                .iter()
+                .map(usize::to_string)
+                .collect::<Vec<_>>()
+                .join(", "),
+            if time_runs.len() == runs.len() {
+                "the time-indexed fits use them all (their mean may cross an obstacle)".to_string()
+            } else {
+                format!(
+                    "the time-indexed fits (x, theta, d_ro, d_rg, TP-GMM) use the largest group, {} runs; \
+                     the state model uses all (--all-routes: all for every fit)",
+                    time_runs.len()
+                )
+            }
+        );
+    }
     let per_var = if cfg.forced_k.is_some() {
         1
     } else {
@@ -215,7 +263,9 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
         let mut fitted = Vec::with_capacity(2);
         for (name, with_obstacles) in [("tpgmm", false), ("tpgmm-map", true)] {
             progress.event(Event::Doing(format!("{name} K={x_k} (TP-GMM fit)")));
-            if let Some(ds) = build_tp_dataset(&dataset, &runs, with_obstacles).map_err(classify)? {
+            if let Some(ds) =
+                build_tp_dataset(&dataset, time_runs, with_obstacles).map_err(classify)?
+            {
                 let m = fit_tpgmm(&ds, x_k, &cfg).map_err(classify)?;
                 tables.push(m.summary(name));
                 fitted.push(m);

@@ -25,7 +25,8 @@ use crate::error::{ControlError, Result};
 use crate::learn::dataset::{PreprocessConfig, moving_frames};
 use crate::learn::policy_model::SelectionEntry;
 use crate::learn::training::{TrainConfig, fit_data};
-use crate::policy::state::{GOAL_FEATURES, features_into};
+use crate::perception::{Perception, PerceptionConfig};
+use crate::policy::state::{GOAL_FEATURES, SIDE_FEATURES, features_into, half_fov, side_minima};
 
 /// How the rows are made.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -38,6 +39,13 @@ pub struct StateDataConfig {
     /// Sector ranges are capped at this distance (m; see
     /// [`crate::policy::state`]).
     pub range_cap_m: f64,
+    /// Two more inputs: the nearest remembered return right and left of the
+    /// fan ([`crate::policy::state::side_minima`]; `train
+    /// --state-side-memory`). Off by default: measured in docs/method.md
+    /// §21, they remove task2's corner collisions but make task1's runs
+    /// stall at the box's face. A model file without the field is off.
+    #[serde(default)]
+    pub side_memory: bool,
 }
 
 impl Default for StateDataConfig {
@@ -46,6 +54,7 @@ impl Default for StateDataConfig {
             n_sectors: 3,
             subsample: 1,
             range_cap_m: 1.5,
+            side_memory: false,
         }
     }
 }
@@ -81,15 +90,21 @@ impl StateDataConfig {
         Ok(())
     }
 
-    /// Number of input columns, 2 + S.
+    /// Number of input columns, 2 + S (+ 2 with `side_memory`).
     pub fn n_inputs(&self) -> usize {
-        GOAL_FEATURES + self.n_sectors
+        GOAL_FEATURES + self.n_sectors + if self.side_memory { SIDE_FEATURES } else { 0 }
     }
 
     /// The names of the columns: the inputs, then `v_mps`, `omega_radps`.
     pub fn column_names(&self) -> Vec<String> {
         let mut names = vec!["goal_distance_m".to_string(), "goal_bearing_rad".into()];
         names.extend((0..self.n_sectors).map(|j| format!("sector_{j}_min_range_m")));
+        if self.side_memory {
+            names.extend([
+                "side_right_min_range_m".to_string(),
+                "side_left_min_range_m".into(),
+            ]);
+        }
         names.extend(["v_mps".to_string(), "omega_radps".into()]);
         names
     }
@@ -153,14 +168,46 @@ pub fn build_state_dataset(
             }
         }
         let keep = moving_frames(src, run, pre)?;
-        for i in keep.step_by(cfg.subsample) {
+        let n_fan = GOAL_FEATURES + cfg.n_sectors;
+        // The side features' memory, replayed over every frame from the
+        // first (the still head too: the robot saw the walls from there).
+        let mut memory = if cfg.side_memory {
+            Some(Perception::new(PerceptionConfig::default())?)
+        } else {
+            None
+        };
+        let offset = run
+            .metadata
+            .get("sensor_offset")
+            .and_then(|s| s.parse::<f64>().ok())
+            .unwrap_or(0.0);
+        let mut sides = [0.0; SIDE_FEATURES];
+        for i in 0..keep.end {
+            if let Some(m) = memory.as_mut() {
+                let pose = run.odom[i].pose;
+                m.update_parts(run.t[i], pose, &run.scans[i], offset)
+                    .map_err(|e| data_err(src, format!("frame {i}: {e}; re-record it")))?;
+                side_minima(
+                    m.memory().points().iter().map(|p| p.p),
+                    &pose,
+                    half_fov(&run.scans[i]),
+                    cfg.range_cap_m,
+                    &mut sides,
+                );
+            }
+            if i < keep.start || (i - keep.start) % cfg.subsample != 0 {
+                continue;
+            }
             features_into(
                 &run.odom[i].pose,
                 run.goal,
                 &run.scans[i],
                 cfg.range_cap_m,
-                &mut row[..cfg.n_inputs()],
+                &mut row[..n_fan],
             );
+            if cfg.side_memory {
+                row[n_fan..n_fan + SIDE_FEATURES].copy_from_slice(&sides);
+            }
             row[width - 2] = run.cmd[i].v;
             row[width - 1] = run.cmd[i].omega;
             if let Some(bad) = row.iter().position(|v| !v.is_finite()) {
@@ -353,5 +400,33 @@ impl StateModel {
             n_iter: doc.n_iter,
             gmm,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_config_from_before_the_side_features_reads_as_without_them() {
+        let old: StateDataConfig =
+            serde_json::from_str(r#"{"n_sectors": 3, "subsample": 1, "range_cap_m": 1.5}"#)
+                .unwrap();
+        assert!(!old.side_memory);
+        assert_eq!(old, StateDataConfig::default());
+        assert_eq!(old.n_inputs(), 5);
+        assert_eq!(old.column_names().len(), 7);
+        // `train --state-side-memory`: the two side columns after the sectors.
+        let new = StateDataConfig {
+            side_memory: true,
+            ..StateDataConfig::default()
+        };
+        assert_eq!(new.n_inputs(), 7);
+        let names = new.column_names();
+        assert_eq!(names[5], "side_right_min_range_m");
+        assert_eq!(names[6], "side_left_min_range_m");
+        let back: StateDataConfig =
+            serde_json::from_str(&serde_json::to_string(&new).unwrap()).unwrap();
+        assert_eq!(back, new);
     }
 }

@@ -10,6 +10,7 @@
 //! | 0 | d_g, the goal's distance from the odometry position | m |
 //! | 1 | β_g, the goal's bearing in the body frame, wrap(atan2(o − x) − θ) ∈ (−π, π] | rad |
 //! | 2 … 1+S | the minimum range of each of S equal sectors of the scan (default S = 3, ≈ 19° each across the Kinect's 57° fan), right to left, capped at `range_cap_m` (default 1.5 m) | m |
+//! | 2+S, 3+S | with `side_memory` (`train --state-side-memory`; off by default): the nearest remembered return beside the robot, right then left: the distance from the robot's centre to the closest point of the short-term obstacle memory ([`crate::perception`], returns kept 2.5 s in the odometry frame) whose body-frame bearing is outside the fan, within ±135°, capped at `range_cap_m` | m |
 //!
 //! - **Goal as (distance, bearing)**, not the world position: a moved goal
 //!   changes these inputs directly, so the policy steers to wherever the goal
@@ -34,6 +35,20 @@
 //!   off the data. Measured on task1 (10 demonstrations, 10 unseen starts,
 //!   `tests/state_policy.rs`): cap 4 m 8/10 in-region and 0/10 goal_moved;
 //!   cap 2 m 6/10; cap 1.5 m 10/10 and 6/10; cap 1 m 7/10 in-region.
+//! - **The sides from memory**: the Kinect sees 57°, so an obstacle the
+//!   robot is passing leaves the fan while it is still beside it. Without
+//!   the side features the state at a wall corner reads "nothing in range",
+//!   the same as open floor, and the policy's turn there is the mean of the
+//!   demonstrations at that goal distance and bearing, whose corners were
+//!   elsewhere (the layouts and goals are varied independently): on task2
+//!   it cut the second wall's corner in 28 of 40 in-region runs
+//!   (docs/method.md §21). The remembered returns keep the wall in the
+//!   inputs until the robot has passed it; the demonstrations' rows replay
+//!   the same memory over their recorded scans and odometry. Measured
+//!   (§21, 40 runs per case): on task2 the in-region collisions fall from
+//!   28 to 0 and the success rises from 10 % to 52 %, but on task1 the
+//!   success falls from 57 % to 45 % (runs stand at the box's face, outside
+//!   the support, where the fallback deadlocks), so it is off by default.
 //! - **Always finite**: a beam with no return within range (+∞, or NaN)
 //!   counts as `range_max`; a beam closer than `range_min` (the simulator's
 //!   −∞: something is there, closer than the Kinect can measure) counts as
@@ -89,6 +104,7 @@ use sim2d::{LaserScan, Pose2, Twist};
 use crate::controller::{Access, Controller, SensorController, SensorView};
 use crate::error::{ControlError, Result, non_negative, positive};
 use crate::learn::state_data::StateModel;
+use crate::perception::{Perception, PerceptionConfig};
 
 /// Number of feature columns before the scan sectors (goal distance, bearing).
 pub const GOAL_FEATURES: usize = 2;
@@ -139,6 +155,49 @@ pub fn features_into(pose: &Pose2, goal: [f64; 2], scan: &LaserScan, cap: f64, o
     out[0] = d;
     out[1] = b;
     sector_minima(scan, cap, &mut out[GOAL_FEATURES..]);
+}
+
+/// Number of side features of a model with `side_memory` (right, left).
+pub const SIDE_FEATURES: usize = 2;
+
+/// The side features' band: remembered returns beside the robot up to this
+/// bearing either side (rad, 135°), beyond the fan's half-angle.
+pub const SIDE_BAND_RAD: f64 = 0.75 * std::f64::consts::PI;
+
+/// The side features (module docs) of a robot at the odometry pose `pose`:
+/// the distance from its centre to the nearest of `points` (odometry frame)
+/// whose body-frame bearing b is in [−135°, −`half_fov`) (right, `out[0]`)
+/// or in (`half_fov`, 135°] (left, `out[1]`), each capped at `cap` (m).
+/// Non-finite points are skipped.
+pub fn side_minima(
+    points: impl IntoIterator<Item = [f64; 2]>,
+    pose: &Pose2,
+    half_fov: f64,
+    cap: f64,
+    out: &mut [f64],
+) {
+    out[0] = cap;
+    out[1] = cap;
+    for p in points {
+        let (dx, dy) = (p[0] - pose.x, p[1] - pose.y);
+        let d = dx.hypot(dy);
+        if !d.is_finite() || d >= cap {
+            continue;
+        }
+        let b = wrap_angle(dy.atan2(dx) - pose.theta);
+        if b.abs() <= half_fov || b.abs() > SIDE_BAND_RAD {
+            continue;
+        }
+        let j = usize::from(b > 0.0);
+        out[j] = out[j].min(d);
+    }
+}
+
+/// The half-angle of `scan`'s fan (rad): the larger of |first| and |last|
+/// beam angle.
+pub fn half_fov(scan: &LaserScan) -> f64 {
+    let last = scan.angle_min + scan.angle_increment * (scan.ranges.len().max(1) - 1) as f64;
+    scan.angle_min.abs().max(last.abs())
 }
 
 /// Parameters of the state policy.
@@ -253,6 +312,8 @@ pub struct StatePolicy {
     support: Vec<(DVector<f64>, DMatrix<f64>)>,
     features: Vec<f64>,
     scratch: DVector<f64>,
+    /// The obstacle memory behind the side features (None: a model without them).
+    perception: Option<Perception>,
     goal: Option<[f64; 2]>,
     stopped: bool,
     fallback_steps: usize,
@@ -297,12 +358,18 @@ impl StatePolicy {
                 })?;
             support.push((mu.rows(0, d_in).into_owned(), chol.l()));
         }
+        let perception = if model.config.side_memory {
+            Some(Perception::new(PerceptionConfig::default())?)
+        } else {
+            None
+        };
         Ok(Self {
             pred: gmr.new_prediction(),
             gmr,
             support,
             features: vec![0.0; d_in],
             scratch: DVector::zeros(d_in),
+            perception,
             model,
             config,
             goal: None,
@@ -352,7 +419,9 @@ impl StatePolicy {
     /// The fallback command (module docs, step 4); `dt` is the control period.
     fn fallback_command(&mut self, dt: f64) -> Twist {
         let bearing = self.features[1];
-        let sectors = &self.features[GOAL_FEATURES..];
+        // The fan's sectors only: the side features see what is beside the
+        // robot, which a turn in place does not run into.
+        let sectors = &self.features[GOAL_FEATURES..GOAL_FEATURES + self.model.config.n_sectors];
         let clear = sectors
             .iter()
             .all(|&r| r >= self.config.fallback_clearance_m);
@@ -411,6 +480,9 @@ impl SensorController for StatePolicy {
         self.fallback_steps = 0;
         self.detour_left = 0;
         self.last = None;
+        if let Some(p) = self.perception.as_mut() {
+            p.reset();
+        }
         Ok(())
     }
 
@@ -419,13 +491,24 @@ impl SensorController for StatePolicy {
             .goal
             .ok_or_else(|| ControlError::NotReset(self.name().into()))?;
         let pose = view.odom.pose;
-        features_into(
-            &pose,
-            goal,
-            view.scan,
-            self.model.config.range_cap_m,
-            &mut self.features,
-        );
+        let cap = self.model.config.range_cap_m;
+        let n_fan = GOAL_FEATURES + self.model.config.n_sectors;
+        features_into(&pose, goal, view.scan, cap, &mut self.features[..n_fan]);
+        if let Some(p) = self.perception.as_mut() {
+            // Every step, so that the memory has each scan, even once
+            // stopped. A view it cannot place (non-finite odometry or scan
+            // header) empties it: the points' frame is then unknown.
+            if p.update(view).is_err() {
+                p.reset();
+            }
+            side_minima(
+                p.memory().points().iter().map(|m| m.p),
+                &pose,
+                half_fov(view.scan),
+                cap,
+                &mut self.features[n_fan..],
+            );
+        }
         let d_goal = self.features[0];
         if d_goal <= self.config.stop_tolerance_m {
             self.stopped = true;
