@@ -43,8 +43,10 @@ pub struct StateDataConfig {
     /// fan ([`crate::policy::state::side_minima`]; `train
     /// --state-side-memory`). Off by default: measured in docs/method.md
     /// §21, they remove task2's corner collisions but make task1's runs
-    /// stall at the box's face. A model file without the field is off.
-    #[serde(default)]
+    /// stall at the box's face. A model file without the field is off, and
+    /// off is not written, so models without them are byte-identical to
+    /// those from before the field.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub side_memory: bool,
 }
 
@@ -425,6 +427,7 @@ mod tests {
         let names = new.column_names();
         assert_eq!(names[5], "side_right_min_range_m");
         assert_eq!(names[6], "side_left_min_range_m");
+        assert!(!serde_json::to_string(&old).unwrap().contains("side_memory"));
         let back: StateDataConfig =
             serde_json::from_str(&serde_json::to_string(&new).unwrap()).unwrap();
         assert_eq!(back, new);
