@@ -96,17 +96,18 @@ pub fn routes(paths: &[Vec<[f64; 2]>], points: &[[f64; 2]]) -> Routes {
             (total / std::f64::consts::TAU).round() == 0.0
         })
     };
-    let mut route = vec![usize::MAX; n];
+    let mut route = Vec::with_capacity(n);
     let mut reps: Vec<usize> = Vec::new();
     let mut counts = Vec::new();
     for i in 0..n {
+        // Each run joins the first route whose first run went its way.
         match reps.iter().position(|&r| same(r, i)) {
             Some(k) => {
-                route[i] = k;
+                route.push(k);
                 counts[k] += 1;
             }
             None => {
-                route[i] = reps.len();
+                route.push(reps.len());
                 reps.push(i);
                 counts.push(1);
             }
