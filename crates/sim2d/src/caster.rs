@@ -27,6 +27,10 @@ use crate::map::{Shape, is_convex, polygon_area, triangulate};
 struct Cell {
     start: u32,
     len: u32,
+    /// Its corners, `[vstart, vstart + vlen)` in [`Scene::verts`], for the
+    /// fan's culling (the half-planes alone do not give them cheaply).
+    vstart: u32,
+    vlen: u32,
 }
 
 /// Flattened geometry of a group of shapes in one frame.
@@ -34,20 +38,27 @@ struct Cell {
 pub(crate) struct Scene {
     planes: Vec<[f64; 3]>,
     cells: Vec<Cell>,
+    /// The cells' corners.
+    verts: Vec<[f64; 2]>,
     /// `[cx, cy, r²]`.
     circles: Vec<[f64; 3]>,
+    /// The circles' radii (for the fan's culling), in [`Scene::circles`]' order.
+    radii: Vec<f64>,
 }
 
 impl Scene {
     /// Adds an axis-aligned box `[xmin, ymin, xmax, ymax]`.
     pub(crate) fn add_box(&mut self, b: [f64; 4]) {
         let [x0, y0, x1, y1] = b;
-        self.push_cell(&[
-            [-1.0, 0.0, -x0],
-            [1.0, 0.0, x1],
-            [0.0, -1.0, -y0],
-            [0.0, 1.0, y1],
-        ]);
+        self.push_cell(
+            &[
+                [-1.0, 0.0, -x0],
+                [1.0, 0.0, x1],
+                [0.0, -1.0, -y0],
+                [0.0, 1.0, y1],
+            ],
+            &[[x0, y0], [x1, y0], [x1, y1], [x0, y1]],
+        );
     }
 
     /// Adds a map shape the way the world turns it into colliders: a box,
@@ -55,7 +66,10 @@ impl Scene {
     pub(crate) fn add_shape(&mut self, shape: &Shape) {
         match shape {
             Shape::Box(b) => self.add_box(*b),
-            Shape::Circle([cx, cy, r]) => self.circles.push([*cx, *cy, r * r]),
+            Shape::Circle([cx, cy, r]) => {
+                self.circles.push([*cx, *cy, r * r]);
+                self.radii.push(*r);
+            }
             Shape::Polygon(pts) if is_convex(pts) => self.add_convex(pts),
             Shape::Polygon(pts) => {
                 for tri in triangulate(pts).unwrap_or_default() {
@@ -86,20 +100,24 @@ impl Scene {
             let (nx, ny) = (ey / len, -ex / len);
             planes.push([nx, ny, nx * a[0] + ny * a[1]]);
         }
-        self.push_cell(&planes);
+        self.push_cell(&planes, pts);
     }
 
-    fn push_cell(&mut self, planes: &[[f64; 3]]) {
+    fn push_cell(&mut self, planes: &[[f64; 3]], verts: &[[f64; 2]]) {
         self.cells.push(Cell {
             start: self.planes.len() as u32,
             len: planes.len() as u32,
+            vstart: self.verts.len() as u32,
+            vlen: verts.len() as u32,
         });
         self.planes.extend_from_slice(planes);
+        self.verts.extend_from_slice(verts);
     }
 
     /// Smallest time of impact in `[0, max_toi]` of the ray `o + t·d`
-    /// (`d` unit) with any shape of the scene, if any.
-    #[inline]
+    /// (`d` unit) with any shape of the scene, if any. One ray at a time:
+    /// the reference [`Scene::cast_fan`] is tested against, bit for bit.
+    #[cfg(test)]
     pub(crate) fn cast(&self, o: [f64; 2], d: [f64; 2], max_toi: f64) -> Option<f64> {
         let mut best = max_toi;
         let mut hit = false;
@@ -166,17 +184,19 @@ pub(crate) struct Caster {
 
 impl Caster {
     /// Smallest time of impact within `max_toi` of the ray from `o` along
-    /// unit `d`; `mover_poses[i]` is `(x, y, cos θ, sin θ)` of mover `i`'s body.
-    #[inline]
+    /// unit `d`; `mover_poses[i]` is mover `i`'s body pose. One ray at a
+    /// time: the reference [`Caster::cast_fan`] is tested against.
+    #[cfg(test)]
     pub(crate) fn cast(
         &self,
         o: [f64; 2],
         d: [f64; 2],
         max_toi: f64,
-        mover_poses: &[[f64; 4]],
+        mover_poses: &[BodyPose],
     ) -> Option<f64> {
         let mut best = self.fixed.cast(o, d, max_toi);
-        for (scene, &[x, y, c, s]) in self.movers.iter().zip(mover_poses) {
+        for (scene, p) in self.movers.iter().zip(mover_poses) {
+            let (x, y, c, s) = (p.x, p.y, p.cos, p.sin);
             // The ray in the body frame: rotate by -θ about the body origin.
             let (px, py) = (o[0] - x, o[1] - y);
             let lo = [c * px + s * py, -s * px + c * py];
@@ -186,5 +206,608 @@ impl Caster {
             }
         }
         best
+    }
+}
+
+/// A moving obstacle's body pose for a scan: position, heading and its
+/// cosine and sine (as Rapier reports them, computed once per scan).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct BodyPose {
+    pub(crate) x: f64,
+    pub(crate) y: f64,
+    pub(crate) angle: f64,
+    pub(crate) cos: f64,
+    pub(crate) sin: f64,
+}
+
+/// Where the beams of a scan point: beam `i` is at world angle
+/// `heading + angle_min + i · inc` (up to the rounding of its precomputed
+/// direction, far inside the culling margins).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct FanGeom {
+    pub(crate) heading: f64,
+    pub(crate) angle_min: f64,
+    pub(crate) inc: f64,
+    pub(crate) n: usize,
+}
+
+/// Angular margin (rad) added on both sides of a shape's silhouette before
+/// it is turned into beam indices (one more beam is added on each side).
+/// The silhouette's angles are exact to ~1e-12 rad for shapes farther than
+/// [`NEAR`] from the sensor, so this is very conservative; culling only
+/// ever saves work, never changes a beam.
+const ANGLE_MARGIN: f64 = 1e-6;
+
+/// A shape whose boundary is within this distance (m) of the ray origin
+/// (or that contains it) is tested against every beam: its silhouette is
+/// too wide, or too ill-conditioned, to cull by.
+const NEAR: f64 = 1e-3;
+
+/// Beams per block of the lane kernels: eight f64, one AVX-512 register
+/// (two AVX2 ones, four SSE2 ones); LLVM turns the fixed-length loops over
+/// a block into vector code.
+const LANES: usize = 8;
+
+/// The per-scan scratch of [`Caster::cast_fan`], kept by the world so a
+/// scan allocates nothing.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Fan {
+    /// World-frame unit direction of each beam, x and y.
+    pub(crate) dx: Vec<f64>,
+    pub(crate) dy: Vec<f64>,
+    /// Each beam's time of impact so far (`max_toi` until something is hit).
+    pub(crate) toi: Vec<f64>,
+    /// Whether each beam hit something.
+    pub(crate) hit: Vec<bool>,
+    /// One cell's `d − n·o` per half-plane (constant over a scan).
+    nums: Vec<f64>,
+    /// Beam index ranges `[lo, hi)` a shape can be hit by.
+    spans: Vec<(usize, usize)>,
+}
+
+impl Fan {
+    /// Sizes the scratch for `n` beams; the caller fills `dx`, `dy`.
+    pub(crate) fn resize(&mut self, n: usize) {
+        self.dx.resize(n, 0.0);
+        self.dy.resize(n, 0.0);
+        self.toi.resize(n, 0.0);
+        self.hit.resize(n, false);
+    }
+}
+
+impl FanGeom {
+    /// Pushes onto `out` the beam index ranges whose beams can point into
+    /// the wedge of world angles `[a0, a0 + width]` (widened by the
+    /// margins), ascending and disjoint. Anything it cannot bound (a
+    /// degenerate fan, a fan wider than a turn, a non-finite angle, a
+    /// wedge of π or more) gives every beam.
+    fn wedge_spans(&self, a0: f64, width: f64, out: &mut Vec<(usize, usize)>) {
+        use std::f64::consts::{PI, TAU};
+        let n = self.n;
+        let r0 = (a0 - self.heading - self.angle_min - ANGLE_MARGIN).rem_euclid(TAU);
+        let w = width + 2.0 * ANGLE_MARGIN;
+        let bounded = n >= 2
+            && self.inc > 0.0
+            && self.inc * n as f64 <= TAU + 1e-9
+            && r0.is_finite()
+            && w.is_finite()
+            && width < PI;
+        if !bounded {
+            out.push((0, n));
+            return;
+        }
+        // The wedge's start relative to the first beam, in [0, 2π); a fan
+        // spans at most one turn, so the wedge one turn back and one
+        // forward are the only other places it can meet beams.
+        let mut done = 0usize;
+        for k in [-1.0, 0.0, 1.0] {
+            let s = r0 + k * TAU;
+            let lo = (s / self.inc).floor() - 1.0;
+            let hi = ((s + w) / self.inc).ceil() + 2.0;
+            let (lo, hi) = (
+                lo.clamp(0.0, n as f64) as usize,
+                hi.clamp(0.0, n as f64) as usize,
+            );
+            let lo = lo.max(done);
+            if lo < hi {
+                out.push((lo, hi));
+                done = hi;
+            }
+        }
+    }
+}
+
+impl Scene {
+    /// Casts every beam of `fan` from `o` against the scene, in the
+    /// scene's frame: `rot = Some((cos θ, sin θ))` turns the world
+    /// directions into a body frame at heading θ = `frame_angle` (a
+    /// mover), `None` is the world frame. Each beam's `toi` and `hit` are
+    /// updated exactly as [`Scene::cast`] would update its `best`, with the
+    /// same operations in the same order per beam, so the results are the
+    /// same bits; shapes a beam cannot reach are skipped for it (culled by
+    /// their angular silhouette and distance from `o`).
+    fn cast_fan(
+        &self,
+        o: [f64; 2],
+        max_toi: f64,
+        rot: Option<[f64; 2]>,
+        frame_angle: f64,
+        geom: &FanGeom,
+        fan: &mut Fan,
+    ) {
+        let Fan {
+            dx,
+            dy,
+            toi,
+            hit,
+            nums,
+            spans,
+        } = fan;
+        for cell in &self.cells {
+            let planes = &self.planes[cell.start as usize..(cell.start + cell.len) as usize];
+            let verts = &self.verts[cell.vstart as usize..(cell.vstart + cell.vlen) as usize];
+            nums.clear();
+            // How far outside the cell `o` is, at least (the largest
+            // half-plane violation is a lower bound of the distance).
+            let mut outside = f64::NEG_INFINITY;
+            for &[nx, ny, dd] in planes {
+                // The numerator of every beam's Cyrus–Beck parameter, as
+                // `Scene::cast` computes it per ray.
+                let num = dd - (nx * o[0] + ny * o[1]);
+                nums.push(num);
+                outside = outside.max(-num);
+            }
+            if outside > max_toi + NEAR {
+                continue;
+            }
+            spans.clear();
+            if outside <= NEAR || verts.is_empty() {
+                spans.push((0, geom.n));
+            } else {
+                // The silhouette: the corners seen furthest clockwise and
+                // counter-clockwise (the cell spans less than π from a
+                // point outside it, so the cross product orders them).
+                let u = |v: [f64; 2]| [v[0] - o[0], v[1] - o[1]];
+                let cross = |a: [f64; 2], b: [f64; 2]| a[0] * b[1] - a[1] * b[0];
+                let (mut right, mut left) = (u(verts[0]), u(verts[0]));
+                for &v in &verts[1..] {
+                    let w = u(v);
+                    if cross(right, w) < 0.0 {
+                        right = w;
+                    }
+                    if cross(left, w) > 0.0 {
+                        left = w;
+                    }
+                }
+                let a0 = right[1].atan2(right[0]);
+                let width = (left[1].atan2(left[0]) - a0).rem_euclid(std::f64::consts::TAU);
+                geom.wedge_spans(a0 + frame_angle, width, spans);
+            }
+            for &(a, b) in spans.iter() {
+                let (dx, dy) = (&dx[a..b], &dy[a..b]);
+                let (toi, hit) = (&mut toi[a..b], &mut hit[a..b]);
+                match rot {
+                    None => cell_span::<false>(planes, nums, [1.0, 0.0], dx, dy, toi, hit),
+                    Some(r) => cell_span::<true>(planes, nums, r, dx, dy, toi, hit),
+                }
+            }
+        }
+        for (&[cx, cy, r2], &r) in self.circles.iter().zip(&self.radii) {
+            let (mx, my) = (o[0] - cx, o[1] - cy);
+            let c = mx * mx + my * my - r2;
+            let dist = mx.hypot(my);
+            if dist - r > max_toi + NEAR {
+                continue;
+            }
+            spans.clear();
+            if dist - r <= NEAR {
+                spans.push((0, geom.n));
+            } else {
+                let half = (r / dist).asin();
+                let bearing = (-my).atan2(-mx);
+                geom.wedge_spans(bearing - half + frame_angle, 2.0 * half, spans);
+            }
+            for &(a, b) in spans.iter() {
+                let (dx, dy) = (&dx[a..b], &dy[a..b]);
+                let (toi, hit) = (&mut toi[a..b], &mut hit[a..b]);
+                match rot {
+                    None => circle_span::<false>([mx, my, c], [1.0, 0.0], dx, dy, toi, hit),
+                    Some(r) => circle_span::<true>([mx, my, c], r, dx, dy, toi, hit),
+                }
+            }
+        }
+    }
+}
+
+impl Caster {
+    /// Casts the whole fan from `o` (world frame) with `fan.dx`, `fan.dy`
+    /// filled with the beams' world directions: afterwards `fan.hit[i]`
+    /// says whether beam `i` hit something within `max_toi` and
+    /// `fan.toi[i]` is its time of impact, the same bits as
+    /// [`Caster::cast`] for that beam.
+    pub(crate) fn cast_fan(
+        &self,
+        o: [f64; 2],
+        max_toi: f64,
+        mover_poses: &[BodyPose],
+        geom: &FanGeom,
+        fan: &mut Fan,
+    ) {
+        fan.toi.fill(max_toi);
+        fan.hit.fill(false);
+        self.fixed.cast_fan(o, max_toi, None, 0.0, geom, fan);
+        for (scene, p) in self.movers.iter().zip(mover_poses) {
+            // The origin in the body frame, as `Caster::cast` moves it.
+            let (px, py) = (o[0] - p.x, o[1] - p.y);
+            let lo = [p.cos * px + p.sin * py, -p.sin * px + p.cos * py];
+            scene.cast_fan(lo, max_toi, Some([p.cos, p.sin]), p.angle, geom, fan);
+        }
+    }
+}
+
+/// One convex cell against a run of beams, [`LANES`] at a time; the tail
+/// one beam at a time through the same block code.
+#[inline(always)]
+fn cell_span<const ROT: bool>(
+    planes: &[[f64; 3]],
+    nums: &[f64],
+    rot: [f64; 2],
+    dx: &[f64],
+    dy: &[f64],
+    toi: &mut [f64],
+    hit: &mut [bool],
+) {
+    let n = dx.len();
+    let split = n - n % LANES;
+    let (dx8, dx1) = dx.split_at(split);
+    let (dy8, dy1) = dy.split_at(split);
+    let (toi8, toi1) = toi.split_at_mut(split);
+    let (hit8, hit1) = hit.split_at_mut(split);
+    for (((dx, dy), toi), hit) in dx8
+        .chunks_exact(LANES)
+        .zip(dy8.chunks_exact(LANES))
+        .zip(toi8.chunks_exact_mut(LANES))
+        .zip(hit8.chunks_exact_mut(LANES))
+    {
+        cell_block::<LANES, ROT>(
+            planes,
+            nums,
+            rot,
+            dx.try_into().expect("a block of LANES"),
+            dy.try_into().expect("a block of LANES"),
+            toi.try_into().expect("a block of LANES"),
+            hit.try_into().expect("a block of LANES"),
+        );
+    }
+    for i in 0..dx1.len() {
+        cell_block::<1, ROT>(
+            planes,
+            nums,
+            rot,
+            &[dx1[i]],
+            &[dy1[i]],
+            std::slice::from_mut(&mut toi1[i])
+                .try_into()
+                .expect("one beam"),
+            std::slice::from_mut(&mut hit1[i])
+                .try_into()
+                .expect("one beam"),
+        );
+    }
+}
+
+/// `W` beams against one cell: [`Scene::cast`]'s Cyrus–Beck clipping with
+/// its branches turned into selects (the parallel-and-outside case makes
+/// the entry time +∞, which then fails the test as `ok = false` does).
+#[inline(always)]
+fn cell_block<const W: usize, const ROT: bool>(
+    planes: &[[f64; 3]],
+    nums: &[f64],
+    [c, s]: [f64; 2],
+    dx: &[f64; W],
+    dy: &[f64; W],
+    toi: &mut [f64; W],
+    hit: &mut [bool; W],
+) {
+    let (mut ux, mut uy) = (*dx, *dy);
+    if ROT {
+        for l in 0..W {
+            ux[l] = c * dx[l] + s * dy[l];
+            uy[l] = -s * dx[l] + c * dy[l];
+        }
+    }
+    let mut t_in = [0.0f64; W];
+    let mut t_out = *toi;
+    for (&[nx, ny, _], &num) in planes.iter().zip(nums) {
+        for l in 0..W {
+            let denom = nx * ux[l] + ny * uy[l];
+            let t = num / denom;
+            t_in[l] = if denom < 0.0 {
+                t_in[l].max(t)
+            } else if denom == 0.0 && num < 0.0 {
+                f64::INFINITY
+            } else {
+                t_in[l]
+            };
+            t_out[l] = if denom > 0.0 {
+                t_out[l].min(t)
+            } else {
+                t_out[l]
+            };
+        }
+    }
+    for l in 0..W {
+        let h = t_in[l] <= t_out[l];
+        toi[l] = if h { t_in[l] } else { toi[l] };
+        hit[l] |= h;
+    }
+}
+
+/// One circle (`[mx, my, c]`: the origin minus the centre, and
+/// `|m|² − r²`, in the scene's frame) against a run of beams, as
+/// [`cell_span`].
+#[inline(always)]
+fn circle_span<const ROT: bool>(
+    m: [f64; 3],
+    rot: [f64; 2],
+    dx: &[f64],
+    dy: &[f64],
+    toi: &mut [f64],
+    hit: &mut [bool],
+) {
+    let n = dx.len();
+    let split = n - n % LANES;
+    let (dx8, dx1) = dx.split_at(split);
+    let (dy8, dy1) = dy.split_at(split);
+    let (toi8, toi1) = toi.split_at_mut(split);
+    let (hit8, hit1) = hit.split_at_mut(split);
+    for (((dx, dy), toi), hit) in dx8
+        .chunks_exact(LANES)
+        .zip(dy8.chunks_exact(LANES))
+        .zip(toi8.chunks_exact_mut(LANES))
+        .zip(hit8.chunks_exact_mut(LANES))
+    {
+        circle_block::<LANES, ROT>(
+            m,
+            rot,
+            dx.try_into().expect("a block of LANES"),
+            dy.try_into().expect("a block of LANES"),
+            toi.try_into().expect("a block of LANES"),
+            hit.try_into().expect("a block of LANES"),
+        );
+    }
+    for i in 0..dx1.len() {
+        circle_block::<1, ROT>(
+            m,
+            rot,
+            &[dx1[i]],
+            &[dy1[i]],
+            std::slice::from_mut(&mut toi1[i])
+                .try_into()
+                .expect("one beam"),
+            std::slice::from_mut(&mut hit1[i])
+                .try_into()
+                .expect("one beam"),
+        );
+    }
+}
+
+/// `W` beams against one circle: [`Scene::cast`]'s quadratic with its
+/// branches turned into selects.
+#[inline(always)]
+fn circle_block<const W: usize, const ROT: bool>(
+    [mx, my, c]: [f64; 3],
+    [rc, rs]: [f64; 2],
+    dx: &[f64; W],
+    dy: &[f64; W],
+    toi: &mut [f64; W],
+    hit: &mut [bool; W],
+) {
+    for l in 0..W {
+        let (ux, uy) = if ROT {
+            (rc * dx[l] + rs * dy[l], -rs * dx[l] + rc * dy[l])
+        } else {
+            (dx[l], dy[l])
+        };
+        // Inside (or on) the disc: solid, time 0, for every beam.
+        let inside = c <= 0.0;
+        let b = mx * ux + my * uy;
+        let disc = b * b - c;
+        let t = -b - disc.sqrt();
+        let h = inside || (b < 0.0 && disc >= 0.0 && t <= toi[l]);
+        toi[l] = if inside {
+            0.0
+        } else if h {
+            t
+        } else {
+            toi[l]
+        };
+        hit[l] |= h;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The fan against the per-ray caster, bit for bit: every range of
+    //! every scan (noise on, so the draw order is checked too) and the
+    //! closest point, on random scenes, poses and fans, with the ray
+    //! origins also put on shape boundaries and inside shapes.
+
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    use super::*;
+    use crate::sensor::{ScanResult, SensorConfig, beam_directions, cast_scan, cast_scan_fan};
+    use crate::types::Pose2;
+
+    fn random_shape(rng: &mut ChaCha8Rng, around: [f64; 2]) -> Shape {
+        let (x, y) = (
+            around[0] + rng.random_range(-3.0..3.0),
+            around[1] + rng.random_range(-3.0..3.0),
+        );
+        let s = rng.random_range(0.05..1.5);
+        match rng.random_range(0..5) {
+            0 => Shape::Box([x, y, x + s, y + rng.random_range(0.05..2.0)]),
+            1 => Shape::Circle([x, y, s]),
+            2 => Shape::Polygon(vec![[x, y], [x + s, y], [x + 0.5 * s, y + s]]),
+            3 => Shape::Polygon(vec![[x, y], [x, y + s], [x + s, y]]), // clockwise
+            _ => Shape::Polygon(vec![
+                [x, y],
+                [x + s, y],
+                [x + s, y + 0.3 * s],
+                [x + 0.3 * s, y + 0.3 * s],
+                [x + 0.3 * s, y + s],
+                [x, y + s],
+            ]),
+        }
+    }
+
+    /// A ray origin: mostly free space, sometimes on a shape's corner or
+    /// edge, or inside it.
+    fn origin(rng: &mut ChaCha8Rng, shapes: &[Shape]) -> [f64; 2] {
+        let free = [rng.random_range(-1.0..6.0), rng.random_range(-1.0..6.0)];
+        match (rng.random_range(0..6), shapes.first()) {
+            (0, Some(Shape::Box([x0, y0, x1, _]))) => [*x0, *y0 + 0.0 * x1],
+            (1, Some(Shape::Box([x0, y0, x1, _]))) => [0.5 * (x0 + x1), *y0],
+            (2, Some(Shape::Circle([cx, cy, r]))) => [cx + r, *cy],
+            (3, Some(Shape::Circle([cx, cy, _]))) => [*cx, *cy],
+            (4, Some(Shape::Polygon(p))) => p[0],
+            _ => free,
+        }
+    }
+
+    fn fans() -> Vec<SensorConfig> {
+        let k = SensorConfig::kinect();
+        vec![
+            SensorConfig { noise: true, ..k },
+            SensorConfig {
+                range_min: 0.0,
+                range_max: 6.0,
+                noise: true,
+                ..SensorConfig::lidar360()
+            },
+            SensorConfig { n_beams: 1, ..k },
+            SensorConfig {
+                n_beams: 3,
+                fov: std::f64::consts::TAU,
+                ..k
+            },
+            SensorConfig {
+                n_beams: 13,
+                fov: 3.0,
+                range_max: 2.0,
+                ..k
+            },
+            SensorConfig {
+                n_beams: 100,
+                fov: 9.0,
+                ..k
+            },
+        ]
+    }
+
+    #[test]
+    fn the_fan_gives_the_per_ray_scan_bit_for_bit() {
+        let mut rng = ChaCha8Rng::seed_from_u64(14);
+        let mut fan = Fan::default();
+        let (mut a, mut b) = (ScanResult::default(), ScanResult::default());
+        let mut hits = 0usize;
+        for case in 0..300 {
+            let mut caster = Caster::default();
+            let mut shapes = Vec::new();
+            for _ in 0..rng.random_range(1..8) {
+                let s = random_shape(&mut rng, [2.5, 2.5]);
+                caster.fixed.add_shape(&s);
+                shapes.push(s);
+            }
+            let mut poses = Vec::new();
+            for _ in 0..rng.random_range(0..3) {
+                let mut m = Scene::default();
+                m.add_shape(&random_shape(&mut rng, [0.0, 0.0]));
+                caster.movers.push(m);
+                let angle: f64 = rng.random_range(-4.0..4.0);
+                poses.push(BodyPose {
+                    x: rng.random_range(0.0..5.0),
+                    y: rng.random_range(0.0..5.0),
+                    angle,
+                    cos: angle.cos(),
+                    sin: angle.sin(),
+                });
+            }
+            for cfg in fans() {
+                let dirs = beam_directions(&cfg);
+                let o = origin(&mut rng, &shapes);
+                let pose = Pose2 {
+                    x: o[0],
+                    y: o[1],
+                    theta: rng.random_range(-3.2..3.2),
+                };
+                let seed = rng.random::<u64>();
+                let (mut ra, mut rb) = (
+                    ChaCha8Rng::seed_from_u64(seed),
+                    ChaCha8Rng::seed_from_u64(seed),
+                );
+                let k = 1.5e-3;
+                let na = cfg.noise.then_some((&mut ra, k));
+                let nb = cfg.noise.then_some((&mut rb, k));
+                cast_scan(
+                    &cfg,
+                    &dirs,
+                    |o, d, max| caster.cast(o, d, max, &poses),
+                    pose,
+                    0.5,
+                    na,
+                    &mut a,
+                );
+                cast_scan_fan(
+                    &cfg, &dirs, &caster, &poses, &mut fan, pose, 0.5, nb, &mut b,
+                );
+                assert_eq!(a.scan.ranges.len(), b.scan.ranges.len());
+                for (i, (x, y)) in a.scan.ranges.iter().zip(&b.scan.ranges).enumerate() {
+                    assert_eq!(
+                        x.to_bits(),
+                        y.to_bits(),
+                        "case {case}, {} beams, beam {i}: per ray {x}, fan {y}",
+                        cfg.n_beams
+                    );
+                    hits += usize::from(x.is_finite());
+                }
+                assert_eq!(a.closest_point, b.closest_point, "case {case}");
+                assert_eq!(a.scan, b.scan, "case {case}");
+            }
+        }
+        // Most beams see something, so the comparison is not of misses.
+        assert!(hits > 50_000, "only {hits} finite ranges compared");
+    }
+
+    #[test]
+    fn culling_skips_what_no_beam_can_reach() {
+        let geom = FanGeom {
+            heading: 0.0,
+            angle_min: -0.5,
+            inc: 0.01,
+            n: 101,
+        };
+        let mut spans = Vec::new();
+        // A wedge straight ahead, 0.1 rad wide: about beams 45..55.
+        geom.wedge_spans(-0.05, 0.1, &mut spans);
+        assert_eq!(spans.len(), 1);
+        let (lo, hi) = spans[0];
+        assert!(lo <= 45 && hi >= 56 && hi - lo <= 16, "{spans:?}");
+        // Behind the sensor: no beam.
+        spans.clear();
+        geom.wedge_spans(3.0, 0.2, &mut spans);
+        assert!(spans.is_empty(), "{spans:?}");
+        // A full ring whose wedge crosses the seam meets both ends.
+        let ring = FanGeom {
+            heading: 0.0,
+            angle_min: -std::f64::consts::PI,
+            inc: std::f64::consts::TAU / 360.0,
+            n: 360,
+        };
+        spans.clear();
+        ring.wedge_spans(3.1, 0.2, &mut spans);
+        assert_eq!(spans.len(), 2, "{spans:?}");
+        assert_eq!((spans[0].0, spans[1].1), (0, 360), "{spans:?}");
     }
 }

@@ -14,6 +14,7 @@
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
+use crate::caster::{BodyPose, Caster, Fan, FanGeom};
 use crate::error::{Result, SimError};
 use crate::types::{LaserScan, Pose2};
 
@@ -184,35 +185,115 @@ pub enum SensorBackend {
 /// Casts the fan of rays (`dirs` from [`beam_directions`]) from `pose`
 /// with `cast(origin, unit direction, max_toi)` (which must not see the
 /// robot itself) into `out`, reusing its allocation; `noise` is the range
-/// noise's generator and coefficient k of σ(r) = k · r².
+/// noise's generator and coefficient k of σ(r) = k · r². One ray at a time:
+/// the path of [`SensorBackend::Parry`].
 pub(crate) fn cast_scan(
     cfg: &SensorConfig,
     dirs: &[[f64; 2]],
     mut cast: impl FnMut([f64; 2], [f64; 2], f64) -> Option<f64>,
     pose: Pose2,
     stamp: f64,
-    mut noise: Option<(&mut ChaCha8Rng, f64)>,
+    noise: Option<(&mut ChaCha8Rng, f64)>,
     out: &mut ScanResult,
 ) {
-    let (angle_min, angle_max, inc) = cfg.angles();
     let origin = cfg.origin(pose);
     let (hs, hc) = pose.theta.sin_cos();
-    let scan = &mut out.scan;
-    scan.stamp = stamp;
-    scan.angle_min = angle_min;
-    scan.angle_max = angle_max;
-    scan.angle_increment = inc;
-    scan.range_min = cfg.range_min;
-    scan.range_max = cfg.range_max;
-    scan.ranges.clear();
-    let mut best: Option<(f64, [f64; 2])> = None;
+    let mut w = ScanWriter::start(cfg, origin, stamp, noise, out);
     for &[bc, bs] in dirs {
         // Beam direction rotated into the world frame.
         let (c, s) = (hc * bc - hs * bs, hs * bc + hc * bs);
-        let range = match cast(origin, [c, s], cfg.range_max) {
+        w.beam(cast(origin, [c, s], cfg.range_max), c, s);
+    }
+    w.finish();
+}
+
+/// [`cast_scan`] with the analytic caster's whole fan at once
+/// ([`Caster::cast_fan`]: beams in lanes, shapes culled per scan), the
+/// path of [`SensorBackend::Analytic`]. The same scan, bit for bit, as
+/// `cast_scan` with [`Caster::cast`] per ray; `fan` is scratch kept
+/// between scans.
+#[allow(clippy::too_many_arguments)] // The scan's inputs, each one thing.
+pub(crate) fn cast_scan_fan(
+    cfg: &SensorConfig,
+    dirs: &[[f64; 2]],
+    caster: &Caster,
+    mover_poses: &[BodyPose],
+    fan: &mut Fan,
+    pose: Pose2,
+    stamp: f64,
+    noise: Option<(&mut ChaCha8Rng, f64)>,
+    out: &mut ScanResult,
+) {
+    let (angle_min, _, inc) = cfg.angles();
+    let origin = cfg.origin(pose);
+    let (hs, hc) = pose.theta.sin_cos();
+    fan.resize(dirs.len());
+    for ((&[bc, bs], x), y) in dirs.iter().zip(&mut fan.dx).zip(&mut fan.dy) {
+        // Beam direction rotated into the world frame, as `cast_scan` does.
+        *x = hc * bc - hs * bs;
+        *y = hs * bc + hc * bs;
+    }
+    let geom = FanGeom {
+        heading: pose.theta,
+        angle_min,
+        inc,
+        n: dirs.len(),
+    };
+    caster.cast_fan(origin, cfg.range_max, mover_poses, &geom, fan);
+    let mut w = ScanWriter::start(cfg, origin, stamp, noise, out);
+    for i in 0..fan.toi.len() {
+        w.beam(fan.hit[i].then_some(fan.toi[i]), fan.dx[i], fan.dy[i]);
+    }
+    w.finish();
+}
+
+/// Turns times of impact into a scan's ranges, beam by beam in beam
+/// order (the noise is drawn in that order, one draw per hit), and
+/// tracks the closest valid return.
+struct ScanWriter<'a, 'r> {
+    cfg: &'a SensorConfig,
+    origin: [f64; 2],
+    noise: Option<(&'r mut ChaCha8Rng, f64)>,
+    out: &'a mut ScanResult,
+    best: Option<(f64, [f64; 2])>,
+}
+
+impl<'a, 'r> ScanWriter<'a, 'r> {
+    fn start(
+        cfg: &'a SensorConfig,
+        origin: [f64; 2],
+        stamp: f64,
+        noise: Option<(&'r mut ChaCha8Rng, f64)>,
+        out: &'a mut ScanResult,
+    ) -> Self {
+        let (angle_min, angle_max, inc) = cfg.angles();
+        let scan = &mut out.scan;
+        scan.stamp = stamp;
+        scan.angle_min = angle_min;
+        scan.angle_max = angle_max;
+        scan.angle_increment = inc;
+        scan.range_min = cfg.range_min;
+        scan.range_max = cfg.range_max;
+        scan.ranges.clear();
+        scan.ranges.reserve(cfg.n_beams);
+        ScanWriter {
+            cfg,
+            origin,
+            noise,
+            out,
+            best: None,
+        }
+    }
+
+    /// The next beam: its time of impact (none: no hit within range) and
+    /// world direction `(c, s)`.
+    #[inline]
+    fn beam(&mut self, toi: Option<f64>, c: f64, s: f64) {
+        let cfg = self.cfg;
+        let range = match toi {
             None => f64::INFINITY,
             Some(toi) => {
-                let r = match noise.as_mut() {
+                let r = match self.noise.as_mut() {
                     Some((rng, coeff)) => {
                         let z: f64 = StandardNormal.sample(*rng);
                         toi + *coeff * toi * toi * z
@@ -224,14 +305,18 @@ pub(crate) fn cast_scan(
                 } else if r > cfg.range_max {
                     f64::INFINITY
                 } else {
-                    if best.is_none_or(|(b, _)| r < b) {
-                        best = Some((r, [origin[0] + r * c, origin[1] + r * s]));
+                    if self.best.is_none_or(|(b, _)| r < b) {
+                        let o = self.origin;
+                        self.best = Some((r, [o[0] + r * c, o[1] + r * s]));
                     }
                     r
                 }
             }
         };
-        scan.ranges.push(range);
+        self.out.scan.ranges.push(range);
     }
-    out.closest_point = best.map(|(_, p)| p);
+
+    fn finish(self) {
+        self.out.closest_point = self.best.map(|(_, p)| p);
+    }
 }

@@ -21,14 +21,16 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rapier2d_f64::prelude::*;
 
-use crate::caster::{Caster, Scene};
+use crate::caster::{BodyPose, Caster, Fan, Scene};
 use crate::error::{Result, SimError};
 use crate::fault::{self, FaultConfig};
 use crate::map::{Map, Shape, is_convex, polygon_area, triangulate};
 use crate::moving::PathFollower;
 use crate::odometry::OdometryIntegrator;
 use crate::robot::{self, CommandLimiter, RobotConfig};
-use crate::sensor::{ScanResult, SensorBackend, SensorConfig, beam_directions, cast_scan};
+use crate::sensor::{
+    ScanResult, SensorBackend, SensorConfig, beam_directions, cast_scan, cast_scan_fan,
+};
 use crate::types::{Observation, Pose2, Twist};
 
 /// Thickness of the implied border walls (m). Thick, so that nothing can
@@ -157,8 +159,10 @@ pub struct World {
     backend: SensorBackend,
     /// The map's shapes flattened for the analytic caster, built once.
     caster: Caster,
-    /// Scratch: the movers' body poses `(x, y, cos θ, sin θ)` for a scan.
-    mover_poses: Vec<[f64; 4]>,
+    /// Scratch: the movers' body poses for a scan.
+    mover_poses: Vec<BodyPose>,
+    /// Scratch of the analytic caster's fan, kept so a scan allocates nothing.
+    fan: Fan,
     /// Colliders the robot touched after the last physics step, sorted.
     touching: Vec<ColliderHandle>,
     touching_scratch: Vec<ColliderHandle>,
@@ -406,6 +410,7 @@ impl World {
             backend: SensorBackend::default(),
             caster: build_caster(map),
             mover_poses: Vec::new(),
+            fan: Fan::default(),
             touching: Vec::new(),
             touching_scratch: Vec::new(),
             contact_count: 0,
@@ -678,13 +683,20 @@ impl World {
                     let body = &self.phys.bodies[*h];
                     let tr = body.translation();
                     let a = body.rotation().angle();
-                    self.mover_poses.push([tr.x, tr.y, a.cos(), a.sin()]);
+                    self.mover_poses.push(BodyPose {
+                        x: tr.x,
+                        y: tr.y,
+                        angle: a,
+                        cos: a.cos(),
+                        sin: a.sin(),
+                    });
                 }
-                let (caster, poses) = (&self.caster, &self.mover_poses);
-                cast_scan(
+                cast_scan_fan(
                     &self.config.sensor,
                     &self.beam_dirs,
-                    |o, d, max| caster.cast(o, d, max, poses),
+                    &self.caster,
+                    &self.mover_poses,
+                    &mut self.fan,
                     pose,
                     t,
                     noise,
