@@ -19,6 +19,8 @@
 //! owns their motion). The equivalence test against parry on random maps
 //! and rays is `tests/it/caster.rs`.
 
+use multiversion::multiversion;
+
 use crate::map::{Shape, is_convex, polygon_area, triangulate};
 
 /// A convex cell: the intersection of half-planes `n · x ≤ d`, stored
@@ -249,7 +251,9 @@ const NEAR: f64 = 1e-3;
 const LANES: usize = 8;
 
 /// The per-scan scratch of [`Caster::cast_fan`], kept by the world so a
-/// scan allocates nothing.
+/// scan allocates nothing. The per-beam arrays are padded to whole blocks
+/// of [`LANES`] (the padding beams point along +x and are never read
+/// back), so the kernels only ever see whole, aligned blocks.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Fan {
     /// World-frame unit direction of each beam, x and y.
@@ -257,8 +261,8 @@ pub(crate) struct Fan {
     pub(crate) dy: Vec<f64>,
     /// Each beam's time of impact so far (`max_toi` until something is hit).
     pub(crate) toi: Vec<f64>,
-    /// Whether each beam hit something.
-    pub(crate) hit: Vec<bool>,
+    /// 1 where the beam hit something, 0 elsewhere.
+    pub(crate) hit: Vec<f64>,
     /// One cell's `d − n·o` per half-plane (constant over a scan).
     nums: Vec<f64>,
     /// Beam index ranges `[lo, hi)` a shape can be hit by.
@@ -266,12 +270,14 @@ pub(crate) struct Fan {
 }
 
 impl Fan {
-    /// Sizes the scratch for `n` beams; the caller fills `dx`, `dy`.
+    /// Sizes the scratch for `n` beams (padded to whole blocks); the
+    /// caller then fills `dx[..n]`, `dy[..n]`.
     pub(crate) fn resize(&mut self, n: usize) {
-        self.dx.resize(n, 0.0);
-        self.dy.resize(n, 0.0);
-        self.toi.resize(n, 0.0);
-        self.hit.resize(n, false);
+        let padded = n.div_ceil(LANES) * LANES;
+        self.dx.resize(padded, 1.0);
+        self.dy.resize(padded, 0.0);
+        self.toi.resize(padded, 0.0);
+        self.hit.resize(padded, 0.0);
     }
 }
 
@@ -335,85 +341,102 @@ impl Scene {
         geom: &FanGeom,
         fan: &mut Fan,
     ) {
-        let Fan {
-            dx,
-            dy,
-            toi,
-            hit,
-            nums,
-            spans,
-        } = fan;
-        for cell in &self.cells {
-            let planes = &self.planes[cell.start as usize..(cell.start + cell.len) as usize];
-            let verts = &self.verts[cell.vstart as usize..(cell.vstart + cell.vlen) as usize];
-            nums.clear();
-            // How far outside the cell `o` is, at least (the largest
-            // half-plane violation is a lower bound of the distance).
-            let mut outside = f64::NEG_INFINITY;
-            for &[nx, ny, dd] in planes {
-                // The numerator of every beam's Cyrus–Beck parameter, as
-                // `Scene::cast` computes it per ray.
-                let num = dd - (nx * o[0] + ny * o[1]);
-                nums.push(num);
-                outside = outside.max(-num);
-            }
-            if outside > max_toi + NEAR {
-                continue;
-            }
-            spans.clear();
-            if outside <= NEAR || verts.is_empty() {
-                spans.push((0, geom.n));
-            } else {
-                // The silhouette: the corners seen furthest clockwise and
-                // counter-clockwise (the cell spans less than π from a
-                // point outside it, so the cross product orders them).
-                let u = |v: [f64; 2]| [v[0] - o[0], v[1] - o[1]];
-                let cross = |a: [f64; 2], b: [f64; 2]| a[0] * b[1] - a[1] * b[0];
-                let (mut right, mut left) = (u(verts[0]), u(verts[0]));
-                for &v in &verts[1..] {
-                    let w = u(v);
-                    if cross(right, w) < 0.0 {
-                        right = w;
-                    }
-                    if cross(left, w) > 0.0 {
-                        left = w;
-                    }
+        scene_fan(self, o, max_toi, rot, frame_angle, geom, fan);
+    }
+}
+
+/// [`Scene::cast_fan`]'s body, compiled for AVX-512 and for AVX2 besides
+/// the baseline and chosen at run time by the CPU (`multiversion`): the
+/// lane kernels inlined into it become 8- or 4-wide vector code. Rust never
+/// fuses a multiply and an add on its own, so every target computes the
+/// same bits.
+#[multiversion(targets("x86_64+avx2+fma+avx512f+avx512vl+avx512dq", "x86_64+avx2+fma"))]
+fn scene_fan(
+    scene: &Scene,
+    o: [f64; 2],
+    max_toi: f64,
+    rot: Option<[f64; 2]>,
+    frame_angle: f64,
+    geom: &FanGeom,
+    fan: &mut Fan,
+) {
+    let this = scene;
+    let Fan {
+        dx,
+        dy,
+        toi,
+        hit,
+        nums,
+        spans,
+    } = fan;
+    for cell in &this.cells {
+        let planes = &this.planes[cell.start as usize..(cell.start + cell.len) as usize];
+        let verts = &this.verts[cell.vstart as usize..(cell.vstart + cell.vlen) as usize];
+        nums.clear();
+        // How far outside the cell `o` is, at least (the largest
+        // half-plane violation is a lower bound of the distance).
+        let mut outside = f64::NEG_INFINITY;
+        for &[nx, ny, dd] in planes {
+            // The numerator of every beam's Cyrus–Beck parameter, as
+            // `Scene::cast` computes it per ray.
+            let num = dd - (nx * o[0] + ny * o[1]);
+            nums.push(num);
+            outside = outside.max(-num);
+        }
+        if outside > max_toi + NEAR {
+            continue;
+        }
+        spans.clear();
+        if outside <= NEAR || verts.is_empty() {
+            spans.push((0, geom.n));
+        } else {
+            // The silhouette: the corners seen furthest clockwise and
+            // counter-clockwise (the cell spans less than π from a
+            // point outside it, so the cross product orders them).
+            let u = |v: [f64; 2]| [v[0] - o[0], v[1] - o[1]];
+            let cross = |a: [f64; 2], b: [f64; 2]| a[0] * b[1] - a[1] * b[0];
+            let (mut right, mut left) = (u(verts[0]), u(verts[0]));
+            for &v in &verts[1..] {
+                let w = u(v);
+                if cross(right, w) < 0.0 {
+                    right = w;
                 }
-                let a0 = right[1].atan2(right[0]);
-                let width = (left[1].atan2(left[0]) - a0).rem_euclid(std::f64::consts::TAU);
-                geom.wedge_spans(a0 + frame_angle, width, spans);
-            }
-            for &(a, b) in spans.iter() {
-                let (dx, dy) = (&dx[a..b], &dy[a..b]);
-                let (toi, hit) = (&mut toi[a..b], &mut hit[a..b]);
-                match rot {
-                    None => cell_span::<false>(planes, nums, [1.0, 0.0], dx, dy, toi, hit),
-                    Some(r) => cell_span::<true>(planes, nums, r, dx, dy, toi, hit),
+                if cross(left, w) > 0.0 {
+                    left = w;
                 }
+            }
+            let a0 = right[1].atan2(right[0]);
+            let width = (left[1].atan2(left[0]) - a0).rem_euclid(std::f64::consts::TAU);
+            geom.wedge_spans(a0 + frame_angle, width, spans);
+        }
+        for &(a, b) in spans.iter() {
+            let blocks = a / LANES..b.div_ceil(LANES);
+            match rot {
+                None => cell_blocks::<false>(planes, nums, [1.0, 0.0], blocks, dx, dy, toi, hit),
+                Some(r) => cell_blocks::<true>(planes, nums, r, blocks, dx, dy, toi, hit),
             }
         }
-        for (&[cx, cy, r2], &r) in self.circles.iter().zip(&self.radii) {
-            let (mx, my) = (o[0] - cx, o[1] - cy);
-            let c = mx * mx + my * my - r2;
-            let dist = mx.hypot(my);
-            if dist - r > max_toi + NEAR {
-                continue;
-            }
-            spans.clear();
-            if dist - r <= NEAR {
-                spans.push((0, geom.n));
-            } else {
-                let half = (r / dist).asin();
-                let bearing = (-my).atan2(-mx);
-                geom.wedge_spans(bearing - half + frame_angle, 2.0 * half, spans);
-            }
-            for &(a, b) in spans.iter() {
-                let (dx, dy) = (&dx[a..b], &dy[a..b]);
-                let (toi, hit) = (&mut toi[a..b], &mut hit[a..b]);
-                match rot {
-                    None => circle_span::<false>([mx, my, c], [1.0, 0.0], dx, dy, toi, hit),
-                    Some(r) => circle_span::<true>([mx, my, c], r, dx, dy, toi, hit),
-                }
+    }
+    for (&[cx, cy, r2], &r) in this.circles.iter().zip(&this.radii) {
+        let (mx, my) = (o[0] - cx, o[1] - cy);
+        let c = mx * mx + my * my - r2;
+        let dist = mx.hypot(my);
+        if dist - r > max_toi + NEAR {
+            continue;
+        }
+        spans.clear();
+        if dist - r <= NEAR {
+            spans.push((0, geom.n));
+        } else {
+            let half = (r / dist).asin();
+            let bearing = (-my).atan2(-mx);
+            geom.wedge_spans(bearing - half + frame_angle, 2.0 * half, spans);
+        }
+        for &(a, b) in spans.iter() {
+            let blocks = a / LANES..b.div_ceil(LANES);
+            match rot {
+                None => circle_blocks::<false>([mx, my, c], [1.0, 0.0], blocks, dx, dy, toi, hit),
+                Some(r) => circle_blocks::<true>([mx, my, c], r, blocks, dx, dy, toi, hit),
             }
         }
     }
@@ -434,7 +457,7 @@ impl Caster {
         fan: &mut Fan,
     ) {
         fan.toi.fill(max_toi);
-        fan.hit.fill(false);
+        fan.hit.fill(0.0);
         self.fixed.cast_fan(o, max_toi, None, 0.0, geom, fan);
         for (scene, p) in self.movers.iter().zip(mover_poses) {
             // The origin in the body frame, as `Caster::cast` moves it.
@@ -445,184 +468,113 @@ impl Caster {
     }
 }
 
-/// One convex cell against a run of beams, [`LANES`] at a time; the tail
-/// one beam at a time through the same block code.
+/// Block `k` (beams `k·LANES ..`) of a padded per-beam array.
 #[inline(always)]
-fn cell_span<const ROT: bool>(
-    planes: &[[f64; 3]],
-    nums: &[f64],
-    rot: [f64; 2],
-    dx: &[f64],
-    dy: &[f64],
-    toi: &mut [f64],
-    hit: &mut [bool],
-) {
-    let n = dx.len();
-    let split = n - n % LANES;
-    let (dx8, dx1) = dx.split_at(split);
-    let (dy8, dy1) = dy.split_at(split);
-    let (toi8, toi1) = toi.split_at_mut(split);
-    let (hit8, hit1) = hit.split_at_mut(split);
-    for (((dx, dy), toi), hit) in dx8
-        .chunks_exact(LANES)
-        .zip(dy8.chunks_exact(LANES))
-        .zip(toi8.chunks_exact_mut(LANES))
-        .zip(hit8.chunks_exact_mut(LANES))
-    {
-        cell_block::<LANES, ROT>(
-            planes,
-            nums,
-            rot,
-            dx.try_into().expect("a block of LANES"),
-            dy.try_into().expect("a block of LANES"),
-            toi.try_into().expect("a block of LANES"),
-            hit.try_into().expect("a block of LANES"),
-        );
-    }
-    for i in 0..dx1.len() {
-        cell_block::<1, ROT>(
-            planes,
-            nums,
-            rot,
-            &[dx1[i]],
-            &[dy1[i]],
-            std::slice::from_mut(&mut toi1[i])
-                .try_into()
-                .expect("one beam"),
-            std::slice::from_mut(&mut hit1[i])
-                .try_into()
-                .expect("one beam"),
-        );
-    }
+fn block(v: &[f64], k: usize) -> [f64; LANES] {
+    v[k * LANES..(k + 1) * LANES]
+        .try_into()
+        .expect("arrays are padded to whole blocks")
 }
 
-/// `W` beams against one cell: [`Scene::cast`]'s Cyrus–Beck clipping with
-/// its branches turned into selects (the parallel-and-outside case makes
-/// the entry time +∞, which then fails the test as `ok = false` does).
+/// One convex cell against the beam blocks `blocks`: [`Scene::cast`]'s
+/// Cyrus–Beck clipping, [`LANES`] beams at a time, its branches turned
+/// into selects (the parallel-and-outside case makes the entry time +∞,
+/// which then fails the test as `ok = false` does). `ROT` turns each world
+/// direction into the body frame by `(c, s)` first, as `Caster::cast` does.
 #[inline(always)]
-fn cell_block<const W: usize, const ROT: bool>(
+fn cell_blocks<const ROT: bool>(
     planes: &[[f64; 3]],
     nums: &[f64],
     [c, s]: [f64; 2],
-    dx: &[f64; W],
-    dy: &[f64; W],
-    toi: &mut [f64; W],
-    hit: &mut [bool; W],
+    blocks: std::ops::Range<usize>,
+    dx: &[f64],
+    dy: &[f64],
+    toi: &mut [f64],
+    hit: &mut [f64],
 ) {
-    let (mut ux, mut uy) = (*dx, *dy);
-    if ROT {
-        for l in 0..W {
-            ux[l] = c * dx[l] + s * dy[l];
-            uy[l] = -s * dx[l] + c * dy[l];
+    for k in blocks {
+        let (wx, wy) = (block(dx, k), block(dy, k));
+        let (mut ux, mut uy) = (wx, wy);
+        if ROT {
+            for l in 0..LANES {
+                ux[l] = c * wx[l] + s * wy[l];
+                uy[l] = -s * wx[l] + c * wy[l];
+            }
         }
-    }
-    let mut t_in = [0.0f64; W];
-    let mut t_out = *toi;
-    for (&[nx, ny, _], &num) in planes.iter().zip(nums) {
-        for l in 0..W {
-            let denom = nx * ux[l] + ny * uy[l];
-            let t = num / denom;
-            t_in[l] = if denom < 0.0 {
-                t_in[l].max(t)
-            } else if denom == 0.0 && num < 0.0 {
-                f64::INFINITY
-            } else {
-                t_in[l]
-            };
-            t_out[l] = if denom > 0.0 {
-                t_out[l].min(t)
-            } else {
-                t_out[l]
-            };
+        let best = block(toi, k);
+        let mut t_in = [0.0f64; LANES];
+        let mut t_out = best;
+        for (&[nx, ny, _], &num) in planes.iter().zip(nums) {
+            for l in 0..LANES {
+                let denom = nx * ux[l] + ny * uy[l];
+                let t = num / denom;
+                t_in[l] = if denom < 0.0 {
+                    t_in[l].max(t)
+                } else if denom == 0.0 && num < 0.0 {
+                    f64::INFINITY
+                } else {
+                    t_in[l]
+                };
+                t_out[l] = if denom > 0.0 {
+                    t_out[l].min(t)
+                } else {
+                    t_out[l]
+                };
+            }
         }
-    }
-    for l in 0..W {
-        let h = t_in[l] <= t_out[l];
-        toi[l] = if h { t_in[l] } else { toi[l] };
-        hit[l] |= h;
+        let mut h = block(hit, k);
+        let mut out = best;
+        for l in 0..LANES {
+            let accept = t_in[l] <= t_out[l];
+            out[l] = if accept { t_in[l] } else { best[l] };
+            h[l] = if accept { 1.0 } else { h[l] };
+        }
+        toi[k * LANES..(k + 1) * LANES].copy_from_slice(&out);
+        hit[k * LANES..(k + 1) * LANES].copy_from_slice(&h);
     }
 }
 
 /// One circle (`[mx, my, c]`: the origin minus the centre, and
-/// `|m|² − r²`, in the scene's frame) against a run of beams, as
-/// [`cell_span`].
+/// `|m|² − r²`, in the scene's frame) against the beam blocks `blocks`:
+/// [`Scene::cast`]'s quadratic with its branches turned into selects.
 #[inline(always)]
-fn circle_span<const ROT: bool>(
-    m: [f64; 3],
-    rot: [f64; 2],
+fn circle_blocks<const ROT: bool>(
+    [mx, my, c]: [f64; 3],
+    [rc, rs]: [f64; 2],
+    blocks: std::ops::Range<usize>,
     dx: &[f64],
     dy: &[f64],
     toi: &mut [f64],
-    hit: &mut [bool],
+    hit: &mut [f64],
 ) {
-    let n = dx.len();
-    let split = n - n % LANES;
-    let (dx8, dx1) = dx.split_at(split);
-    let (dy8, dy1) = dy.split_at(split);
-    let (toi8, toi1) = toi.split_at_mut(split);
-    let (hit8, hit1) = hit.split_at_mut(split);
-    for (((dx, dy), toi), hit) in dx8
-        .chunks_exact(LANES)
-        .zip(dy8.chunks_exact(LANES))
-        .zip(toi8.chunks_exact_mut(LANES))
-        .zip(hit8.chunks_exact_mut(LANES))
-    {
-        circle_block::<LANES, ROT>(
-            m,
-            rot,
-            dx.try_into().expect("a block of LANES"),
-            dy.try_into().expect("a block of LANES"),
-            toi.try_into().expect("a block of LANES"),
-            hit.try_into().expect("a block of LANES"),
-        );
-    }
-    for i in 0..dx1.len() {
-        circle_block::<1, ROT>(
-            m,
-            rot,
-            &[dx1[i]],
-            &[dy1[i]],
-            std::slice::from_mut(&mut toi1[i])
-                .try_into()
-                .expect("one beam"),
-            std::slice::from_mut(&mut hit1[i])
-                .try_into()
-                .expect("one beam"),
-        );
-    }
-}
-
-/// `W` beams against one circle: [`Scene::cast`]'s quadratic with its
-/// branches turned into selects.
-#[inline(always)]
-fn circle_block<const W: usize, const ROT: bool>(
-    [mx, my, c]: [f64; 3],
-    [rc, rs]: [f64; 2],
-    dx: &[f64; W],
-    dy: &[f64; W],
-    toi: &mut [f64; W],
-    hit: &mut [bool; W],
-) {
-    for l in 0..W {
-        let (ux, uy) = if ROT {
-            (rc * dx[l] + rs * dy[l], -rs * dx[l] + rc * dy[l])
-        } else {
-            (dx[l], dy[l])
-        };
-        // Inside (or on) the disc: solid, time 0, for every beam.
-        let inside = c <= 0.0;
-        let b = mx * ux + my * uy;
-        let disc = b * b - c;
-        let t = -b - disc.sqrt();
-        let h = inside || (b < 0.0 && disc >= 0.0 && t <= toi[l]);
-        toi[l] = if inside {
-            0.0
-        } else if h {
-            t
-        } else {
-            toi[l]
-        };
-        hit[l] |= h;
+    // Inside (or on) the disc: solid, time 0, for every beam.
+    let inside = c <= 0.0;
+    for k in blocks {
+        let (wx, wy) = (block(dx, k), block(dy, k));
+        let best = block(toi, k);
+        let mut h = block(hit, k);
+        let mut out = best;
+        for l in 0..LANES {
+            let (ux, uy) = if ROT {
+                (rc * wx[l] + rs * wy[l], -rs * wx[l] + rc * wy[l])
+            } else {
+                (wx[l], wy[l])
+            };
+            let b = mx * ux + my * uy;
+            let disc = b * b - c;
+            let t = -b - disc.sqrt();
+            let accept = inside || (b < 0.0 && disc >= 0.0 && t <= best[l]);
+            out[l] = if inside {
+                0.0
+            } else if accept {
+                t
+            } else {
+                best[l]
+            };
+            h[l] = if accept { 1.0 } else { h[l] };
+        }
+        toi[k * LANES..(k + 1) * LANES].copy_from_slice(&out);
+        hit[k * LANES..(k + 1) * LANES].copy_from_slice(&h);
     }
 }
 
@@ -679,7 +631,13 @@ mod tests {
     fn fans() -> Vec<SensorConfig> {
         let k = SensorConfig::kinect();
         vec![
+            k,
             SensorConfig { noise: true, ..k },
+            SensorConfig {
+                range_min: 0.0,
+                range_max: 6.0,
+                ..SensorConfig::lidar360()
+            },
             SensorConfig {
                 range_min: 0.0,
                 range_max: 6.0,

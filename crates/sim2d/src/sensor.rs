@@ -11,6 +11,7 @@
 //! measured from the sensor origin, which sits `mount_offset` metres ahead of
 //! the robot centre along its heading.
 
+use multiversion::multiversion;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
@@ -241,10 +242,64 @@ pub(crate) fn cast_scan_fan(
     };
     caster.cast_fan(origin, cfg.range_max, mover_poses, &geom, fan);
     let mut w = ScanWriter::start(cfg, origin, stamp, noise, out);
-    for i in 0..fan.toi.len() {
-        w.beam(fan.hit[i].then_some(fan.toi[i]), fan.dx[i], fan.dy[i]);
+    if w.noise.is_some() {
+        // One draw per hit, in beam order: beam by beam.
+        for i in 0..dirs.len() {
+            let toi = (fan.hit[i] != 0.0).then_some(fan.toi[i]);
+            w.beam(toi, fan.dx[i], fan.dy[i]);
+        }
+    } else if let Some(i) = noiseless_ranges(
+        cfg,
+        &fan.toi[..dirs.len()],
+        &fan.hit[..dirs.len()],
+        &mut w.out.scan.ranges,
+    ) {
+        let r = w.out.scan.ranges[i];
+        w.best = Some((r, [origin[0] + r * fan.dx[i], origin[1] + r * fan.dy[i]]));
     }
     w.finish();
+}
+
+/// The ranges of a scan without noise, written into `ranges` (emptied
+/// first) from each beam's time of impact and hit flag, as
+/// [`ScanWriter::beam`] writes them one by one; returns the index of the
+/// closest valid return (the first of equal ones, as `beam` keeps it).
+/// Branch-free loops the vectoriser turns into lanes, compiled for AVX2
+/// and AVX-512 besides the baseline (no float operation here rounds).
+#[multiversion(targets("x86_64+avx2+fma+avx512f+avx512vl+avx512dq", "x86_64+avx2+fma"))]
+fn noiseless_ranges(
+    cfg: &SensorConfig,
+    toi: &[f64],
+    hit: &[f64],
+    ranges: &mut Vec<f64>,
+) -> Option<usize> {
+    let (lo, hi) = (cfg.range_min, cfg.range_max);
+    ranges.clear();
+    ranges.extend(toi.iter().zip(hit).map(|(&t, &h)| {
+        if h == 0.0 || t > hi {
+            f64::INFINITY
+        } else if t < lo {
+            f64::NEG_INFINITY
+        } else {
+            t
+        }
+    }));
+    // Valid returns are the finite ranges (the rest are ±∞).
+    let key = |r: f64| {
+        if r.abs() < f64::INFINITY {
+            r
+        } else {
+            f64::INFINITY
+        }
+    };
+    let m = ranges
+        .iter()
+        .fold(f64::INFINITY, |m, &r| if key(r) < m { key(r) } else { m });
+    if m < f64::INFINITY {
+        ranges.iter().position(|&r| r == m)
+    } else {
+        None
+    }
 }
 
 /// Turns times of impact into a scan's ranges, beam by beam in beam
