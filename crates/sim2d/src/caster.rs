@@ -508,15 +508,19 @@ fn cell_blocks<const ROT: bool>(
             for l in 0..LANES {
                 let denom = nx * ux[l] + ny * uy[l];
                 let t = num / denom;
-                t_in[l] = if denom < 0.0 {
-                    t_in[l].max(t)
+                // `max`/`min` as compares: no NaN reaches them (the
+                // divisor is non-zero where they are taken); on a tie the
+                // held value stays, the same value (the bit-for-bit test
+                // covers the signed zeros of rays from a shape's corner).
+                t_in[l] = if denom < 0.0 && t > t_in[l] {
+                    t
                 } else if denom == 0.0 && num < 0.0 {
                     f64::INFINITY
                 } else {
                     t_in[l]
                 };
-                t_out[l] = if denom > 0.0 {
-                    t_out[l].min(t)
+                t_out[l] = if denom > 0.0 && t < t_out[l] {
+                    t
                 } else {
                     t_out[l]
                 };

@@ -275,27 +275,53 @@ fn noiseless_ranges(
 ) -> Option<usize> {
     let (lo, hi) = (cfg.range_min, cfg.range_max);
     ranges.clear();
-    ranges.extend(toi.iter().zip(hit).map(|(&t, &h)| {
-        if h == 0.0 || t > hi {
+    ranges.resize(toi.len(), 0.0);
+    // Valid returns are the finite ranges (the rest are ±∞); `m` is the
+    // smallest, lane-wise first, then across lanes.
+    let mut m = [f64::INFINITY; 8];
+    let mut chunks = ranges.chunks_exact_mut(8);
+    let mut k = 0;
+    for r8 in &mut chunks {
+        for l in 0..8 {
+            let (t, h) = (toi[k + l], hit[k + l]);
+            let r = if h == 0.0 || t > hi {
+                f64::INFINITY
+            } else if t < lo {
+                f64::NEG_INFINITY
+            } else {
+                t
+            };
+            r8[l] = r;
+            let key = if r.abs() < f64::INFINITY {
+                r
+            } else {
+                f64::INFINITY
+            };
+            m[l] = if key < m[l] { key } else { m[l] };
+        }
+        k += 8;
+    }
+    for (l, r) in chunks.into_remainder().iter_mut().enumerate() {
+        let (t, h) = (toi[k + l], hit[k + l]);
+        *r = if h == 0.0 || t > hi {
             f64::INFINITY
         } else if t < lo {
             f64::NEG_INFINITY
         } else {
             t
-        }
-    }));
-    // Valid returns are the finite ranges (the rest are ±∞).
-    let key = |r: f64| {
-        if r.abs() < f64::INFINITY {
-            r
+        };
+        let key = if r.abs() < f64::INFINITY {
+            *r
         } else {
             f64::INFINITY
-        }
-    };
-    let m = ranges
+        };
+        m[l] = if key < m[l] { key } else { m[l] };
+    }
+    let m = m
         .iter()
-        .fold(f64::INFINITY, |m, &r| if key(r) < m { key(r) } else { m });
+        .fold(f64::INFINITY, |a, &b| if b < a { b } else { a });
     if m < f64::INFINITY {
+        // The first beam at the minimum, as `ScanWriter::beam` keeps it.
         ranges.iter().position(|&r| r == m)
     } else {
         None
