@@ -274,58 +274,54 @@ fn noiseless_ranges(
     ranges: &mut Vec<f64>,
 ) -> Option<usize> {
     let (lo, hi) = (cfg.range_min, cfg.range_max);
+    // One beam: its range, and the key the closest return is chosen by
+    // (the range where valid, +∞ elsewhere), as selects.
+    let beam = |t: f64, h: f64| {
+        let miss = h == 0.0 || t > hi;
+        let near = t < lo;
+        let r = if near { f64::NEG_INFINITY } else { t };
+        let r = if miss { f64::INFINITY } else { r };
+        let key = if miss || near { f64::INFINITY } else { t };
+        (r, key)
+    };
     ranges.clear();
-    ranges.resize(toi.len(), 0.0);
-    // Valid returns are the finite ranges (the rest are ±∞); `m` is the
-    // smallest, lane-wise first, then across lanes.
+    ranges.extend_from_slice(toi);
+    // Per lane: the smallest key and the first beam that has it (a tie
+    // keeps the earlier beam, as `ScanWriter::beam` does); beam indices as
+    // f64, exact far beyond any beam count, so the lanes stay one type.
     let mut m = [f64::INFINITY; 8];
-    let mut chunks = ranges.chunks_exact_mut(8);
-    let mut k = 0;
-    for r8 in &mut chunks {
+    let mut at = [0.0f64; 8];
+    let mut r8s = ranges.chunks_exact_mut(8);
+    let h8s = hit.chunks_exact(8);
+    let h1 = h8s.remainder();
+    for (k, (r8, h8)) in (&mut r8s).zip(h8s).enumerate() {
         for l in 0..8 {
-            let (t, h) = (toi[k + l], hit[k + l]);
-            let r = if h == 0.0 || t > hi {
-                f64::INFINITY
-            } else if t < lo {
-                f64::NEG_INFINITY
-            } else {
-                t
-            };
+            let (r, key) = beam(r8[l], h8[l]);
             r8[l] = r;
-            let key = if r.abs() < f64::INFINITY {
-                r
-            } else {
-                f64::INFINITY
-            };
-            m[l] = if key < m[l] { key } else { m[l] };
+            let better = key < m[l];
+            m[l] = if better { key } else { m[l] };
+            at[l] = if better { (8 * k + l) as f64 } else { at[l] };
         }
-        k += 8;
     }
-    for (l, r) in chunks.into_remainder().iter_mut().enumerate() {
-        let (t, h) = (toi[k + l], hit[k + l]);
-        *r = if h == 0.0 || t > hi {
-            f64::INFINITY
-        } else if t < lo {
-            f64::NEG_INFINITY
-        } else {
-            t
-        };
-        let key = if r.abs() < f64::INFINITY {
-            *r
-        } else {
-            f64::INFINITY
-        };
-        m[l] = if key < m[l] { key } else { m[l] };
+    let base = toi.len() - h1.len();
+    for (l, (r, &h)) in r8s.into_remainder().iter_mut().zip(h1).enumerate() {
+        let key;
+        (*r, key) = beam(*r, h);
+        if key < m[l] {
+            m[l] = key;
+            at[l] = (base + l) as f64;
+        }
     }
-    let m = m
-        .iter()
-        .fold(f64::INFINITY, |a, &b| if b < a { b } else { a });
-    if m < f64::INFINITY {
-        // The first beam at the minimum, as `ScanWriter::beam` keeps it.
-        ranges.iter().position(|&r| r == m)
-    } else {
-        None
+    // Across lanes: the smallest key, at its earliest beam.
+    let mut best: Option<(f64, f64)> = None;
+    for l in 0..8 {
+        if m[l] < f64::INFINITY
+            && best.is_none_or(|(bm, bi)| m[l] < bm || (m[l] == bm && at[l] < bi))
+        {
+            best = Some((m[l], at[l]));
+        }
     }
+    best.map(|(_, i)| i as usize)
 }
 
 /// Turns times of impact into a scan's ranges, beam by beam in beam

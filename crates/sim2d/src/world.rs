@@ -31,7 +31,7 @@ use crate::robot::{self, CommandLimiter, RobotConfig};
 use crate::sensor::{
     ScanResult, SensorBackend, SensorConfig, beam_directions, cast_scan, cast_scan_fan,
 };
-use crate::types::{Observation, Pose2, Twist};
+use crate::types::{LaserScan, Observation, Pose2, Twist};
 
 /// Thickness of the implied border walls (m). Thick, so that nothing can
 /// tunnel through them even without CCD.
@@ -536,7 +536,7 @@ impl World {
         self.touching.clear();
         let collided = self.update_contacts();
         self.take_scan();
-        self.obs = self.make_observation(collided);
+        self.update_observation(collided);
     }
 
     /// Advances one control period with command `cmd` (body-frame v in m/s,
@@ -568,7 +568,7 @@ impl World {
             }
         }
         self.scans_taken = taken;
-        self.obs = self.make_observation(collided);
+        self.update_observation(collided);
         Ok(self.obs.clone())
     }
 
@@ -734,16 +734,34 @@ impl World {
         self.scans_taken = (t * rate + 1e-9).floor() as u64 + 1;
     }
 
-    fn make_observation(&self, collided: bool) -> Observation {
-        Observation {
-            t: self.time(),
-            pose: self.pose(),
-            odom: self.odom.odometry(),
-            scan: self.scan.scan.clone(),
-            closest_point: self.scan.closest_point,
-            collided,
-            contact_count: self.contact_count,
-        }
+    /// Refreshes the stored observation in place: its scan's buffer is
+    /// reused, so a step allocates only the copy it returns.
+    fn update_observation(&mut self, collided: bool) {
+        let (t, pose, odom) = (self.time(), self.pose(), self.odom.odometry());
+        let obs = &mut self.obs;
+        obs.t = t;
+        obs.pose = pose;
+        obs.odom = odom;
+        // Field by field (a derived `Clone` has no buffer-reusing
+        // `clone_from`); the exhaustive pattern fails to compile if a
+        // field is added and not copied here.
+        let LaserScan {
+            stamp,
+            angle_min,
+            angle_max,
+            angle_increment,
+            range_min,
+            range_max,
+            ref ranges,
+        } = self.scan.scan;
+        let dst = &mut obs.scan;
+        (dst.stamp, dst.angle_min, dst.angle_max) = (stamp, angle_min, angle_max);
+        (dst.angle_increment, dst.range_min, dst.range_max) =
+            (angle_increment, range_min, range_max);
+        dst.ranges.clone_from(ranges);
+        obs.closest_point = self.scan.closest_point;
+        obs.collided = collided;
+        obs.contact_count = self.contact_count;
     }
 
     /// Chooses the sensor's ray caster (default [`SensorBackend::Analytic`]);
