@@ -18,6 +18,19 @@
 //! moved into that frame from the body's current Rapier pose (Rapier still
 //! owns their motion). The equivalence test against parry on random maps
 //! and rays is `tests/it/caster.rs`.
+//!
+//! A scan casts the whole fan at once ([`Caster::cast_fan`]): per scan, each
+//! shape's numerators are computed once and the shape is culled to the
+//! beams that can reach it (its angular silhouette, its distance); the
+//! survivors are clipped [`LANES`] beams at a time in fixed-length blocks
+//! that LLVM vectorises (compiled for AVX-512 and AVX2 too, chosen at run
+//! time). Each beam goes through the same operations in the same order as
+//! `Scene::cast` one ray at a time, so the fan gives the same bits; the
+//! unit test below checks it on random scenes and fans.
+
+// The lane kernels index several [f64; LANES] blocks by one lane index:
+// the loops state the block's shape, and LLVM turns them into vector code.
+#![allow(clippy::needless_range_loop)]
 
 use multiversion::multiversion;
 
@@ -328,7 +341,7 @@ impl Scene {
     /// scene's frame: `rot = Some((cos θ, sin θ))` turns the world
     /// directions into a body frame at heading θ = `frame_angle` (a
     /// mover), `None` is the world frame. Each beam's `toi` and `hit` are
-    /// updated exactly as [`Scene::cast`] would update its `best`, with the
+    /// updated exactly as `Scene::cast` would update its `best`, with the
     /// same operations in the same order per beam, so the results are the
     /// same bits; shapes a beam cannot reach are skipped for it (culled by
     /// their angular silhouette and distance from `o`).
@@ -447,7 +460,7 @@ impl Caster {
     /// filled with the beams' world directions: afterwards `fan.hit[i]`
     /// says whether beam `i` hit something within `max_toi` and
     /// `fan.toi[i]` is its time of impact, the same bits as
-    /// [`Caster::cast`] for that beam.
+    /// `Caster::cast` for that beam.
     pub(crate) fn cast_fan(
         &self,
         o: [f64; 2],
@@ -476,12 +489,13 @@ fn block(v: &[f64], k: usize) -> [f64; LANES] {
         .expect("arrays are padded to whole blocks")
 }
 
-/// One convex cell against the beam blocks `blocks`: [`Scene::cast`]'s
+/// One convex cell against the beam blocks `blocks`: `Scene::cast`'s
 /// Cyrus–Beck clipping, [`LANES`] beams at a time, its branches turned
 /// into selects (the parallel-and-outside case makes the entry time +∞,
 /// which then fails the test as `ok = false` does). `ROT` turns each world
 /// direction into the body frame by `(c, s)` first, as `Caster::cast` does.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)] // The cell, the rotation, the blocks and four per-beam arrays.
 fn cell_blocks<const ROT: bool>(
     planes: &[[f64; 3]],
     nums: &[f64],
@@ -540,7 +554,7 @@ fn cell_blocks<const ROT: bool>(
 
 /// One circle (`[mx, my, c]`: the origin minus the centre, and
 /// `|m|² − r²`, in the scene's frame) against the beam blocks `blocks`:
-/// [`Scene::cast`]'s quadratic with its branches turned into selects.
+/// `Scene::cast`'s quadratic with its branches turned into selects.
 #[inline(always)]
 fn circle_blocks<const ROT: bool>(
     [mx, my, c]: [f64; 3],

@@ -211,7 +211,7 @@ pub(crate) fn cast_scan(
 /// [`cast_scan`] with the analytic caster's whole fan at once
 /// ([`Caster::cast_fan`]: beams in lanes, shapes culled per scan), the
 /// path of [`SensorBackend::Analytic`]. The same scan, bit for bit, as
-/// `cast_scan` with [`Caster::cast`] per ray; `fan` is scratch kept
+/// `cast_scan` with `Caster::cast` per ray; `fan` is scratch kept
 /// between scans.
 #[allow(clippy::too_many_arguments)] // The scan's inputs, each one thing.
 pub(crate) fn cast_scan_fan(
