@@ -5,9 +5,15 @@
 //! line carries a hash of every observation's ranges.
 //!
 //! ```text
-//! cargo run --release -p gmrnav-benches --example sim_time -- [kinect|no_sensor|noise] RUNS
+//! cargo run --release -p gmrnav-benches --example sim_time -- [kinect|no_sensor|noise|batch64] RUNS
 //! ```
-//! `noise` is `kinect` with the sensor's range noise on.
+//! `noise` is `kinect` with the sensor's range noise on. `batch64` is the
+//! `sim_batch64` bench's workload (64 worlds × 0.5 simulated s, RUNS
+//! times) on a 1- and a 2-thread rayon pool, with each worker's CPU time:
+//! on a machine busy with other jobs the wall clock says little, but the
+//! 2-thread run's busiest worker bounds its wall time from below, so
+//! (1-thread CPU) / (busiest 2-thread worker's CPU) is the scaling the
+//! worlds allow, whatever the rest of the machine does.
 
 use std::hash::{DefaultHasher, Hash, Hasher};
 use std::time::{Duration, Instant};
@@ -22,16 +28,89 @@ fn thread_cpu_time() -> Option<Duration> {
     Some(Duration::from_nanos(ns))
 }
 
+/// The `batch64` mode: see the module docs.
+fn batch64(runs: usize) -> Result<(), Box<dyn std::error::Error>> {
+    use rayon::prelude::*;
+    let map = Map::builtin("task1")?;
+    let n = 64;
+    let mut worlds = (0..n)
+        .map(|_| World::new(&map, WorldConfig::default()))
+        .collect::<Result<Vec<_>, _>>()?;
+    let starts: Vec<sim2d::Pose2> = (0..n)
+        .map(|i| sim2d::Pose2 {
+            x: 0.5 + 0.25 * (i % 8) as f64,
+            y: 2.0 + 0.25 * (i % 8) as f64,
+            theta: 0.0,
+        })
+        .collect();
+    let mut line = Vec::new();
+    let mut cpu_1 = 0.0;
+    for threads in [1usize, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()?;
+        let per_thread: Vec<std::sync::Mutex<Duration>> =
+            (0..threads).map(|_| Default::default()).collect();
+        let wall0 = Instant::now();
+        for _ in 0..runs {
+            pool.install(|| {
+                worlds
+                    .par_iter_mut()
+                    .zip(starts.par_iter())
+                    .enumerate()
+                    .try_for_each(|(i, (w, s))| -> Result<(), sim2d::SimError> {
+                        let t0 = thread_cpu_time().unwrap_or_default();
+                        w.reset(*s, i as u64)?;
+                        for k in 0..10 {
+                            let t = k as f64 / 20.0;
+                            w.step(Twist {
+                                v: 0.5,
+                                omega: 1.2 * (0.7 * t).sin(),
+                            })?;
+                        }
+                        let dt = thread_cpu_time().unwrap_or_default().saturating_sub(t0);
+                        let me = rayon::current_thread_index().unwrap_or(0);
+                        *per_thread[me].lock().expect("not poisoned") += dt;
+                        Ok(())
+                    })
+            })?;
+        }
+        let wall = wall0.elapsed().as_secs_f64() * 1e3 / runs as f64;
+        let cpu: Vec<f64> = per_thread
+            .iter()
+            .map(|d| d.lock().expect("not poisoned").as_secs_f64() * 1e3 / runs as f64)
+            .collect();
+        if threads == 1 {
+            cpu_1 = cpu[0];
+        }
+        let busiest = cpu.iter().cloned().fold(0.0, f64::max);
+        line.push(format!(
+            "\"threads_{threads}\": {{\"wall_ms\": {wall:.3}, \"cpu_ms_per_thread\": {cpu:.3?}, \"bound_scaling\": {:.3}}}",
+            cpu_1 / busiest
+        ));
+    }
+    println!(
+        "{{\"mode\": \"batch64\", \"runs\": {runs}, {}}}",
+        line.join(", ")
+    );
+    Ok(())
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
     let mode = args.get(1).map_or("kinect", String::as_str);
     let runs: usize = args.get(2).map_or(Ok(200), |s| s.parse())?;
+    if mode == "batch64" {
+        return batch64(runs);
+    }
     let mut cfg = WorldConfig::default();
     match mode {
         "kinect" => {}
         "noise" => cfg.sensor.noise = true,
         "no_sensor" => cfg.sensor.rate_hz = 1e-3,
-        other => return Err(format!("mode {other:?}: use kinect, no_sensor or noise").into()),
+        other => {
+            return Err(format!("mode {other:?}: use kinect, no_sensor, noise or batch64").into());
+        }
     }
     let map = Map::builtin("task1")?;
     let mut world = World::new(&map, cfg)?;

@@ -295,12 +295,15 @@ fn noiseless_ranges(
     let h8s = hit.chunks_exact(8);
     let h1 = h8s.remainder();
     for (k, (r8, h8)) in (&mut r8s).zip(h8s).enumerate() {
+        let r8: &mut [f64; 8] = r8.try_into().expect("a chunk of 8");
+        let h8: &[f64; 8] = h8.try_into().expect("a chunk of 8");
+        let first = (8 * k) as f64;
         for l in 0..8 {
             let (r, key) = beam(r8[l], h8[l]);
             r8[l] = r;
             let better = key < m[l];
             m[l] = if better { key } else { m[l] };
-            at[l] = if better { (8 * k + l) as f64 } else { at[l] };
+            at[l] = if better { first + l as f64 } else { at[l] };
         }
     }
     let base = toi.len() - h1.len();
