@@ -11,9 +11,11 @@
 //! measured from the sensor origin, which sits `mount_offset` metres ahead of
 //! the robot centre along its heading.
 
+use multiversion::multiversion;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
+use crate::caster::{BodyPose, Caster, Fan, FanGeom};
 use crate::error::{Result, SimError};
 use crate::types::{LaserScan, Pose2};
 
@@ -184,35 +186,194 @@ pub enum SensorBackend {
 /// Casts the fan of rays (`dirs` from [`beam_directions`]) from `pose`
 /// with `cast(origin, unit direction, max_toi)` (which must not see the
 /// robot itself) into `out`, reusing its allocation; `noise` is the range
-/// noise's generator and coefficient k of σ(r) = k · r².
+/// noise's generator and coefficient k of σ(r) = k · r². One ray at a time:
+/// the path of [`SensorBackend::Parry`].
 pub(crate) fn cast_scan(
     cfg: &SensorConfig,
     dirs: &[[f64; 2]],
     mut cast: impl FnMut([f64; 2], [f64; 2], f64) -> Option<f64>,
     pose: Pose2,
     stamp: f64,
-    mut noise: Option<(&mut ChaCha8Rng, f64)>,
+    noise: Option<(&mut ChaCha8Rng, f64)>,
     out: &mut ScanResult,
 ) {
-    let (angle_min, angle_max, inc) = cfg.angles();
     let origin = cfg.origin(pose);
     let (hs, hc) = pose.theta.sin_cos();
-    let scan = &mut out.scan;
-    scan.stamp = stamp;
-    scan.angle_min = angle_min;
-    scan.angle_max = angle_max;
-    scan.angle_increment = inc;
-    scan.range_min = cfg.range_min;
-    scan.range_max = cfg.range_max;
-    scan.ranges.clear();
-    let mut best: Option<(f64, [f64; 2])> = None;
+    let mut w = ScanWriter::start(cfg, origin, stamp, noise, out);
     for &[bc, bs] in dirs {
         // Beam direction rotated into the world frame.
         let (c, s) = (hc * bc - hs * bs, hs * bc + hc * bs);
-        let range = match cast(origin, [c, s], cfg.range_max) {
+        w.beam(cast(origin, [c, s], cfg.range_max), c, s);
+    }
+    w.finish();
+}
+
+/// [`cast_scan`] with the analytic caster's whole fan at once
+/// ([`Caster::cast_fan`]: beams in lanes, shapes culled per scan), the
+/// path of [`SensorBackend::Analytic`]. The same scan, bit for bit, as
+/// `cast_scan` with `Caster::cast` per ray; `fan` is scratch kept
+/// between scans.
+#[allow(clippy::too_many_arguments)] // The scan's inputs, each one thing.
+pub(crate) fn cast_scan_fan(
+    cfg: &SensorConfig,
+    dirs: &[[f64; 2]],
+    caster: &Caster,
+    mover_poses: &[BodyPose],
+    fan: &mut Fan,
+    pose: Pose2,
+    stamp: f64,
+    noise: Option<(&mut ChaCha8Rng, f64)>,
+    out: &mut ScanResult,
+) {
+    let (angle_min, _, inc) = cfg.angles();
+    let origin = cfg.origin(pose);
+    let (hs, hc) = pose.theta.sin_cos();
+    fan.resize(dirs.len());
+    for ((&[bc, bs], x), y) in dirs.iter().zip(&mut fan.dx).zip(&mut fan.dy) {
+        // Beam direction rotated into the world frame, as `cast_scan` does.
+        *x = hc * bc - hs * bs;
+        *y = hs * bc + hc * bs;
+    }
+    let geom = FanGeom {
+        heading: pose.theta,
+        angle_min,
+        inc,
+        n: dirs.len(),
+    };
+    caster.cast_fan(origin, cfg.range_max, mover_poses, &geom, fan);
+    let mut w = ScanWriter::start(cfg, origin, stamp, noise, out);
+    if w.noise.is_some() {
+        // One draw per hit, in beam order: beam by beam.
+        for i in 0..dirs.len() {
+            let toi = (fan.hit[i] != 0.0).then_some(fan.toi[i]);
+            w.beam(toi, fan.dx[i], fan.dy[i]);
+        }
+    } else if let Some(i) = noiseless_ranges(
+        cfg,
+        &fan.toi[..dirs.len()],
+        &fan.hit[..dirs.len()],
+        &mut w.out.scan.ranges,
+    ) {
+        let r = w.out.scan.ranges[i];
+        w.best = Some((r, [origin[0] + r * fan.dx[i], origin[1] + r * fan.dy[i]]));
+    }
+    w.finish();
+}
+
+/// The ranges of a scan without noise, written into `ranges` (emptied
+/// first) from each beam's time of impact and hit flag, as
+/// [`ScanWriter::beam`] writes them one by one; returns the index of the
+/// closest valid return (the first of equal ones, as `beam` keeps it).
+/// Branch-free loops the vectoriser turns into lanes, compiled for AVX2
+/// and AVX-512 besides the baseline (no float operation here rounds).
+#[multiversion(targets("x86_64+avx2+fma+avx512f+avx512vl+avx512dq", "x86_64+avx2+fma"))]
+fn noiseless_ranges(
+    cfg: &SensorConfig,
+    toi: &[f64],
+    hit: &[f64],
+    ranges: &mut Vec<f64>,
+) -> Option<usize> {
+    let (lo, hi) = (cfg.range_min, cfg.range_max);
+    // One beam: its range, and the key the closest return is chosen by
+    // (the range where valid, +∞ elsewhere), as selects.
+    let beam = |t: f64, h: f64| {
+        let miss = h == 0.0 || t > hi;
+        let near = t < lo;
+        let r = if near { f64::NEG_INFINITY } else { t };
+        let r = if miss { f64::INFINITY } else { r };
+        let key = if miss || near { f64::INFINITY } else { t };
+        (r, key)
+    };
+    ranges.clear();
+    ranges.extend_from_slice(toi);
+    // Per lane: the smallest key and the first beam that has it (a tie
+    // keeps the earlier beam, as `ScanWriter::beam` does); beam indices as
+    // f64, exact far beyond any beam count, so the lanes stay one type.
+    let mut m = [f64::INFINITY; 8];
+    let mut at = [0.0f64; 8];
+    let mut r8s = ranges.chunks_exact_mut(8);
+    let h8s = hit.chunks_exact(8);
+    let h1 = h8s.remainder();
+    for (k, (r8, h8)) in (&mut r8s).zip(h8s).enumerate() {
+        let r8: &mut [f64; 8] = r8.try_into().expect("a chunk of 8");
+        let h8: &[f64; 8] = h8.try_into().expect("a chunk of 8");
+        let first = (8 * k) as f64;
+        for l in 0..8 {
+            let (r, key) = beam(r8[l], h8[l]);
+            r8[l] = r;
+            let better = key < m[l];
+            m[l] = if better { key } else { m[l] };
+            at[l] = if better { first + l as f64 } else { at[l] };
+        }
+    }
+    let base = toi.len() - h1.len();
+    for (l, (r, &h)) in r8s.into_remainder().iter_mut().zip(h1).enumerate() {
+        let key;
+        (*r, key) = beam(*r, h);
+        if key < m[l] {
+            m[l] = key;
+            at[l] = (base + l) as f64;
+        }
+    }
+    // Across lanes: the smallest key, at its earliest beam.
+    let mut best: Option<(f64, f64)> = None;
+    for l in 0..8 {
+        if m[l] < f64::INFINITY
+            && best.is_none_or(|(bm, bi)| m[l] < bm || (m[l] == bm && at[l] < bi))
+        {
+            best = Some((m[l], at[l]));
+        }
+    }
+    best.map(|(_, i)| i as usize)
+}
+
+/// Turns times of impact into a scan's ranges, beam by beam in beam
+/// order (the noise is drawn in that order, one draw per hit), and
+/// tracks the closest valid return.
+struct ScanWriter<'a, 'r> {
+    cfg: &'a SensorConfig,
+    origin: [f64; 2],
+    noise: Option<(&'r mut ChaCha8Rng, f64)>,
+    out: &'a mut ScanResult,
+    best: Option<(f64, [f64; 2])>,
+}
+
+impl<'a, 'r> ScanWriter<'a, 'r> {
+    fn start(
+        cfg: &'a SensorConfig,
+        origin: [f64; 2],
+        stamp: f64,
+        noise: Option<(&'r mut ChaCha8Rng, f64)>,
+        out: &'a mut ScanResult,
+    ) -> Self {
+        let (angle_min, angle_max, inc) = cfg.angles();
+        let scan = &mut out.scan;
+        scan.stamp = stamp;
+        scan.angle_min = angle_min;
+        scan.angle_max = angle_max;
+        scan.angle_increment = inc;
+        scan.range_min = cfg.range_min;
+        scan.range_max = cfg.range_max;
+        scan.ranges.clear();
+        scan.ranges.reserve(cfg.n_beams);
+        ScanWriter {
+            cfg,
+            origin,
+            noise,
+            out,
+            best: None,
+        }
+    }
+
+    /// The next beam: its time of impact (none: no hit within range) and
+    /// world direction `(c, s)`.
+    #[inline]
+    fn beam(&mut self, toi: Option<f64>, c: f64, s: f64) {
+        let cfg = self.cfg;
+        let range = match toi {
             None => f64::INFINITY,
             Some(toi) => {
-                let r = match noise.as_mut() {
+                let r = match self.noise.as_mut() {
                     Some((rng, coeff)) => {
                         let z: f64 = StandardNormal.sample(*rng);
                         toi + *coeff * toi * toi * z
@@ -224,14 +385,18 @@ pub(crate) fn cast_scan(
                 } else if r > cfg.range_max {
                     f64::INFINITY
                 } else {
-                    if best.is_none_or(|(b, _)| r < b) {
-                        best = Some((r, [origin[0] + r * c, origin[1] + r * s]));
+                    if self.best.is_none_or(|(b, _)| r < b) {
+                        let o = self.origin;
+                        self.best = Some((r, [o[0] + r * c, o[1] + r * s]));
                     }
                     r
                 }
             }
         };
-        scan.ranges.push(range);
+        self.out.scan.ranges.push(range);
     }
-    out.closest_point = best.map(|(_, p)| p);
+
+    fn finish(self) {
+        self.out.closest_point = self.best.map(|(_, p)| p);
+    }
 }

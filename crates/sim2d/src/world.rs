@@ -21,15 +21,17 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rapier2d_f64::prelude::*;
 
-use crate::caster::{Caster, Scene};
+use crate::caster::{BodyPose, Caster, Fan, Scene};
 use crate::error::{Result, SimError};
 use crate::fault::{self, FaultConfig};
 use crate::map::{Map, Shape, is_convex, polygon_area, triangulate};
 use crate::moving::PathFollower;
 use crate::odometry::OdometryIntegrator;
 use crate::robot::{self, CommandLimiter, RobotConfig};
-use crate::sensor::{ScanResult, SensorBackend, SensorConfig, beam_directions, cast_scan};
-use crate::types::{Observation, Pose2, Twist};
+use crate::sensor::{
+    ScanResult, SensorBackend, SensorConfig, beam_directions, cast_scan, cast_scan_fan,
+};
+use crate::types::{LaserScan, Observation, Pose2, Twist};
 
 /// Thickness of the implied border walls (m). Thick, so that nothing can
 /// tunnel through them even without CCD.
@@ -157,8 +159,10 @@ pub struct World {
     backend: SensorBackend,
     /// The map's shapes flattened for the analytic caster, built once.
     caster: Caster,
-    /// Scratch: the movers' body poses `(x, y, cos θ, sin θ)` for a scan.
-    mover_poses: Vec<[f64; 4]>,
+    /// Scratch: the movers' body poses for a scan.
+    mover_poses: Vec<BodyPose>,
+    /// Scratch of the analytic caster's fan, kept so a scan allocates nothing.
+    fan: Fan,
     /// Colliders the robot touched after the last physics step, sorted.
     touching: Vec<ColliderHandle>,
     touching_scratch: Vec<ColliderHandle>,
@@ -406,6 +410,7 @@ impl World {
             backend: SensorBackend::default(),
             caster: build_caster(map),
             mover_poses: Vec::new(),
+            fan: Fan::default(),
             touching: Vec::new(),
             touching_scratch: Vec::new(),
             contact_count: 0,
@@ -531,7 +536,7 @@ impl World {
         self.touching.clear();
         let collided = self.update_contacts();
         self.take_scan();
-        self.obs = self.make_observation(collided);
+        self.update_observation(collided);
     }
 
     /// Advances one control period with command `cmd` (body-frame v in m/s,
@@ -563,7 +568,7 @@ impl World {
             }
         }
         self.scans_taken = taken;
-        self.obs = self.make_observation(collided);
+        self.update_observation(collided);
         Ok(self.obs.clone())
     }
 
@@ -678,13 +683,20 @@ impl World {
                     let body = &self.phys.bodies[*h];
                     let tr = body.translation();
                     let a = body.rotation().angle();
-                    self.mover_poses.push([tr.x, tr.y, a.cos(), a.sin()]);
+                    self.mover_poses.push(BodyPose {
+                        x: tr.x,
+                        y: tr.y,
+                        angle: a,
+                        cos: a.cos(),
+                        sin: a.sin(),
+                    });
                 }
-                let (caster, poses) = (&self.caster, &self.mover_poses);
-                cast_scan(
+                cast_scan_fan(
                     &self.config.sensor,
                     &self.beam_dirs,
-                    |o, d, max| caster.cast(o, d, max, poses),
+                    &self.caster,
+                    &self.mover_poses,
+                    &mut self.fan,
                     pose,
                     t,
                     noise,
@@ -722,16 +734,34 @@ impl World {
         self.scans_taken = (t * rate + 1e-9).floor() as u64 + 1;
     }
 
-    fn make_observation(&self, collided: bool) -> Observation {
-        Observation {
-            t: self.time(),
-            pose: self.pose(),
-            odom: self.odom.odometry(),
-            scan: self.scan.scan.clone(),
-            closest_point: self.scan.closest_point,
-            collided,
-            contact_count: self.contact_count,
-        }
+    /// Refreshes the stored observation in place: its scan's buffer is
+    /// reused, so a step allocates only the copy it returns.
+    fn update_observation(&mut self, collided: bool) {
+        let (t, pose, odom) = (self.time(), self.pose(), self.odom.odometry());
+        let obs = &mut self.obs;
+        obs.t = t;
+        obs.pose = pose;
+        obs.odom = odom;
+        // Field by field (a derived `Clone` has no buffer-reusing
+        // `clone_from`); the exhaustive pattern fails to compile if a
+        // field is added and not copied here.
+        let LaserScan {
+            stamp,
+            angle_min,
+            angle_max,
+            angle_increment,
+            range_min,
+            range_max,
+            ref ranges,
+        } = self.scan.scan;
+        let dst = &mut obs.scan;
+        (dst.stamp, dst.angle_min, dst.angle_max) = (stamp, angle_min, angle_max);
+        (dst.angle_increment, dst.range_min, dst.range_max) =
+            (angle_increment, range_min, range_max);
+        dst.ranges.clone_from(ranges);
+        obs.closest_point = self.scan.closest_point;
+        obs.collided = collided;
+        obs.contact_count = self.contact_count;
     }
 
     /// Chooses the sensor's ray caster (default [`SensorBackend::Analytic`]);
