@@ -6,9 +6,13 @@
 //!   the layer is warmed up over 3 s (a populated memory and a track), then
 //!   one step with the next scan is timed. The wrapped command is
 //!   admissible: the common case, one candidate checked.
-//! - `safety/step_640_beams_intervening`: the same layer 0.4 m from the box
-//!   face at 0.5 m/s, where braking must start: the whole window is
-//!   searched.
+//! - `safety/step_640_beams_intervening`: the same layer driven at 0.5 m/s
+//!   straight at the box face until it brakes: after 45 steps (2.25 s) its
+//!   centre is 0.30 m from the face, the wrapped 0.5 m/s would stop inside
+//!   the margin (it needs 0.206 m clearance plus 0.15 m of stopping), so
+//!   the whole window is searched and a slower admissible command is
+//!   chosen. Most beams are then nearer than the Kinect's 0.45 m
+//!   `range_min` (`−∞`), each a scene point: about 700 of them.
 //!
 //! Run: `cargo bench -p gmrnav-benches --bench safety`.
 
@@ -96,7 +100,9 @@ fn bench(c: &mut Criterion) {
                 theta: 0.0,
             },
             Twist { v: 0.5, omega: 0.0 },
-            29,
+            // The layer starts braking at step 43 (0.35 m from the face):
+            // 45 warm-up steps time a step in the middle of the braking.
+            45,
             true,
         ),
     ];
@@ -112,6 +118,10 @@ fn bench(c: &mut Criterion) {
         .unwrap();
         let d = probe.last_decision().unwrap();
         assert_eq!(d.intervened, intervenes, "{name}: {d:?}");
+        if intervenes {
+            // A real braking decision, not the infeasible fallback.
+            assert!(d.admissible && d.cmd.v < cmd.v, "{name}: {d:?}");
+        }
         g.bench_function(name, |b| {
             b.iter_batched(
                 || layer.with_inner(Box::new(Fixed(cmd))),
