@@ -16,23 +16,44 @@
 //! In the robot's frame at the view's time (odometry pose):
 //! - **static points**: the memory's returns (renewed while a `−∞` beam
 //!   passes through them: the sensor still sees something there, too near
-//!   to range), except those a moving track
-//!   explains (within its covering radius of where the track was at the
-//!   point's stamp: the moving obstacle's trail, which the track's
-//!   prediction replaces), plus, for each `−∞` beam of the latest scan
-//!   (something closer than `range_min`, range unknown), a point at
-//!   `range_min` along it (the farthest it can be);
+//!   to range), except a mover's trail, plus, for each `−∞` beam of the
+//!   latest scan (something closer than `range_min`, range unknown), a
+//!   point at `range_min` along it (the farthest it can be);
 //! - **movers**: the tracks flagged moving, and the confirmed tracks of at
 //!   most [`SafetyConfig::max_mover_extent`] whose speed less one standard
-//!   deviation exceeds [`SafetyConfig::mover_speed`] (likely movers: their
-//!   trail stays among the static points), each a disc of radius
-//!   `track_radius_factor · extent` (clamped to
+//!   deviation exceeds [`SafetyConfig::mover_speed`] (likely movers), each
+//!   a disc of radius `r = track_radius_factor · extent` (clamped to
 //!   [`SafetyConfig::min_track_radius`, `max_track_radius`]) about its
 //!   predicted centroid, moving at its estimated velocity. The centroid of
 //!   the visible side of a circle of radius r sits about 0.64–0.79 r in front
 //!   of its centre and the cluster's extent (largest centroid–return
 //!   distance) is about 1.2 r, so a disc of 1.5 × extent about the centroid
 //!   covers the circle.
+//!
+//! **A mover's trail.** At every step the layer records each mover's state
+//! `(tᵢ, pᵢ, vᵢ, rᵢ)` (odometry frame) in [`history::Trails`], kept as long
+//! as the memory keeps returns. A return seen at `q` at time `t` is the
+//! trail of a mover, and left out of the static points, when for the
+//! mover's recorded state nearest in time `|pᵢ + vᵢ·(t − tᵢ) − q| ≤ rᵢ +`
+//! [`SafetyConfig::trail_margin`], and `t` is at most 0.1 s after the
+//! mover's last recorded state (a return seen later may be the object
+//! having stopped). Why, from the suite's runs (docs/method.md §16): a
+//! return is stamped where the mover *was*; kept as a static point, it
+//! stops the robot in the mover's path. The `moving_*` obstacles go back
+//! and forth across the path, so a robot held there by the trail of one
+//! that has just crossed (out of the 57° cone beside it, its track lost
+//! after coasting 1 s) is hit when it comes back: with the trail among the
+//! static points (and a likely mover's trail always was, a sure mover's
+//! once its track died or lost its flag) the layer *added* collided runs
+//! to the demonstrator (task1, 40 runs: moving_two 20 → 23,
+//! moving_from_behind 10 → 14). The margin (0.1 m) covers the returns of a
+//! mover seen as a sliver at the cone's edge, whose extent, and so its
+//! disc, is smaller than the object. The trail is explained by where the
+//! mover was at each return's stamp, not by its current state run
+//! backwards, so a track that turned, slowed or died still explains what
+//! it left. The price: a static object taken for a likely mover (an
+//! estimate that drifts) loses the returns seen while it was so taken,
+//! the risk the likely-mover rule already takes with its disc.
 //!
 //! # The admissible set (a dynamic window)
 //! The robot's velocity `c = (v₀, ω₀)` is the rate limiter's state, which
@@ -91,6 +112,7 @@
 //! scene, and a non-finite wrapped command is judged as a stop request.
 
 pub mod filter;
+pub mod history;
 
 use sim2d::Twist;
 use sim2d::map::Map;
@@ -101,6 +123,7 @@ use crate::controller::{
 use crate::error::{ControlError, Result, non_negative, positive};
 use crate::perception::{Beam, Perception, PerceptionConfig};
 use filter::{Decision, Limits, Mover, Scene, Scratch};
+use history::Trails;
 
 /// Parameters of the [`SafetyLayer`] (module docs).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -146,12 +169,22 @@ pub struct SafetyConfig {
     pub omega_samples: usize,
     /// Bisection steps towards the wrapped command after the grid.
     pub refine_steps: u32,
+    /// Distance (m), ≥ 0, beyond a mover's covering radius within which a
+    /// remembered return, seen while the track was a mover (sure or
+    /// likely), is taken as its trail and left out of the static points
+    /// (see the module docs, "The scene").
+    pub trail_margin: f64,
     /// The layer's own perception: the defaults, with
     /// [`MemoryConfig::hold_too_close`](crate::perception::memory::MemoryConfig::hold_too_close)
     /// on, so a box the robot stopped in front of is not forgotten while
     /// it is too near for the sensor to range.
     pub perception: PerceptionConfig,
 }
+
+/// How long after a track's last sure-mover state its returns are still
+/// taken as its trail (s): two control periods, the time between a state
+/// and the next scan it is updated from.
+const TRAIL_GAP_S: f64 = 0.1;
 
 impl Default for SafetyConfig {
     fn default() -> Self {
@@ -170,6 +203,7 @@ impl Default for SafetyConfig {
             v_samples: 11,
             omega_samples: 11,
             refine_steps: 8,
+            trail_margin: 0.1,
             perception: PerceptionConfig {
                 memory: crate::perception::memory::MemoryConfig {
                     hold_too_close: true,
@@ -203,6 +237,7 @@ impl SafetyConfig {
         non_negative("SafetyConfig.mover_speed", self.mover_speed)?;
         positive("SafetyConfig.max_mover_extent", self.max_mover_extent)?;
         positive("SafetyConfig.inside_tolerance", self.inside_tolerance)?;
+        non_negative("SafetyConfig.trail_margin", self.trail_margin)?;
         for (name, n) in [
             ("SafetyConfig.v_samples", self.v_samples),
             ("SafetyConfig.omega_samples", self.omega_samples),
@@ -237,6 +272,8 @@ pub struct SafetyLayer {
     perception: Perception,
     scene: Scene,
     scratch: Scratch,
+    /// Where the sure movers were (their trails).
+    trails: Trails,
     /// The rate limiter's state, replayed from the issued commands.
     current: Twist,
     stats: SafetyStats,
@@ -268,6 +305,7 @@ impl SafetyLayer {
             perception: Perception::new(config.perception)?,
             scene: Scene::default(),
             scratch: Scratch::default(),
+            trails: Trails::default(),
             current: Twist::default(),
             stats: SafetyStats::default(),
             last: None,
@@ -285,6 +323,7 @@ impl SafetyLayer {
             perception: self.perception.clone(),
             scene: self.scene.clone(),
             scratch: self.scratch.clone(),
+            trails: self.trails.clone(),
             current: self.current,
             stats: self.stats,
             last: self.last,
@@ -345,6 +384,7 @@ impl SafetyLayer {
 
     fn start(&mut self, view: &SensorView<'_>) -> Result<()> {
         self.perception.reset();
+        self.trails.clear();
         self.stats = SafetyStats::default();
         self.last = None;
         let tw = view.odom.twist;
@@ -385,6 +425,9 @@ impl SafetyLayer {
                 (t, r, t.moving())
             })
             .collect();
+        // Older samples could only explain returns the memory has dropped.
+        self.trails
+            .prune(view.t - c.perception.memory.retention - TRAIL_GAP_S);
         for &(t, radius, _) in &movers {
             self.scene.movers.push(Mover {
                 p: to_robot(t.predicted_position(view.t)),
@@ -392,15 +435,19 @@ impl SafetyLayer {
                 radius,
                 speed_sigma: t.speed_sigma(),
             });
+            self.trails.push(
+                t.id(),
+                view.t,
+                t.predicted_position(view.t),
+                t.velocity(),
+                radius + c.trail_margin,
+            );
         }
         for m in self.perception.memory().points() {
-            // Only a track the tracker is sure of replaces its trail; a
-            // likely mover is added on top of the points it left.
-            let explained = movers.iter().any(|&(t, r, sure)| {
-                let q = t.predicted_position(m.t);
-                sure && (q[0] - m.p[0]).hypot(q[1] - m.p[1]) <= r
-            });
-            if !explained {
+            // A mover's trail: its prediction replaces it, for as long as
+            // the returns are remembered, also after its track has died or
+            // lost the flag (module docs, "The scene").
+            if !self.trails.explains(m.p, m.t, TRAIL_GAP_S) {
                 self.scene.points.push(to_robot(m.p));
             }
         }
