@@ -230,3 +230,51 @@ fn bad_or_empty_scans_never_give_nan() {
     let e = SensorController::command(&mut layer, &view).unwrap_err();
     assert!(e.to_string().contains("scan.stamp"), "{e}");
 }
+
+/// Runs of the suite's `moving_from_behind` (task1, noise on) where the
+/// plain demonstrator gets through and the layer used to add a collision:
+/// it braked for the crossing obstacle, the obstacle went on out of the
+/// cone, and the returns it left held the robot beside its track until it
+/// came back (docs/method.md §16: all three collided with the layer before,
+/// and run 5 still does with the trail rule but no margin). With each
+/// mover's trail taken from where it was at each return's stamp, the robot
+/// goes on as the demonstrator does.
+#[test]
+fn a_crossing_obstacles_trail_does_not_hold_the_robot_in_its_way() {
+    use control::eval::{Case, SuiteConfig, setup_run};
+    let map = Map::builtin("task1").unwrap();
+    // The draws of a case depend on its run count: 40, as traced.
+    let suite = SuiteConfig {
+        runs: 40,
+        ..SuiteConfig::default()
+    };
+    let world_config = suite.world_config(&WorldConfig::default());
+    for k in [5, 9, 11] {
+        let setup = setup_run(&map, Case::MovingFromBehind, k, &suite).unwrap();
+        let demonstrator = || Demonstrator::new(DemonstratorConfig::for_world(&world_config));
+        let mut world = World::new(&setup.map, world_config).unwrap();
+        let mut plain = demonstrator().unwrap();
+        let ep = run_episode(
+            &mut world,
+            &mut plain,
+            setup.start,
+            setup.seed,
+            suite.limits,
+            None,
+        )
+        .unwrap();
+        assert_eq!(ep.outcome, Outcome::Reached, "run {k}: the plain run");
+        let mut layer =
+            SafetyLayer::new(Box::new(demonstrator().unwrap()), SafetyConfig::default()).unwrap();
+        let ep = run_episode(
+            &mut world,
+            &mut layer,
+            setup.start,
+            setup.seed,
+            suite.limits,
+            None,
+        )
+        .unwrap();
+        assert_eq!(ep.collisions, 0, "run {k}: {:?}", ep.outcome);
+    }
+}
