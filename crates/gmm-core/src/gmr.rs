@@ -48,6 +48,7 @@ use crate::model::GaussianMixture;
 
 mod batch;
 mod mean_batch;
+mod query_lanes;
 
 /// Queries per parallel task in [`Gmr::predict_batch`].
 const BATCH_CHUNK: usize = 128;

@@ -38,6 +38,7 @@ use multiversion::target::match_target;
 use nalgebra::DMatrix;
 use rayon::prelude::*;
 
+use super::query_lanes::{self, TRI, tri};
 use super::{Gmr, weights_underflow};
 use crate::error::{GmmError, Result};
 use crate::kernel::exact::ranges;
@@ -45,7 +46,7 @@ use crate::kernel::exp_lanes::{exp_nonpositive, madd};
 use crate::kernel::linalg::invert_lower;
 
 /// Width of a covariance row vector: one AVX-512 register of f64.
-const LANES: usize = 8;
+pub(super) const LANES: usize = 8;
 
 /// Queries per block of the weights and means: the loops over a block
 /// are what the compiler vectorises, and its scratch stays in L1.
@@ -62,29 +63,32 @@ const CHUNK: usize = 4 * W;
 /// read, built once per model.
 #[derive(Debug, Clone, Default)]
 pub(super) struct BatchLayout {
-    k: usize,
-    di: usize,
-    d_o: usize,
+    pub(super) k: usize,
+    pub(super) di: usize,
+    pub(super) d_o: usize,
     /// D_O rounded up to a multiple of [`LANES`]; the padding is zero.
-    p: usize,
+    pub(super) p: usize,
     /// ln π_k − ½ D_I ln 2π − ½ ln det Σ_k^I (K).
-    log_norm: Vec<f64>,
+    pub(super) log_norm: Vec<f64>,
     /// μ_k^I (K × D_I).
-    mu_in: Vec<f64>,
+    pub(super) mu_in: Vec<f64>,
     /// L_k⁻¹, row-major lower triangular (K × D_I × D_I).
-    prec: Vec<f64>,
+    pub(super) prec: Vec<f64>,
     /// μ_k^O, padded (K × P).
-    mu_out: Vec<f64>,
+    pub(super) mu_out: Vec<f64>,
     /// Column j of A_k, padded, at (k·D_I + j)·P (K × D_I × P).
-    reg: Vec<f64>,
+    pub(super) reg: Vec<f64>,
     /// Row i of Σ̂_k, padded, at (k·P + i)·P (K × P × P; the padding
     /// rows and columns are zero).
-    cov: Vec<f64>,
+    pub(super) cov: Vec<f64>,
     /// For D_O ≤ [`LANES`] (else empty): μ_k^O, the columns of A_k and
     /// Σ̂_k as whole padded rows, one bounds check per component.
-    tile_mu: Vec<[f64; LANES]>,
-    tile_reg: Vec<[f64; LANES]>,
-    tile_cov: Vec<[[f64; LANES]; LANES]>,
+    pub(super) tile_mu: Vec<[f64; LANES]>,
+    pub(super) tile_reg: Vec<[f64; LANES]>,
+    pub(super) tile_cov: Vec<[[f64; LANES]; LANES]>,
+    /// For D_O ≤ [`LANES`]: the upper triangle of Σ̂_k, row-major
+    /// ([`query_lanes::tri`]), for the one-input kernel.
+    pub(super) tile_tri: Vec<[f64; TRI]>,
 }
 
 impl BatchLayout {
@@ -106,6 +110,7 @@ impl BatchLayout {
             tile_mu: Vec::new(),
             tile_reg: Vec::new(),
             tile_cov: Vec::new(),
+            tile_tri: Vec::new(),
         };
         for c in 0..k {
             l.prec
@@ -128,6 +133,19 @@ impl BatchLayout {
                 .cov
                 .chunks_exact(LANES * LANES)
                 .map(|m| std::array::from_fn(|i| row(&m[i * LANES..(i + 1) * LANES])))
+                .collect();
+            l.tile_tri = l
+                .tile_cov
+                .iter()
+                .map(|m| {
+                    let mut t = [0.0; TRI];
+                    for i in 0..LANES {
+                        for j in i..LANES {
+                            t[tri(i, j)] = m[i][j];
+                        }
+                    }
+                    t
+                })
                 .collect();
         }
         l
@@ -267,7 +285,9 @@ fn by_inputs<const F: bool>(
     covs: Option<&mut [f64]>,
     bad: &mut Vec<usize>,
 ) {
-    if l.di == 1 {
+    if l.di == 1 && l.p == LANES {
+        query_lanes::chunk::<F>(l, x, rows, means, covs, bad);
+    } else if l.di == 1 {
         chunk_body::<F, true>(l, x, n, rows, means, covs, bad);
     } else {
         chunk_body::<F, false>(l, x, n, rows, means, covs, bad);
@@ -595,12 +615,27 @@ mod tests {
                 Option<&mut [f64]>,
                 &mut Vec<usize>,
             );
-            let bodies: [Body; 4] = [
+            // The one-input kernel of `query_lanes.rs`, in the same shape.
+            fn lanes<const F: bool>(
+                l: &super::BatchLayout,
+                x: &[f64],
+                _: usize,
+                rows: (usize, usize),
+                means: &mut [f64],
+                covs: Option<&mut [f64]>,
+                bad: &mut Vec<usize>,
+            ) {
+                super::query_lanes::chunk::<F>(l, x, rows, means, covs, bad);
+            }
+            let bodies: [Body; 6] = [
                 chunk_body::<false, false>,
                 chunk_body::<true, false>,
                 chunk_body::<false, true>,
                 chunk_body::<true, true>,
+                lanes::<false>,
+                lanes::<true>,
             ];
+            let mut got = vec![None; bodies.len()];
             for (b, body) in bodies.iter().enumerate() {
                 if di != 1 && b >= 2 {
                     continue;
@@ -635,6 +670,21 @@ mod tests {
                             "body {b}: {a} vs {w}"
                         );
                     }
+                }
+                got[b] = Some((m, c));
+            }
+            // The lane kernel does the general kernel's arithmetic in
+            // another layout: the same bits, fused or not.
+            if di == 1 {
+                for (general, lanes) in [(2, 4), (3, 5)] {
+                    let bits = |v: &Option<(Vec<f64>, Vec<f64>)>| -> Vec<u64> {
+                        let (m, c) = v.as_ref().expect("both bodies ran");
+                        m.iter().chain(c).map(|x| x.to_bits()).collect()
+                    };
+                    assert!(
+                        bits(&got[general]) == bits(&got[lanes]),
+                        "bodies {general} and {lanes} differ"
+                    );
                 }
             }
         }
