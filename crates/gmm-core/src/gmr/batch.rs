@@ -200,26 +200,31 @@ impl Gmr {
             Some(c) => c.chunks_mut(per_task).map(Some).collect(),
             None => tasks.iter().map(|_| None).collect(),
         };
-        let parts: Vec<(Vec<f64>, Vec<usize>)> = tasks
-            .par_iter()
-            .zip(cov_parts)
-            .map(|(&(lo, hi), cov)| {
-                let mut m = vec![0.0; d_o * (hi - lo)];
-                let mut bad = Vec::new();
-                run_chunk(&self.lanes, x, n, (lo, hi), &mut m, cov, &mut bad);
-                (m, bad)
+        // Each task writes its rows of every output column in place.
+        let out = means.as_mut_slice();
+        let mut columns: Vec<_> = out.chunks_mut(n).map(|c| c.chunks_mut(CHUNK)).collect();
+        let mean_parts: Vec<Vec<&mut [f64]>> = tasks
+            .iter()
+            .map(|_| {
+                columns
+                    .iter_mut()
+                    .map(|c| c.next().expect("one chunk of rows per task"))
+                    .collect()
             })
             .collect();
-        let out = means.as_mut_slice();
-        for (&(lo, hi), (m, _)) in tasks.iter().zip(&parts) {
-            let rows = hi - lo;
-            for o in 0..d_o {
-                out[o * n + lo..o * n + hi].copy_from_slice(&m[o * rows..(o + 1) * rows]);
-            }
-        }
+        let bad: Vec<Vec<usize>> = tasks
+            .par_iter()
+            .zip(cov_parts)
+            .zip(mean_parts)
+            .map(|((&rows, cov), mut m)| {
+                let mut bad = Vec::new();
+                run_chunk(&self.lanes, x, n, rows, &mut m, cov, &mut bad);
+                bad
+            })
+            .collect();
         // The exact path for the rows the lanes could not weigh: it gives
         // their finite answer or the error, in row order.
-        let bad: Vec<usize> = parts.into_iter().flat_map(|(_, b)| b).collect();
+        let bad: Vec<usize> = bad.into_iter().flatten().collect();
         if bad.is_empty() {
             return Ok(());
         }
@@ -235,7 +240,7 @@ impl Gmr {
             self.predict_into(&q, &mut pred)
                 .map_err(|_| weights_underflow(Some(r)))?;
             for o in 0..d_o {
-                out[o * n + r] = pred.mean[o];
+                means[(r, o)] = pred.mean[o];
             }
             if let Some(c) = covs.as_deref_mut() {
                 c[r * d_o * d_o..(r + 1) * d_o * d_o].copy_from_slice(pred.cov.as_slice());
@@ -254,7 +259,7 @@ impl Gmr {
 }
 
 /// Rows `lo..hi` of the column-major `x` (`n` rows): the means into `means`
-/// (column-major, D_O × (hi − lo) rows), the covariances into `covs` (this
+/// (this task's rows of each output column), the covariances into `covs` (this
 /// task's part of the caller's slice), and the rows to redo by the exact
 /// path into `bad`; on the best body the CPU has.
 #[multiversion(targets("x86_64+avx2+fma+avx512f+avx512vl+avx512dq", "x86_64+avx2+fma"))]
@@ -263,7 +268,7 @@ fn run_chunk(
     x: &[f64],
     n: usize,
     rows: (usize, usize),
-    means: &mut [f64],
+    means: &mut [&mut [f64]],
     covs: Option<&mut [f64]>,
     bad: &mut Vec<usize>,
 ) {
@@ -281,7 +286,7 @@ fn by_inputs<const F: bool>(
     x: &[f64],
     n: usize,
     rows: (usize, usize),
-    means: &mut [f64],
+    means: &mut [&mut [f64]],
     covs: Option<&mut [f64]>,
     bad: &mut Vec<usize>,
 ) {
@@ -323,13 +328,12 @@ fn chunk_body<const F: bool, const ONE: bool>(
     x: &[f64],
     n: usize,
     (lo, hi): (usize, usize),
-    means: &mut [f64],
+    means: &mut [&mut [f64]],
     mut covs: Option<&mut [f64]>,
     bad: &mut Vec<usize>,
 ) {
     let (k, d_o, p) = (l.k, l.d_o, l.p);
     let di = if ONE { 1 } else { l.di };
-    let rows = hi - lo;
     let mut s = Scratch {
         x: vec![[0.0; W]; di],
         diff: vec![[0.0; W]; k * di],
@@ -432,7 +436,7 @@ fn chunk_body<const F: bool, const ONE: bool>(
                     }
                 }
             }
-            means[o * rows + at..o * rows + at + len].copy_from_slice(&m[..len]);
+            means[o][at..at + len].copy_from_slice(&m[..len]);
         }
         if let Some(out) = covs.as_deref_mut() {
             for q in 0..len {
@@ -611,7 +615,7 @@ mod tests {
                 &[f64],
                 usize,
                 (usize, usize),
-                &mut [f64],
+                &mut [&mut [f64]],
                 Option<&mut [f64]>,
                 &mut Vec<usize>,
             );
@@ -621,7 +625,7 @@ mod tests {
                 x: &[f64],
                 _: usize,
                 rows: (usize, usize),
-                means: &mut [f64],
+                means: &mut [&mut [f64]],
                 covs: Option<&mut [f64]>,
                 bad: &mut Vec<usize>,
             ) {
@@ -648,7 +652,7 @@ mod tests {
                     xs.as_slice(),
                     n,
                     (0, n),
-                    &mut m,
+                    &mut m.chunks_mut(n).collect::<Vec<_>>(),
                     Some(&mut c),
                     &mut bad,
                 );

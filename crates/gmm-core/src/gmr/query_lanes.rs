@@ -184,7 +184,7 @@ fn rows<const F: bool, const R0: usize, const R1: usize>(
 }
 
 /// Rows `lo..hi` of the column-major `x` (`n` rows) for [`block`]: the
-/// means into `means` (column-major, D_O × (hi − lo)), the covariances
+/// means into `means` (this task's rows of each output column), the covariances
 /// into `covs` (this task's part of the caller's slice, row-major D_O × D_O
 /// per query), the rows to redo by the exact path into `bad`.
 #[inline(always)]
@@ -192,22 +192,29 @@ pub(super) fn chunk<const F: bool>(
     l: &BatchLayout,
     x: &[f64],
     (lo, hi): (usize, usize),
-    means: &mut [f64],
+    means: &mut [&mut [f64]],
     mut covs: Option<&mut [f64]>,
     bad: &mut Vec<usize>,
 ) {
     let d_o = l.d_o;
-    let rows = hi - lo;
     let mut s = LaneScratch::new(l.k);
     let mut mean = [[0.0; L]; L];
     let mut tri_cov = [[0.0; L]; TRI];
     let mut start = lo;
     while start < hi {
         let len = L.min(hi - start);
-        // The padding repeats the block's first query: finite values whose
-        // results are dropped.
-        let mut xb = [x[start]; L];
-        xb[..len].copy_from_slice(&x[start..start + len]);
+        let at = start - lo;
+        // A partial block is padded with its first query: finite values
+        // whose results are dropped. (Whole blocks are copied as fixed
+        // arrays: a copy of `len` values was a library call per output.)
+        let xb: V = match x[start..].first_chunk::<L>() {
+            Some(full) if len == L => *full,
+            _ => {
+                let mut xb = [x[start]; L];
+                xb[..len].copy_from_slice(&x[start..start + len]);
+                xb
+            }
+        };
         let lanes_bad = block::<F>(
             l,
             &xb,
@@ -215,9 +222,11 @@ pub(super) fn chunk<const F: bool>(
             &mut mean,
             covs.is_some().then_some(&mut tri_cov),
         );
-        let at = start - lo;
-        for (o, m) in mean.iter().enumerate().take(d_o) {
-            means[o * rows + at..o * rows + at + len].copy_from_slice(&m[..len]);
+        for (col, m) in means.iter_mut().zip(&mean) {
+            match col[at..].first_chunk_mut::<L>() {
+                Some(dst) if len == L => *dst = *m,
+                _ => col[at..at + len].copy_from_slice(&m[..len]),
+            }
         }
         if let Some(out) = covs.as_deref_mut() {
             let dst = &mut out[at * d_o * d_o..(at + len) * d_o * d_o];
