@@ -7,57 +7,19 @@
 use gmm_core::gmr::Gmr;
 use gmm_core::{CovarianceType, GaussianMixture, GmmError};
 use nalgebra::{DMatrix, DVector};
-use rand::{RngExt, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use serde_json::Value;
 
 #[path = "support/fixture.rs"]
 mod fixture;
+#[path = "support/gmr_models.rs"]
+mod gmr_models;
 use fixture::{max_abs_diff, vec_of};
+use gmr_models::{model, queries};
 
 /// Agreement required with the exact path, relative to the largest entry
 /// of the quantity (the arithmetic is the same but for its order and the
 /// exponential: the errors seen are about 1e−15).
 const TOL: f64 = 1e-12;
-
-/// A random full-covariance model, means spread `spread` apart,
-/// covariances of scale `scale`; `zero_weight` gives component 0 a weight
-/// of exactly zero.
-fn model(d: usize, k: usize, spread: f64, scale: f64, seed: u64) -> GaussianMixture {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut u = move || rng.random::<f64>() - 0.5;
-    let weights: Vec<f64> = (0..k).map(|c| 1.0 + (c % 3) as f64).collect();
-    let total: f64 = weights.iter().sum();
-    let means = (0..k)
-        .map(|_| DVector::from_fn(d, |_, _| spread * u()))
-        .collect();
-    let covs = (0..k)
-        .map(|_| {
-            let a = DMatrix::from_fn(d, d, |_, _| u());
-            let s = (&a * a.transpose() + DMatrix::identity(d, d) * 0.3) * (scale * scale);
-            (&s + s.transpose()) * 0.5
-        })
-        .collect();
-    GaussianMixture::from_params(
-        DVector::from_vec(weights.iter().map(|w| w / total).collect()),
-        means,
-        covs,
-        CovarianceType::Full,
-    )
-    .unwrap()
-}
-
-/// `n` queries around the model's input means, `reach` standard
-/// deviations either side.
-fn queries(m: &GaussianMixture, input: &[usize], n: usize, reach: f64, seed: u64) -> DMatrix<f64> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let k = m.n_components();
-    DMatrix::from_fn(n, input.len(), |r, c| {
-        let mu = m.means()[r % k][input[c]];
-        let s = m.covariances()[r % k][(input[c], input[c])].sqrt();
-        mu + 2.0 * reach * s * (rng.random::<f64>() - 0.5)
-    })
-}
 
 /// The fast path's means and covariances.
 fn fast(gmr: &Gmr, xs: &DMatrix<f64>) -> (DMatrix<f64>, Vec<f64>) {

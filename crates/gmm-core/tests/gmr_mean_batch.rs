@@ -3,48 +3,13 @@
 //! on badly conditioned ones (where it must fall back to the exact path),
 //! across thread counts, and on bad input.
 
+use gmm_core::GmmError;
 use gmm_core::gmr::Gmr;
-use gmm_core::{CovarianceType, GaussianMixture, GmmError};
-use nalgebra::{DMatrix, DVector};
-use rand::{RngExt, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use nalgebra::DMatrix;
 
-/// A random full-covariance model: means spread `spread` apart, covariances
-/// of scale `scale`.
-fn model(d: usize, k: usize, spread: f64, scale: f64, seed: u64) -> GaussianMixture {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut u = move || rng.random::<f64>() - 0.5;
-    let weights: Vec<f64> = (0..k).map(|c| 1.0 + (c % 3) as f64).collect();
-    let total: f64 = weights.iter().sum();
-    let means = (0..k)
-        .map(|_| DVector::from_fn(d, |_, _| spread * u()))
-        .collect();
-    let covs = (0..k)
-        .map(|_| {
-            let a = DMatrix::from_fn(d, d, |_, _| u());
-            let s = (&a * a.transpose() + DMatrix::identity(d, d) * 0.3) * (scale * scale);
-            (&s + s.transpose()) * 0.5
-        })
-        .collect();
-    GaussianMixture::from_params(
-        DVector::from_vec(weights.iter().map(|w| w / total).collect()),
-        means,
-        covs,
-        CovarianceType::Full,
-    )
-    .unwrap()
-}
-
-/// `n` queries around the model's input means.
-fn queries(model: &GaussianMixture, input: &[usize], n: usize, seed: u64) -> DMatrix<f64> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let k = model.n_components();
-    DMatrix::from_fn(n, input.len(), |r, c| {
-        let m = model.means()[r % k][input[c]];
-        let s = model.covariances()[r % k][(input[c], input[c])].sqrt();
-        m + 2.0 * s * (rng.random::<f64>() - 0.5)
-    })
-}
+#[path = "support/gmr_models.rs"]
+mod gmr_models;
+use gmr_models::{model, queries};
 
 fn assert_close(got: &DMatrix<f64>, want: &DMatrix<f64>, tol: f64, what: &str) {
     assert_eq!(got.shape(), want.shape());
@@ -71,7 +36,7 @@ fn equals_the_exact_batch_on_random_models() {
         let gmm = model(d, k, 4.0, 1.0, i as u64);
         let output: Vec<usize> = (0..d).filter(|j| !input.contains(j)).collect();
         let gmr = Gmr::new(&gmm, input, &output).unwrap();
-        let xs = queries(&gmm, input, 5_000, 100 + i as u64);
+        let xs = queries(&gmm, input, 5_000, 1.0, 100 + i as u64);
         let fast = gmr.predict_mean_batch(&xs).unwrap();
         let (exact, _) = gmr.predict_batch(&xs).unwrap();
         assert_close(&fast, &exact, 1e-12, &format!("case {i}"));
@@ -84,7 +49,7 @@ fn badly_conditioned_models_give_the_exact_means() {
     // centre would lose digits, so the exact path must be taken.
     let gmm = model(3, 4, 1e5, 1e-3, 9);
     let gmr = Gmr::new(&gmm, &[0], &[1, 2]).unwrap();
-    let xs = queries(&gmm, &[0], 1_000, 3);
+    let xs = queries(&gmm, &[0], 1_000, 1.0, 3);
     let fast = gmr.predict_mean_batch(&xs).unwrap();
     let (exact, _) = gmr.predict_batch(&xs).unwrap();
     assert_close(&fast, &exact, 1e-13, "far, tight components");
@@ -95,7 +60,7 @@ fn the_result_does_not_depend_on_the_thread_count() {
     let gmm = model(9, 10, 4.0, 1.0, 1);
     let output: Vec<usize> = (1..9).collect();
     let gmr = Gmr::new(&gmm, &[0], &output).unwrap();
-    let xs = queries(&gmm, &[0], 9_000, 2);
+    let xs = queries(&gmm, &[0], 9_000, 1.0, 2);
     let run = |threads: usize| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)

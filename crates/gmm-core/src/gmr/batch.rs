@@ -17,6 +17,9 @@
 //!   [`W`] queries, one query per vector lane (structure of arrays), in
 //!   plain loops the compiler vectorises, the exponential included
 //!   ([`crate::kernel::exp_lanes`]);
+//! - with one input and at most [`LANES`] outputs the covariance is
+//!   lane-parallel as well, eight queries per vector
+//!   (`query_lanes.rs`); otherwise
 //! - the covariance runs query by query on whole padded rows, each row
 //!   one vector: Σ̂_i· += h_k (Σ̂_k,i· + d_k,i d_k) is two fused
 //!   multiply–adds per row and component, and exactly symmetric because
@@ -24,7 +27,7 @@
 //! - the bodies are compiled for AVX-512, for AVX2 + FMA and for baseline
 //!   x86-64 and chosen at run time (`multiversion`);
 //! - nothing is allocated per query: the scratch lives per parallel task
-//!   and the covariances go straight into the caller's slice.
+//!   and the means and covariances go straight into the caller's buffers.
 //!
 //! A query whose log-weights are all −∞ (or NaN: so far from every
 //! component that the Mahalanobis distances overflow) is recomputed by the
@@ -413,7 +416,7 @@ fn chunk_body<const F: bool, const ONE: bool>(
         // place (local block-sized arrays were copied with memset and
         // memcpy calls, a third of the mean-only time).
         let at = start - lo;
-        for o in 0..d_o {
+        for (o, col) in means.iter_mut().enumerate().take(d_o) {
             let m = &mut s.mean[o];
             m.fill(0.0);
             for c in 0..k {
@@ -436,7 +439,7 @@ fn chunk_body<const F: bool, const ONE: bool>(
                     }
                 }
             }
-            means[o][at..at + len].copy_from_slice(&m[..len]);
+            col[at..at + len].copy_from_slice(&m[..len]);
         }
         if let Some(out) = covs.as_deref_mut() {
             for q in 0..len {

@@ -4,21 +4,23 @@
 //!
 //! `batch.rs`'s general kernel weighs blocks of 64 queries across lanes
 //! but builds each covariance query by query, broadcasting every d_k,i
-//! into a row vector: per component and query about thirty vector
-//! operations, a third of them shuffles, for eight multiply–adds of use.
-//! Here the covariance is lane-parallel too: entry (i, j) of eight
-//! queries is one vector, and Σ̂_ij += h_k (Σ̂_k,ij + d_k,i d_k,j) is two
-//! fused multiply–adds on it, with Σ̂_k,ij a broadcast constant. Only the
-//! upper triangle is summed (36 entries for 8 outputs), the lower one is
-//! its mirror, so every covariance is symmetric to the bit.
+//! into a row vector (permutes in its hot loop, perf annotate), 144 ns a
+//! query at D_O = 8, K = 10. Here the covariance is lane-parallel too:
+//! entry (i, j) of eight queries is one vector, and
+//! Σ̂_ij += h_k (Σ̂_k,ij + d_k,i d_k,j) is two fused multiply–adds on it,
+//! with Σ̂_k,ij a broadcast constant. Only the upper triangle is summed
+//! (36 entries for 8 outputs), the lower one is its mirror, so every
+//! covariance is symmetric to the bit. 59 ns a query, 18 ns without the
+//! covariances (one thread; the gmm-core README has the measurements).
 //!
 //! The arithmetic of every query is the general kernel's, operation for
 //! operation and in the same order (the log-weight about each
 //! component's mean, [`exp_nonpositive`], the normalisation, the mean,
 //! the centred covariance), so the results are bit-identical to it and
-//! to the mean-only batch; only what shares a vector changed. The
-//! accumulators are summed in groups of rows that fit the 32 vector
-//! registers of AVX-512 (36 at once spilled to memory, measured).
+//! to the mean-only batch (tested); only what shares a vector changed.
+//! The accumulators are summed in groups of rows so that each group's
+//! accumulators and the d_k,j it reads fit the 32 vector registers of
+//! AVX-512 (all 36 and the eight d_k,j would not).
 
 use super::batch::{BatchLayout, LANES};
 use crate::kernel::exp_lanes::{exp_nonpositive, madd};
