@@ -18,10 +18,14 @@
 //!   other bodies').
 //! - [`exp_lanes`]: e^x for x ≤ 0 on eight lanes without a table, written
 //!   as plain loops the compiler vectorises for whichever body
-//!   `multiversion` picks (GMR's batch). Two kernels for one function: the
-//!   first must match the table-based two-lane exp bit for bit inside
-//!   hand-written AVX-512 code; the second must compile for every body
-//!   without `unsafe`. Unifying them is left to do.
+//!   `multiversion` picks (GMR's batch). Three kernels for one function,
+//!   kept apart by the precision contracts: [`exp_x8`] must give
+//!   [`fast_exp`]'s bits inside hand-written AVX-512 code (EM is
+//!   bit-identical across its bodies); [`exp_lanes`] must compile for
+//!   every body without `unsafe`. Moving EM to [`exp_lanes`] would change
+//!   the bits of every fitted model; moving GMR to the table would change
+//!   GMR's batch results and, as measured there, cost more per vector
+//!   than the longer polynomial saves.
 //! - [`linalg`]: a Cholesky factorisation that refuses matrices singular
 //!   to working precision, and the inverse of its lower factor.
 //!
