@@ -130,23 +130,6 @@ fn main() {
             black_box(fast_means[(0, 0)]);
         })
     });
-    // The same one-thread batches in CPU time of the pool's one worker:
-    // what the kernel costs when the machine's other work takes the core
-    // away now and then.
-    let fast_one_cpu = one.install(|| {
-        cpu_per_query(BATCH_ROUNDS, || {
-            gmr.predict_batch_into(black_box(&xs), &mut fast_means, Some(&mut fast_covs))
-                .expect("fast batch");
-            black_box(fast_covs[0]);
-        })
-    });
-    let fast_mean_one_cpu = one.install(|| {
-        cpu_per_query(BATCH_ROUNDS, || {
-            gmr.predict_batch_into(black_box(&xs), &mut fast_means, None)
-                .expect("fast mean batch");
-            black_box(fast_means[(0, 0)]);
-        })
-    });
     gmr.predict_batch_into(&xs, &mut fast_means, Some(&mut fast_covs))
         .expect("fast batch");
     let (means, covs) = gmr.predict_batch(&xs).expect("batch");
@@ -222,8 +205,7 @@ fn main() {
          \"single_with_cov_and_derivative\":{{\"min\":{:.1},\"median\":{:.1}}},\
          \"batch_with_cov\":{{\"min\":{:.1},\"median\":{:.1}}},\
          \"batch_mean_only\":{{\"min\":{:.1},\"median\":{:.1}}}}},\
-         \"cpu_ns_per_query\":{{\"single_with_cov\":{},\"batch_with_cov_1thread\":{},\
-         \"batch_mean_only_1thread\":{}}}}}",
+         \"cpu_ns_per_query\":{{\"single_with_cov\":{}}}}}",
         rayon::current_num_threads(),
         single.0,
         single.1,
@@ -233,9 +215,7 @@ fn main() {
         batch.1,
         mean_batch.0,
         mean_batch.1,
-        json_opt(single_cpu),
-        json_opt(fast_one_cpu),
-        json_opt(fast_mean_one_cpu)
+        json_opt(single_cpu)
     )
     .unwrap();
     println!("{s}");
