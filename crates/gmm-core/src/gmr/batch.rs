@@ -17,6 +17,9 @@
 //!   [`W`] queries, one query per vector lane (structure of arrays), in
 //!   plain loops the compiler vectorises, the exponential included
 //!   ([`crate::kernel::exp_lanes`]);
+//! - with one input and at most [`LANES`] outputs the covariance is
+//!   lane-parallel as well, eight queries per vector
+//!   (`query_lanes.rs`); otherwise
 //! - the covariance runs query by query on whole padded rows, each row
 //!   one vector: Σ̂_i· += h_k (Σ̂_k,i· + d_k,i d_k) is two fused
 //!   multiply–adds per row and component, and exactly symmetric because
@@ -24,7 +27,7 @@
 //! - the bodies are compiled for AVX-512, for AVX2 + FMA and for baseline
 //!   x86-64 and chosen at run time (`multiversion`);
 //! - nothing is allocated per query: the scratch lives per parallel task
-//!   and the covariances go straight into the caller's slice.
+//!   and the means and covariances go straight into the caller's buffers.
 //!
 //! A query whose log-weights are all −∞ (or NaN: so far from every
 //! component that the Mahalanobis distances overflow) is recomputed by the
@@ -38,6 +41,7 @@ use multiversion::target::match_target;
 use nalgebra::DMatrix;
 use rayon::prelude::*;
 
+use super::query_lanes::{self, TRI, tri};
 use super::{Gmr, weights_underflow};
 use crate::error::{GmmError, Result};
 use crate::kernel::exact::ranges;
@@ -45,7 +49,7 @@ use crate::kernel::exp_lanes::{exp_nonpositive, madd};
 use crate::kernel::linalg::invert_lower;
 
 /// Width of a covariance row vector: one AVX-512 register of f64.
-const LANES: usize = 8;
+pub(super) const LANES: usize = 8;
 
 /// Queries per block of the weights and means: the loops over a block
 /// are what the compiler vectorises, and its scratch stays in L1.
@@ -62,29 +66,32 @@ const CHUNK: usize = 4 * W;
 /// read, built once per model.
 #[derive(Debug, Clone, Default)]
 pub(super) struct BatchLayout {
-    k: usize,
-    di: usize,
-    d_o: usize,
+    pub(super) k: usize,
+    pub(super) di: usize,
+    pub(super) d_o: usize,
     /// D_O rounded up to a multiple of [`LANES`]; the padding is zero.
-    p: usize,
+    pub(super) p: usize,
     /// ln π_k − ½ D_I ln 2π − ½ ln det Σ_k^I (K).
-    log_norm: Vec<f64>,
+    pub(super) log_norm: Vec<f64>,
     /// μ_k^I (K × D_I).
-    mu_in: Vec<f64>,
+    pub(super) mu_in: Vec<f64>,
     /// L_k⁻¹, row-major lower triangular (K × D_I × D_I).
-    prec: Vec<f64>,
+    pub(super) prec: Vec<f64>,
     /// μ_k^O, padded (K × P).
-    mu_out: Vec<f64>,
+    pub(super) mu_out: Vec<f64>,
     /// Column j of A_k, padded, at (k·D_I + j)·P (K × D_I × P).
-    reg: Vec<f64>,
+    pub(super) reg: Vec<f64>,
     /// Row i of Σ̂_k, padded, at (k·P + i)·P (K × P × P; the padding
     /// rows and columns are zero).
-    cov: Vec<f64>,
+    pub(super) cov: Vec<f64>,
     /// For D_O ≤ [`LANES`] (else empty): μ_k^O, the columns of A_k and
     /// Σ̂_k as whole padded rows, one bounds check per component.
-    tile_mu: Vec<[f64; LANES]>,
-    tile_reg: Vec<[f64; LANES]>,
-    tile_cov: Vec<[[f64; LANES]; LANES]>,
+    pub(super) tile_mu: Vec<[f64; LANES]>,
+    pub(super) tile_reg: Vec<[f64; LANES]>,
+    pub(super) tile_cov: Vec<[[f64; LANES]; LANES]>,
+    /// For D_O ≤ [`LANES`]: the upper triangle of Σ̂_k, row-major
+    /// ([`query_lanes::tri`]), for the one-input kernel.
+    pub(super) tile_tri: Vec<[f64; TRI]>,
 }
 
 impl BatchLayout {
@@ -106,6 +113,7 @@ impl BatchLayout {
             tile_mu: Vec::new(),
             tile_reg: Vec::new(),
             tile_cov: Vec::new(),
+            tile_tri: Vec::new(),
         };
         for c in 0..k {
             l.prec
@@ -128,6 +136,19 @@ impl BatchLayout {
                 .cov
                 .chunks_exact(LANES * LANES)
                 .map(|m| std::array::from_fn(|i| row(&m[i * LANES..(i + 1) * LANES])))
+                .collect();
+            l.tile_tri = l
+                .tile_cov
+                .iter()
+                .map(|m| {
+                    let mut t = [0.0; TRI];
+                    for i in 0..LANES {
+                        for j in i..LANES {
+                            t[tri(i, j)] = m[i][j];
+                        }
+                    }
+                    t
+                })
                 .collect();
         }
         l
@@ -182,26 +203,31 @@ impl Gmr {
             Some(c) => c.chunks_mut(per_task).map(Some).collect(),
             None => tasks.iter().map(|_| None).collect(),
         };
-        let parts: Vec<(Vec<f64>, Vec<usize>)> = tasks
-            .par_iter()
-            .zip(cov_parts)
-            .map(|(&(lo, hi), cov)| {
-                let mut m = vec![0.0; d_o * (hi - lo)];
-                let mut bad = Vec::new();
-                run_chunk(&self.lanes, x, n, (lo, hi), &mut m, cov, &mut bad);
-                (m, bad)
+        // Each task writes its rows of every output column in place.
+        let out = means.as_mut_slice();
+        let mut columns: Vec<_> = out.chunks_mut(n).map(|c| c.chunks_mut(CHUNK)).collect();
+        let mean_parts: Vec<Vec<&mut [f64]>> = tasks
+            .iter()
+            .map(|_| {
+                columns
+                    .iter_mut()
+                    .map(|c| c.next().expect("one chunk of rows per task"))
+                    .collect()
             })
             .collect();
-        let out = means.as_mut_slice();
-        for (&(lo, hi), (m, _)) in tasks.iter().zip(&parts) {
-            let rows = hi - lo;
-            for o in 0..d_o {
-                out[o * n + lo..o * n + hi].copy_from_slice(&m[o * rows..(o + 1) * rows]);
-            }
-        }
+        let bad: Vec<Vec<usize>> = tasks
+            .par_iter()
+            .zip(cov_parts)
+            .zip(mean_parts)
+            .map(|((&rows, cov), mut m)| {
+                let mut bad = Vec::new();
+                run_chunk(&self.lanes, x, n, rows, &mut m, cov, &mut bad);
+                bad
+            })
+            .collect();
         // The exact path for the rows the lanes could not weigh: it gives
         // their finite answer or the error, in row order.
-        let bad: Vec<usize> = parts.into_iter().flat_map(|(_, b)| b).collect();
+        let bad: Vec<usize> = bad.into_iter().flatten().collect();
         if bad.is_empty() {
             return Ok(());
         }
@@ -217,7 +243,7 @@ impl Gmr {
             self.predict_into(&q, &mut pred)
                 .map_err(|_| weights_underflow(Some(r)))?;
             for o in 0..d_o {
-                out[o * n + r] = pred.mean[o];
+                means[(r, o)] = pred.mean[o];
             }
             if let Some(c) = covs.as_deref_mut() {
                 c[r * d_o * d_o..(r + 1) * d_o * d_o].copy_from_slice(pred.cov.as_slice());
@@ -236,7 +262,7 @@ impl Gmr {
 }
 
 /// Rows `lo..hi` of the column-major `x` (`n` rows): the means into `means`
-/// (column-major, D_O × (hi − lo) rows), the covariances into `covs` (this
+/// (this task's rows of each output column), the covariances into `covs` (this
 /// task's part of the caller's slice), and the rows to redo by the exact
 /// path into `bad`; on the best body the CPU has.
 #[multiversion(targets("x86_64+avx2+fma+avx512f+avx512vl+avx512dq", "x86_64+avx2+fma"))]
@@ -245,7 +271,7 @@ fn run_chunk(
     x: &[f64],
     n: usize,
     rows: (usize, usize),
-    means: &mut [f64],
+    means: &mut [&mut [f64]],
     covs: Option<&mut [f64]>,
     bad: &mut Vec<usize>,
 ) {
@@ -263,11 +289,13 @@ fn by_inputs<const F: bool>(
     x: &[f64],
     n: usize,
     rows: (usize, usize),
-    means: &mut [f64],
+    means: &mut [&mut [f64]],
     covs: Option<&mut [f64]>,
     bad: &mut Vec<usize>,
 ) {
-    if l.di == 1 {
+    if l.di == 1 && l.p == LANES {
+        query_lanes::chunk::<F>(l, x, rows, means, covs, bad);
+    } else if l.di == 1 {
         chunk_body::<F, true>(l, x, n, rows, means, covs, bad);
     } else {
         chunk_body::<F, false>(l, x, n, rows, means, covs, bad);
@@ -303,13 +331,12 @@ fn chunk_body<const F: bool, const ONE: bool>(
     x: &[f64],
     n: usize,
     (lo, hi): (usize, usize),
-    means: &mut [f64],
+    means: &mut [&mut [f64]],
     mut covs: Option<&mut [f64]>,
     bad: &mut Vec<usize>,
 ) {
     let (k, d_o, p) = (l.k, l.d_o, l.p);
     let di = if ONE { 1 } else { l.di };
-    let rows = hi - lo;
     let mut s = Scratch {
         x: vec![[0.0; W]; di],
         diff: vec![[0.0; W]; k * di],
@@ -389,7 +416,7 @@ fn chunk_body<const F: bool, const ONE: bool>(
         // place (local block-sized arrays were copied with memset and
         // memcpy calls, a third of the mean-only time).
         let at = start - lo;
-        for o in 0..d_o {
+        for (o, col) in means.iter_mut().enumerate().take(d_o) {
             let m = &mut s.mean[o];
             m.fill(0.0);
             for c in 0..k {
@@ -412,7 +439,7 @@ fn chunk_body<const F: bool, const ONE: bool>(
                     }
                 }
             }
-            means[o * rows + at..o * rows + at + len].copy_from_slice(&m[..len]);
+            col[at..at + len].copy_from_slice(&m[..len]);
         }
         if let Some(out) = covs.as_deref_mut() {
             for q in 0..len {
@@ -591,16 +618,31 @@ mod tests {
                 &[f64],
                 usize,
                 (usize, usize),
-                &mut [f64],
+                &mut [&mut [f64]],
                 Option<&mut [f64]>,
                 &mut Vec<usize>,
             );
-            let bodies: [Body; 4] = [
+            // The one-input kernel of `query_lanes.rs`, in the same shape.
+            fn lanes<const F: bool>(
+                l: &super::BatchLayout,
+                x: &[f64],
+                _: usize,
+                rows: (usize, usize),
+                means: &mut [&mut [f64]],
+                covs: Option<&mut [f64]>,
+                bad: &mut Vec<usize>,
+            ) {
+                super::query_lanes::chunk::<F>(l, x, rows, means, covs, bad);
+            }
+            let bodies: [Body; 6] = [
                 chunk_body::<false, false>,
                 chunk_body::<true, false>,
                 chunk_body::<false, true>,
                 chunk_body::<true, true>,
+                lanes::<false>,
+                lanes::<true>,
             ];
+            let mut got = vec![None; bodies.len()];
             for (b, body) in bodies.iter().enumerate() {
                 if di != 1 && b >= 2 {
                     continue;
@@ -613,7 +655,7 @@ mod tests {
                     xs.as_slice(),
                     n,
                     (0, n),
-                    &mut m,
+                    &mut m.chunks_mut(n).collect::<Vec<_>>(),
                     Some(&mut c),
                     &mut bad,
                 );
@@ -635,6 +677,21 @@ mod tests {
                             "body {b}: {a} vs {w}"
                         );
                     }
+                }
+                got[b] = Some((m, c));
+            }
+            // The lane kernel does the general kernel's arithmetic in
+            // another layout: the same bits, fused or not.
+            if di == 1 {
+                for (general, lanes) in [(2, 4), (3, 5)] {
+                    let bits = |v: &Option<(Vec<f64>, Vec<f64>)>| -> Vec<u64> {
+                        let (m, c) = v.as_ref().expect("both bodies ran");
+                        m.iter().chain(c).map(|x| x.to_bits()).collect()
+                    };
+                    assert!(
+                        bits(&got[general]) == bits(&got[lanes]),
+                        "bodies {general} and {lanes} differ"
+                    );
                 }
             }
         }
