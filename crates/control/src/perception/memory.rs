@@ -113,8 +113,15 @@ impl MemoryConfig {
 pub struct MemoryPoint {
     /// Position in the odometry frame (m).
     pub p: [f64; 2],
-    /// Stamp of the scan that saw it (s).
+    /// Stamp until which it counts as fresh (s): the scan that saw it, or
+    /// later where a hold renewed it ([`MemoryConfig::hold_too_close`],
+    /// [`MemoryConfig::hold_unseen_m`]). Retention runs from it.
     pub t: f64,
+    /// Stamp of the last scan that saw it (s): also renewed by a `−∞` beam
+    /// over it (evidence that something is there now), but not by the hold
+    /// of unseen points. Where a moving obstacle was when it left this
+    /// return: the safety layer's trails are matched against it.
+    pub seen: f64,
     /// Stamp of the first scan that saw a return in its cell, since the
     /// cell was last empty (s): `t − since` is how long the surface stayed
     /// put there.
@@ -227,11 +234,21 @@ impl ObstacleMemory {
         match self.index.get(&cell) {
             Some(&i) => {
                 let since = self.points[i].since.min(t);
-                self.points[i] = MemoryPoint { p, t, since };
+                self.points[i] = MemoryPoint {
+                    p,
+                    t,
+                    seen: t,
+                    since,
+                };
             }
             None => {
                 self.index.insert(cell, self.points.len());
-                self.points.push(MemoryPoint { p, t, since: t });
+                self.points.push(MemoryPoint {
+                    p,
+                    t,
+                    seen: t,
+                    since: t,
+                });
                 self.cells.push(cell);
             }
         }
@@ -317,7 +334,10 @@ impl ObstacleMemory {
                 .beam_of(x, y)
                 .is_some_and(|k| beams.get(k) == Some(&Beam::TooClose))
             {
+                // A `−∞` beam over it is evidence that something is there
+                // now: it counts as seen, not only as kept.
                 m.t = m.t.max(now);
+                m.seen = m.seen.max(now);
             }
         }
     }
@@ -394,6 +414,7 @@ mod tests {
             &[MemoryPoint {
                 p: [2.0, 1.0],
                 t: 1.0,
+                seen: 1.0,
                 since: 1.0
             }]
         );
@@ -424,6 +445,7 @@ mod tests {
             &[MemoryPoint {
                 p: [0.0, 3.0],
                 t: 0.0,
+                seen: 0.0,
                 since: 0.0
             }]
         );

@@ -449,9 +449,18 @@ impl SafetyLayer {
                 (t, r, t.moving())
             })
             .collect();
-        // Older samples could only explain returns the memory has dropped.
+        // Older samples could only explain returns the memory has dropped:
+        // those seen before the retention time, unless a hold kept them
+        // (their `seen` stamp is then older; a held trail must stay
+        // explained).
+        let oldest_seen = self
+            .perception
+            .memory()
+            .points()
+            .iter()
+            .fold(view.t, |a, m| a.min(m.seen));
         self.trails
-            .prune(view.t - c.perception.memory.retention - TRAIL_GAP_S);
+            .prune((view.t - c.perception.memory.retention).min(oldest_seen) - TRAIL_GAP_S);
         for &(t, radius, _) in &movers {
             self.scene.movers.push(Mover {
                 p: to_robot(t.predicted_position(view.t)),
@@ -471,7 +480,9 @@ impl SafetyLayer {
             // A mover's trail: its prediction replaces it, for as long as
             // the returns are remembered, also after its track has died or
             // lost the flag (module docs, "The scene").
-            if !self.trails.explains(m.p, m.t, TRAIL_GAP_S) {
+            // Matched at the stamp of the scan that saw it, not at a
+            // hold's renewal: where the mover was when it left the return.
+            if !self.trails.explains(m.p, m.seen, TRAIL_GAP_S) {
                 self.scene.points.push(to_robot(m.p));
             }
         }
