@@ -95,6 +95,14 @@ pub struct Cluster {
     pub structure: bool,
 }
 
+/// The distance between two points of a scan. Plain sqrt, not `hypot`:
+/// hypot's overflow care is a libm call per beam pair (a fifth of the
+/// safety layer's step, measured), and a scan's points are metres apart.
+fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    let (dx, dy) = (a[0] - b[0], a[1] - b[1]);
+    (dx * dx + dy * dy).sqrt()
+}
+
 /// A run of beams being grown.
 #[derive(Debug, Clone, Copy)]
 struct Run {
@@ -123,7 +131,7 @@ pub(crate) fn cluster_scan(
             Beam::Return(r) => {
                 let p = points[i];
                 let joins = cur.is_some_and(|c| {
-                    let d = (p[0] - c.last_point[0]).hypot(p[1] - c.last_point[1]);
+                    let d = dist(p, c.last_point);
                     d <= cfg.jump_abs + cfg.jump_rel * r.max(c.last_range)
                 });
                 if joins {
@@ -167,7 +175,7 @@ pub(crate) fn cluster_scan(
             && let (Beam::Return(ra), Beam::Return(rb)) = (beams[ll], beams[f0])
         {
             let (a, b) = (points[ll], points[f0]);
-            if (a[0] - b[0]).hypot(a[1] - b[1]) <= cfg.jump_abs + cfg.jump_rel * ra.max(rb) {
+            if dist(a, b) <= cfg.jump_abs + cfg.jump_rel * ra.max(rb) {
                 runs.pop();
                 runs[0] = (fl, l0);
             }
@@ -231,7 +239,7 @@ fn summarise(
     let centroid = [sum[0] / count as f64, sum[1] / count as f64];
     let extent = members(first, last, n)
         .filter(|&i| matches!(beams[i], Beam::Return(_)))
-        .map(|i| (points[i][0] - centroid[0]).hypot(points[i][1] - centroid[1]))
+        .map(|i| dist(points[i], centroid))
         .fold(0.0, f64::max);
     let edge_range = |i: usize| match beams[i] {
         Beam::Return(r) => r,

@@ -74,8 +74,13 @@ impl Trails {
                 (None, None) => return false,
             };
             let dt = t - near.t;
-            let c = [near.p[0] + near.v[0] * dt, near.p[1] + near.v[1] * dt];
-            (c[0] - p[0]).hypot(c[1] - p[1]) <= near.radius
+            let (dx, dy) = (
+                near.p[0] + near.v[0] * dt - p[0],
+                near.p[1] + near.v[1] * dt - p[1],
+            );
+            // Plain sqrt: hypot is a libm call, and this runs for every
+            // remembered point each step.
+            (dx * dx + dy * dy).sqrt() <= near.radius
         })
     }
 }
