@@ -8,6 +8,7 @@ use nalgebra::DMatrix;
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 
 use crate::checks;
 use crate::em::GmmParams;
@@ -60,7 +61,8 @@ fn rows_of(data: &DMatrix<f64>, rows: &[usize]) -> DMatrix<f64> {
 /// the held-out log-likelihood. `groups[i]` is the demonstration of row i.
 ///
 /// It is [`selection_folds`], then [`selection_task`] for each k (the fit
-/// on all data, then each fold in order), then [`selection_from_tasks`]:
+/// on all data, then each fold; the tasks run in parallel on rayon's pool,
+/// the result is the same for any thread count), then [`selection_from_tasks`]:
 /// the tasks can run anywhere (Python's `gmrnav.scale` sends them to Ray)
 /// and give this result bit for bit.
 ///
@@ -76,20 +78,25 @@ pub fn select_n_components(
     params: &GmmParams,
 ) -> Result<Selection> {
     let row_fold = selection_folds(data, groups, ks, n_folds, params)?;
-    let mut values = Vec::with_capacity(ks.len() * (n_folds + 1));
-    for &k in ks {
-        values.push(selection_task(data, &row_fold, n_folds, params, k, None)?);
-        for f in 0..n_folds {
-            values.push(selection_task(
-                data,
-                &row_fold,
-                n_folds,
-                params,
-                k,
-                Some(f),
-            )?);
-        }
-    }
+    // The fits are independent: they run on rayon's pool, each task's value
+    // is the one it would have alone, and they are summed in the fixed order
+    // below, so the result does not depend on the thread count. A sweep's
+    // data are typically a few thousand rows (one EM chunk), so this is
+    // where a sweep finds its parallelism.
+    let tasks: Vec<(usize, Option<usize>)> = ks
+        .iter()
+        .flat_map(|&k| {
+            std::iter::once(None)
+                .chain((0..n_folds).map(Some))
+                .map(move |f| (k, f))
+        })
+        .collect();
+    let results: Vec<Result<f64>> = tasks
+        .par_iter()
+        .map(|&(k, fold)| selection_task(data, &row_fold, n_folds, params, k, fold))
+        .collect();
+    // The first error in the sweep's order, as a sequential sweep reports it.
+    let values = results.into_iter().collect::<Result<Vec<f64>>>()?;
     selection_from_tasks(ks, n_folds, data.nrows(), &values)
 }
 

@@ -124,3 +124,27 @@ fn the_sweep_as_tasks_is_the_sweep() {
     ));
     assert!(selection_from_tasks(&ks, 3, x.nrows(), &values[1..]).is_err());
 }
+
+/// The sweep's fits run in parallel: on a one-thread and a two-thread pool
+/// the selection is the same, bit for bit (and so is the error reported
+/// first when a candidate cannot be fitted).
+#[test]
+fn the_sweep_is_the_same_on_any_thread_count() {
+    let (x, g) = data();
+    let p = GmmParams::new(1).seed(3);
+    let on = |threads: usize, ks: &[usize]| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| select_n_components(&x, &g, ks, 3, &p))
+    };
+    let ks = [1, 2, 3, 5];
+    assert_eq!(on(1, &ks).unwrap(), on(2, &ks).unwrap());
+    let bad = [2, 300, 400];
+    assert_eq!(
+        on(1, &bad).unwrap_err().to_string(),
+        on(2, &bad).unwrap_err().to_string()
+    );
+    assert!(on(2, &bad).unwrap_err().to_string().contains("k = 300"));
+}

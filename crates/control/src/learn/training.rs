@@ -191,7 +191,9 @@ pub fn fit_data(
             }
             let folds = cfg.n_folds.min(n);
             // One candidate at a time (the folds depend only on the seed and
-            // the labels, so this equals one sweep) to report progress.
+            // the labels, so this equals one sweep) to report progress; a
+            // candidate's fits (all data, then each fold) run in parallel
+            // inside `select_n_components`.
             for &k in &cfg.ks {
                 on_candidate(k, false);
                 let sel = select_n_components(data, groups, &[k], folds, &params(k))?;
