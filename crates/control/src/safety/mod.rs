@@ -51,9 +51,19 @@
 //! disc, is smaller than the object. The trail is explained by where the
 //! mover was at each return's stamp, not by its current state run
 //! backwards, so a track that turned, slowed or died still explains what
-//! it left. The price: a static object taken for a likely mover (an
-//! estimate that drifts) loses the returns seen while it was so taken,
-//! the risk the likely-mover rule already takes with its disc.
+//! it left. A return counts as a trail only when the mover was there at
+//! both the first and the last scan that saw a return in its cell (the
+//! memory's `since` and `seen` stamps): a mover brings its surface into a
+//! cell, so the cell's first return is its own, while a static surface was
+//! there before any track passed. Without the first-sighting test, a box
+//! face that a track took for a likely mover (a sliver sliding along the
+//! face at the cone's edge while a weak wheel turned the robot) lost its
+//! returns beside the robot, which drove into it (`fault_weak_wheel`,
+//! tpgmm-map+safety, 1 run of 30; with the test none, and the moving cases'
+//! counts at 40 runs unchanged but for one fewer collided run of
+//! paper+safety in moving_crossing). A static object taken for a likely
+//! mover still loses the returns first seen while it was so taken, the
+//! risk the likely-mover rule already takes with its disc.
 //!
 //! # The admissible set (a dynamic window)
 //! The robot's velocity `c = (v₀, ω₀)` is the rate limiter's state, which
@@ -452,13 +462,13 @@ impl SafetyLayer {
         // Older samples could only explain returns the memory has dropped:
         // those seen before the retention time, unless a hold kept them
         // (their `seen` stamp is then older; a held trail must stay
-        // explained).
+        // explained), and the first sightings (`since`) of the cells kept.
         let oldest_seen = self
             .perception
             .memory()
             .points()
             .iter()
-            .fold(view.t, |a, m| a.min(m.seen));
+            .fold(view.t, |a, m| a.min(m.since));
         self.trails
             .prune((view.t - c.perception.memory.retention).min(oldest_seen) - TRAIL_GAP_S);
         for &(t, radius, _) in &movers {
@@ -480,9 +490,12 @@ impl SafetyLayer {
             // A mover's trail: its prediction replaces it, for as long as
             // the returns are remembered, also after its track has died or
             // lost the flag (module docs, "The scene").
-            // Matched at the stamp of the scan that saw it, not at a
-            // hold's renewal: where the mover was when it left the return.
-            if !self.trails.explains(m.p, m.seen, TRAIL_GAP_S) {
+            // Matched at the stamps of the scans that saw it, not at a
+            // hold's renewal: where the mover was when it left the return,
+            // and when the cell first held one (module docs).
+            if !(self.trails.explains(m.p, m.seen, TRAIL_GAP_S)
+                && self.trails.explains(m.p, m.since, TRAIL_GAP_S))
+            {
                 self.scene.points.push(to_robot(m.p));
             }
         }
