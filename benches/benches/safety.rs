@@ -18,33 +18,12 @@
 
 use std::hint::black_box;
 
-use control::controller::{Access, Controller, RobotSpec, SensorController, SensorView};
+use control::controller::{ConstantCommand, RobotSpec, SensorController, SensorView};
 use control::safety::{SafetyConfig, SafetyLayer};
 use criterion::{BatchSize, Criterion};
 use sim2d::map::{MovingObstacle, Shape};
 use sim2d::world::{World, WorldConfig};
 use sim2d::{Map, Observation, Pose2, Twist};
-
-/// Drives at a fixed (v, ω).
-struct Fixed(Twist);
-
-impl SensorController for Fixed {
-    fn reset(&mut self, _view: &SensorView<'_>) -> control::Result<()> {
-        Ok(())
-    }
-    fn command(&mut self, _view: &SensorView<'_>) -> control::Result<Twist> {
-        Ok(self.0)
-    }
-}
-
-impl Controller for Fixed {
-    fn name(&self) -> &str {
-        "fixed"
-    }
-    fn access(&mut self) -> Access<'_> {
-        Access::Sensors(self)
-    }
-}
 
 /// A layer warmed up over `steps` steps from `start`, and the next observation.
 fn warmed(start: Pose2, cmd: Twist, steps: usize) -> (SafetyLayer, Observation, RobotSpec) {
@@ -61,7 +40,8 @@ fn warmed(start: Pose2, cmd: Twist, steps: usize) -> (SafetyLayer, Observation, 
     assert_eq!(spec.sensor.n_beams, 640);
     let mut world = World::new(&map, config).unwrap();
     let mut obs = world.reset(start, 3).unwrap();
-    let mut layer = SafetyLayer::new(Box::new(Fixed(cmd)), SafetyConfig::default()).unwrap();
+    let mut layer =
+        SafetyLayer::new(Box::new(ConstantCommand(cmd)), SafetyConfig::default()).unwrap();
     SensorController::reset(
         &mut layer,
         &SensorView::from_observation(&obs, map.goal, &spec),
@@ -110,7 +90,7 @@ fn bench(c: &mut Criterion) {
         let (layer, next, spec) = warmed(start, cmd, steps);
         let goal = [6.0, 3.0];
         // The timed step is what the name says.
-        let mut probe = layer.with_inner(Box::new(Fixed(cmd)));
+        let mut probe = layer.with_inner(Box::new(ConstantCommand(cmd)));
         SensorController::command(
             &mut probe,
             &SensorView::from_observation(&next, goal, &spec),
@@ -124,7 +104,7 @@ fn bench(c: &mut Criterion) {
         }
         g.bench_function(name, |b| {
             b.iter_batched(
-                || layer.with_inner(Box::new(Fixed(cmd))),
+                || layer.with_inner(Box::new(ConstantCommand(cmd))),
                 |mut l| {
                     let view = SensorView::from_observation(black_box(&next), goal, &spec);
                     black_box(SensorController::command(&mut l, &view).unwrap())

@@ -187,3 +187,27 @@ pub trait Controller {
     /// commands it through this.
     fn access(&mut self) -> Access<'_>;
 }
+
+/// Commands the same twist at every step, whatever it sees: the open-loop
+/// driver of the safety layer's tests and bench (`SafetyLayer::new(Box::new(
+/// ConstantCommand(cmd)), …)`), and a baseline of nothing for experiments.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ConstantCommand(pub Twist);
+
+impl SensorController for ConstantCommand {
+    fn reset(&mut self, _view: &SensorView<'_>) -> Result<()> {
+        Ok(())
+    }
+    fn command(&mut self, _view: &SensorView<'_>) -> Result<Twist> {
+        Ok(self.0)
+    }
+}
+
+impl Controller for ConstantCommand {
+    fn name(&self) -> &str {
+        "constant"
+    }
+    fn access(&mut self) -> Access<'_> {
+        Access::Sensors(self)
+    }
+}

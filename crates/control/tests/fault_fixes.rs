@@ -5,7 +5,7 @@
 //! stopped by the safety layer; the sanitised scan keeps the box's returns).
 //! The weak-wheel fix is tested in `safety::filter` and `safety::response`.
 
-use control::controller::{Access, Controller, SensorController, SensorView};
+use control::controller::ConstantCommand;
 use control::demonstrator::{Demonstrator, DemonstratorConfig};
 use control::episode::{EpisodeLimits, Outcome, run_episode};
 use control::eval::Case;
@@ -13,29 +13,6 @@ use control::safety::{SafetyConfig, SafetyLayer};
 use control::sanitise::{ScanCheckConfig, sanitise_scan};
 use sim2d::world::{World, WorldConfig};
 use sim2d::{LaserScan, Map, Pose2, Twist};
-
-/// Drives at a fixed (v, ω).
-struct Fixed {
-    cmd: Twist,
-}
-
-impl SensorController for Fixed {
-    fn reset(&mut self, _view: &SensorView<'_>) -> control::Result<()> {
-        Ok(())
-    }
-    fn command(&mut self, _view: &SensorView<'_>) -> control::Result<Twist> {
-        Ok(self.cmd)
-    }
-}
-
-impl Controller for Fixed {
-    fn name(&self) -> &str {
-        "fixed"
-    }
-    fn access(&mut self) -> Access<'_> {
-        Access::Sensors(self)
-    }
-}
 
 /// The suite's noisy world with `case`'s fault on top.
 fn world_config(case: Case) -> WorldConfig {
@@ -136,9 +113,7 @@ fn the_box_stays_in_a_corrupted_scan_and_still_stops_the_robot() {
     // Closed loop: a controller driving at the box is stopped short of it.
     let mut world = World::new(&map, faulty).unwrap();
     let mut layer = SafetyLayer::new(
-        Box::new(Fixed {
-            cmd: Twist { v: 0.6, omega: 0.0 },
-        }),
+        Box::new(ConstantCommand(Twist { v: 0.6, omega: 0.0 })),
         SafetyConfig::default(),
     )
     .unwrap();

@@ -3,7 +3,9 @@
 //! keeps a map-aware controller map-aware, and never returns NaN whatever
 //! the scan holds.
 
-use control::controller::{Access, Controller, RobotSpec, SensorController, SensorView};
+use control::controller::{
+    Access, ConstantCommand, Controller, RobotSpec, SensorController, SensorView,
+};
 use control::demonstrator::{Demonstrator, DemonstratorConfig};
 use control::episode::{EpisodeLimits, Outcome, run_episode};
 use control::safety::{SafetyConfig, SafetyLayer};
@@ -11,33 +13,8 @@ use sim2d::map::{MovingObstacle, Shape};
 use sim2d::world::{World, WorldConfig};
 use sim2d::{LaserScan, Map, Odometry, Pose2, Twist};
 
-/// Drives at a fixed (v, ω), and logs what it asked for.
-struct Fixed {
-    cmd: Twist,
-}
-
-impl SensorController for Fixed {
-    fn reset(&mut self, _view: &SensorView<'_>) -> control::Result<()> {
-        Ok(())
-    }
-    fn command(&mut self, _view: &SensorView<'_>) -> control::Result<Twist> {
-        Ok(self.cmd)
-    }
-}
-
-impl Controller for Fixed {
-    fn name(&self) -> &str {
-        "fixed"
-    }
-    fn access(&mut self) -> Access<'_> {
-        Access::Sensors(self)
-    }
-}
-
 fn fixed(v: f64, omega: f64) -> Box<dyn Controller> {
-    Box::new(Fixed {
-        cmd: Twist { v, omega },
-    })
+    Box::new(ConstantCommand(Twist { v, omega }))
 }
 
 fn noisy() -> WorldConfig {
@@ -68,7 +45,7 @@ fn free_space_commands_pass_bit_for_bit() {
         omega: 0.0123,
     };
     let mut layer = SafetyLayer::new(fixed(cmd.v, cmd.omega), SafetyConfig::default()).unwrap();
-    assert_eq!(layer.name(), "fixed+safety");
+    assert_eq!(layer.name(), "constant+safety");
     let start = Pose2 {
         x: 1.5,
         y: 6.0,

@@ -49,7 +49,7 @@ use sim2d::world::WorldConfig;
 use sim2d::{Pose2, Twist};
 
 use super::{GlobalPlanner, Route, finite_or, perception_config, too_close_points};
-use crate::controller::{Access, Controller, Localisation, MapAwareController, SensorView};
+use crate::controller::SensorView;
 use crate::demonstrator::DemonstratorConfig;
 use crate::demonstrator::grid::GridConfig;
 use crate::demonstrator::planner::PlannerConfig;
@@ -297,33 +297,13 @@ impl Apf {
     }
 }
 
-impl Controller for Apf {
-    fn name(&self) -> &str {
-        "apf"
-    }
-
-    fn access(&mut self) -> Access<'_> {
-        Access::MapAware(self)
-    }
-}
-
-impl MapAwareController for Apf {
-    /// Plans on `map` from the **odometry** pose; `_loc` (ground truth) is
-    /// not used (see [`super`]).
-    fn reset(&mut self, map: &Map, view: &SensorView<'_>, _loc: &Localisation) -> Result<()> {
-        self.start(map, view)
-    }
-
-    /// The APF command from the view's odometry and scan; `_loc` is not used.
-    fn command(&mut self, view: &SensorView<'_>, _loc: &Localisation) -> Result<Twist> {
-        self.step(view)
-    }
-}
+map_aware_on_odometry!(Apf, "apf");
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::baselines::test_support::{odom, room, scan_of, spec};
+    use crate::controller::{Localisation, MapAwareController};
 
     /// The gradient by hand: attraction a unit vector to the carrot; one
     /// return straight left at 0.3 m from the centre pushes straight right

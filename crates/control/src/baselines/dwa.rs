@@ -91,7 +91,7 @@ use sim2d::world::WorldConfig;
 
 use super::field::NearestField;
 use super::{GlobalPlanner, Route, Surroundings, SurroundingsConfig, finite_or, perception_config};
-use crate::controller::{Access, Controller, Localisation, MapAwareController, SensorView};
+use crate::controller::SensorView;
 use crate::demonstrator::DemonstratorConfig;
 use crate::demonstrator::grid::GridConfig;
 use crate::demonstrator::planner::PlannerConfig;
@@ -529,33 +529,13 @@ fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
         .collect()
 }
 
-impl Controller for Dwa {
-    fn name(&self) -> &str {
-        "dwa"
-    }
-
-    fn access(&mut self) -> Access<'_> {
-        Access::MapAware(self)
-    }
-}
-
-impl MapAwareController for Dwa {
-    /// Plans on `map` from the **odometry** pose; `_loc` (ground truth) is
-    /// not used (see [`super`]).
-    fn reset(&mut self, map: &Map, view: &SensorView<'_>, _loc: &Localisation) -> Result<()> {
-        self.start(map, view)
-    }
-
-    /// The DWA command from the view's odometry and scan; `_loc` is not used.
-    fn command(&mut self, view: &SensorView<'_>, _loc: &Localisation) -> Result<Twist> {
-        self.step(view)
-    }
-}
+map_aware_on_odometry!(Dwa, "dwa");
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::baselines::test_support::{odom, room, scan_of, spec};
+    use crate::controller::{Localisation, MapAwareController};
     use sim2d::Pose2;
 
     fn loc() -> Localisation {

@@ -46,6 +46,46 @@
 //! `track --policy dwa|apf` selects one, `--policy all` runs them after the
 //! learned ones (`crate::policy::kind::PolicySelection`).
 
+/// The controller impls every baseline shares: map-aware access (it reads
+/// the map file), `reset` plans from the **odometry** pose with the type's
+/// `start(map, view)`, `command` is its `step(view)`. The ground-truth
+/// [`Localisation`](crate::controller::Localisation) the episode loop
+/// passes is never read (module docs).
+macro_rules! map_aware_on_odometry {
+    ($ty:ty, $name:literal) => {
+        impl $crate::controller::Controller for $ty {
+            fn name(&self) -> &str {
+                $name
+            }
+
+            fn access(&mut self) -> $crate::controller::Access<'_> {
+                $crate::controller::Access::MapAware(self)
+            }
+        }
+
+        impl $crate::controller::MapAwareController for $ty {
+            /// Plans on `map` from the odometry pose; `_loc` is not used.
+            fn reset(
+                &mut self,
+                map: &sim2d::map::Map,
+                view: &$crate::controller::SensorView<'_>,
+                _loc: &$crate::controller::Localisation,
+            ) -> $crate::error::Result<()> {
+                self.start(map, view)
+            }
+
+            /// The command from the view's odometry and scan; `_loc` is not used.
+            fn command(
+                &mut self,
+                view: &$crate::controller::SensorView<'_>,
+                _loc: &$crate::controller::Localisation,
+            ) -> $crate::error::Result<sim2d::Twist> {
+                self.step(view)
+            }
+        }
+    };
+}
+
 pub mod apf;
 pub mod dwa;
 pub mod field;
