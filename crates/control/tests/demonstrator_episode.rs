@@ -2,34 +2,13 @@
 //! do not stop the run, time-outs, clearance, bad commands, and recording.
 
 use control::ControlError;
-use control::controller::{Access, Controller, SensorController, SensorView};
+use control::controller::ConstantCommand;
 use control::demonstrator::{Demonstrator, DemonstratorConfig};
 use control::episode::{EpisodeLimits, Outcome, run_episode};
 use sim2d::map::Map;
 use sim2d::record::Recorder;
 use sim2d::world::{World, WorldConfig};
 use sim2d::{Pose2, Twist};
-
-/// Always the same command.
-struct Constant(Twist);
-
-impl SensorController for Constant {
-    fn reset(&mut self, _view: &SensorView<'_>) -> control::Result<()> {
-        Ok(())
-    }
-    fn command(&mut self, _view: &SensorView<'_>) -> control::Result<Twist> {
-        Ok(self.0)
-    }
-}
-
-impl Controller for Constant {
-    fn name(&self) -> &str {
-        "constant"
-    }
-    fn access(&mut self) -> Access<'_> {
-        Access::Sensors(self)
-    }
-}
 
 fn world(map: &Map) -> World {
     World::new(map, WorldConfig::default()).unwrap()
@@ -39,7 +18,7 @@ fn world(map: &Map) -> World {
 fn a_collision_is_counted_and_the_run_goes_on_to_the_time_limit() {
     let map = Map::builtin("task1").unwrap();
     let mut w = world(&map);
-    let mut c = Constant(Twist { v: 0.5, omega: 0.0 });
+    let mut c = ConstantCommand(Twist { v: 0.5, omega: 0.0 });
     let limits = EpisodeLimits {
         max_time_s: 10.0,
         ..Default::default()
@@ -68,7 +47,7 @@ fn a_collision_is_counted_and_the_run_goes_on_to_the_time_limit() {
 fn standing_still_times_out_with_exact_clearance() {
     let map = Map::builtin("task1").unwrap();
     let mut w = world(&map);
-    let mut c = Constant(Twist::default());
+    let mut c = ConstantCommand(Twist::default());
     let limits = EpisodeLimits {
         max_time_s: 2.0,
         ..Default::default()
@@ -97,7 +76,7 @@ fn standing_still_times_out_with_exact_clearance() {
 fn a_non_finite_command_is_an_error_naming_the_controller() {
     let map = Map::builtin("task1").unwrap();
     let mut w = world(&map);
-    let mut c = Constant(Twist {
+    let mut c = ConstantCommand(Twist {
         v: f64::NAN,
         omega: 0.0,
     });
