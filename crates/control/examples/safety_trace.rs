@@ -443,8 +443,9 @@ fn main() {
     }
 }
 
-/// The layer's defaults, with `TRAIL_MARGIN=m` overriding `trail_margin`
-/// (to measure it).
+/// The layer's defaults, with `TRAIL_MARGIN=m` overriding `trail_margin` and
+/// `HOLD_UNSEEN_M=m` the memory's `hold_unseen_m` (0 turns the hold off)
+/// and `HOLD_MIN_SCANS=n` its `hold_min_scans`, to measure them.
 fn config() -> SafetyConfig {
     let mut c = SafetyConfig::default();
     if let Some(x) = std::env::var("TRAIL_MARGIN")
@@ -452,6 +453,18 @@ fn config() -> SafetyConfig {
         .and_then(|s| s.parse::<f64>().ok())
     {
         c.trail_margin = x;
+    }
+    if let Some(x) = std::env::var("HOLD_UNSEEN_M")
+        .ok()
+        .and_then(|s| s.parse::<f64>().ok())
+    {
+        c.perception.memory.hold_unseen_m = x;
+    }
+    if let Some(x) = std::env::var("HOLD_MIN_SCANS")
+        .ok()
+        .and_then(|s| s.parse::<u32>().ok())
+    {
+        c.perception.memory.hold_min_scans = x;
     }
     c
 }

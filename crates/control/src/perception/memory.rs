@@ -59,7 +59,8 @@ pub struct MemoryConfig {
     /// Radius (m) round the sensor within which a point that no beam of
     /// the current scan covers (outside its cone) is renewed with each scan
     /// (0 = off, the default), ≥ 0, if its cell held returns for
-    /// `hold_min_seen_s` (a static surface, not a mover's trail). The
+    /// `hold_min_seen_s` and in `hold_min_scans` scans (a static surface,
+    /// not a mover's trail). The
     /// sensor cannot refresh or contradict
     /// a point beside the robot, so its age says nothing about it: without
     /// this, a robot that stands beside a box for `retention` forgets it
@@ -72,6 +73,16 @@ pub struct MemoryConfig {
     /// 3 cm cell in about 0.1 s at 0.3 m/s, so its trail is not held (it
     /// expires with `retention` as before).
     pub hold_min_seen_s: f64,
+    /// How many scans must have seen a return in a point's cell before it
+    /// is held unseen (default 15, half a second of the Kinect's 30 Hz).
+    /// The time gate alone let a mover's returns through: a `moving_*`
+    /// obstacle goes back and forth and comes back to its own cells, so
+    /// the first and last sightings of a cell can be seconds apart after
+    /// a few scans; held beside the robot, they kept a robot standing in
+    /// the mover's way until it came back (demonstrator+safety,
+    /// moving_obstacle, task1: 26 collided runs of 200 against 18 without
+    /// the layer). A static surface in view is seen by every scan.
+    pub hold_min_scans: u32,
 }
 
 impl Default for MemoryConfig {
@@ -85,6 +96,7 @@ impl Default for MemoryConfig {
             hold_too_close: false,
             hold_unseen_m: 0.0,
             hold_min_seen_s: 1.0,
+            hold_min_scans: 15,
         }
     }
 }
@@ -126,6 +138,9 @@ pub struct MemoryPoint {
     /// cell was last empty (s): `t − since` is how long the surface stayed
     /// put there.
     pub since: f64,
+    /// How many scans saw a return in its cell since the cell was last
+    /// empty (several returns of one scan count once).
+    pub scans: u32,
 }
 
 type Cell = (i64, i64);
@@ -233,12 +248,16 @@ impl ObstacleMemory {
         let cell = self.cell_of(p);
         match self.index.get(&cell) {
             Some(&i) => {
-                let since = self.points[i].since.min(t);
+                let old = self.points[i];
+                // A later stamp is a new scan; the same stamp is another
+                // beam of the scan that already counted.
+                let scans = old.scans + u32::from(t > old.seen);
                 self.points[i] = MemoryPoint {
                     p,
                     t,
                     seen: t,
-                    since,
+                    since: old.since.min(t),
+                    scans,
                 };
             }
             None => {
@@ -248,6 +267,7 @@ impl ObstacleMemory {
                     t,
                     seen: t,
                     since: t,
+                    scans: 1,
                 });
                 self.cells.push(cell);
             }
@@ -344,7 +364,8 @@ impl ObstacleMemory {
 
     /// Renews the points within `hold_unseen_m` of the sensor that no beam
     /// of `frame` covers and whose cell held returns for at least
-    /// `hold_min_seen_s` (see [`MemoryConfig::hold_unseen_m`]).
+    /// `hold_min_seen_s`, in at least `hold_min_scans` scans (see
+    /// [`MemoryConfig::hold_unseen_m`]).
     pub(crate) fn hold_unseen(&mut self, frame: &ScanFrame, now: f64) {
         let r = self.config.hold_unseen_m;
         if r <= 0.0 {
@@ -354,7 +375,10 @@ impl ObstacleMemory {
         let (hs, hc) = frame.heading.sin_cos();
         for m in &mut self.points {
             let (dx, dy) = (m.p[0] - frame.origin[0], m.p[1] - frame.origin[1]);
-            if dx * dx + dy * dy > r * r || m.t - m.since < min_seen {
+            if dx * dx + dy * dy > r * r
+                || m.t - m.since < min_seen
+                || m.scans < self.config.hold_min_scans
+            {
                 continue;
             }
             let (x, y) = (hc * dx + hs * dy, -hs * dx + hc * dy);
@@ -401,6 +425,36 @@ mod tests {
         ScanFrame::new([0.0, 0.0], 0.0, -0.5, 1.0 / 100.0, 101, 4.0)
     }
 
+    /// A cell seen in a few scans on two passes 1.2 s apart (a mover that
+    /// went back and forth) is not held beside the robot, though its first
+    /// and last sightings pass the time gate; one seen by every scan for
+    /// the same time is. The beams of one scan count once.
+    #[test]
+    fn only_a_surface_seen_scan_after_scan_is_held_unseen() {
+        let config = MemoryConfig {
+            hold_unseen_m: 0.6,
+            ..MemoryConfig::default()
+        };
+        // The sensor faces away (heading π): no beam covers the point.
+        let behind = ScanFrame::new([0.0, 0.0], std::f64::consts::PI, -0.5, 0.01, 101, 4.0);
+        let held_after = |stamps: &[f64]| {
+            let mut m = ObstacleMemory::new(config).unwrap();
+            for &t in stamps {
+                m.insert([0.3, 0.0], t);
+                m.insert([0.301, 0.0], t);
+            }
+            let last = *stamps.last().unwrap();
+            let scans = m.points()[0].scans;
+            m.hold_unseen(&behind, last + 3.0);
+            m.expire(last + 3.0);
+            (scans, m.len() == 1)
+        };
+        let two_passes = [0.0, 0.033, 1.2, 1.233];
+        assert_eq!(held_after(&two_passes), (4, false));
+        let every_scan: Vec<f64> = (0..=37).map(|k| k as f64 / 30.0).collect();
+        assert_eq!(held_after(&every_scan), (38, true));
+    }
+
     #[test]
     fn one_point_per_cell_and_expiry() {
         let mut m = ObstacleMemory::new(MemoryConfig::default()).unwrap();
@@ -415,7 +469,8 @@ mod tests {
                 p: [2.0, 1.0],
                 t: 1.0,
                 seen: 1.0,
-                since: 1.0
+                since: 1.0,
+                scans: 1
             }]
         );
     }
@@ -446,7 +501,8 @@ mod tests {
                 p: [0.0, 3.0],
                 t: 0.0,
                 seen: 0.0,
-                since: 0.0
+                since: 0.0,
+                scans: 1
             }]
         );
     }
