@@ -371,14 +371,11 @@ impl ObstacleMemory {
         if r <= 0.0 {
             return;
         }
-        let min_seen = self.config.hold_min_seen_s;
+        let (min_seen, min_scans) = (self.config.hold_min_seen_s, self.config.hold_min_scans);
         let (hs, hc) = frame.heading.sin_cos();
         for m in &mut self.points {
             let (dx, dy) = (m.p[0] - frame.origin[0], m.p[1] - frame.origin[1]);
-            if dx * dx + dy * dy > r * r
-                || m.t - m.since < min_seen
-                || m.scans < self.config.hold_min_scans
-            {
+            if dx * dx + dy * dy > r * r || m.t - m.since < min_seen || m.scans < min_scans {
                 continue;
             }
             let (x, y) = (hc * dx + hs * dy, -hs * dx + hc * dy);

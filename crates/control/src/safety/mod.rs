@@ -463,14 +463,14 @@ impl SafetyLayer {
         // those seen before the retention time, unless a hold kept them
         // (their `seen` stamp is then older; a held trail must stay
         // explained), and the first sightings (`since`) of the cells kept.
-        let oldest_seen = self
+        let oldest_sighting = self
             .perception
             .memory()
             .points()
             .iter()
             .fold(view.t, |a, m| a.min(m.since));
         self.trails
-            .prune((view.t - c.perception.memory.retention).min(oldest_seen) - TRAIL_GAP_S);
+            .prune((view.t - c.perception.memory.retention).min(oldest_sighting) - TRAIL_GAP_S);
         for &(t, radius, _) in &movers {
             self.scene.movers.push(Mover {
                 p: to_robot(t.predicted_position(view.t)),
