@@ -11,7 +11,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use crate::checks;
-use crate::em::GmmParams;
+use crate::em::{FittedGmm, GmmParams};
 use crate::error::{GmmError, Result};
 
 /// One candidate K of the sweep.
@@ -168,6 +168,24 @@ pub fn selection_task(
     k: usize,
     fold: Option<usize>,
 ) -> Result<f64> {
+    selection_task_with_fit(data, row_fold, n_folds, params, k, fold).map(|(v, _)| v)
+}
+
+/// [`selection_task`], also returning the fit on all data when `fold` is
+/// None: for the chosen K it is the model the sweep ends with, the same
+/// bits as fitting `params` with `k` components again (a caller that keeps
+/// it saves that fit).
+///
+/// # Errors
+/// As [`selection_task`].
+pub fn selection_task_with_fit(
+    data: &DMatrix<f64>,
+    row_fold: &[usize],
+    n_folds: usize,
+    params: &GmmParams,
+    k: usize,
+    fold: Option<usize>,
+) -> Result<(f64, Option<FittedGmm>)> {
     checks::count(
         "row_fold (one fold per data row)",
         row_fold.len(),
@@ -184,7 +202,7 @@ pub fn selection_task(
     match fold {
         None => {
             let full = p.fit(data).map_err(wrap(String::new()))?;
-            full.model().bic(data)
+            Ok((full.model().bic(data)?, Some(full)))
         }
         Some(f) => {
             if f >= n_folds {
@@ -198,7 +216,10 @@ pub fn selection_task(
             let fit = p
                 .fit(&rows_of(data, &train))
                 .map_err(wrap(format!(" (cross-validation fold {f})")))?;
-            Ok(fit.model().score_samples(&rows_of(data, &test))?.sum())
+            Ok((
+                fit.model().score_samples(&rows_of(data, &test))?.sum(),
+                None,
+            ))
         }
     }
 }

@@ -21,6 +21,7 @@ use wide::f64x2;
 use super::fast_exp::exp_nonpositive_x2;
 use super::lanes::{dot, dot2x4, dot4, pair, row, sum};
 use super::linalg::{cholesky_checked, invert_lower};
+use super::quadratic::Body;
 
 /// Samples per inner block: the per-block scratch (K × BLOCK log-densities,
 /// D × BLOCK differences) stays in L1/L2.
@@ -157,13 +158,13 @@ pub(crate) struct Scratch {
     pub lp: Vec<f64>,
     /// x − μ_k for every component, K × D × BLOCK (kept from the E-step
     /// for the M-step statistics).
-    diff: Vec<f64>,
+    pub(crate) diff: Vec<f64>,
     /// x − c_k for one component when the statistics use other centres.
-    diff_c: Vec<f64>,
+    pub(crate) diff_c: Vec<f64>,
     /// Per-sample log normaliser ln Σ_k π_k N_k, BLOCK.
     pub lnorm: Vec<f64>,
     /// Weighted differences γ (x − c), D × BLOCK.
-    wd: Vec<f64>,
+    pub(crate) wd: Vec<f64>,
 }
 
 impl Scratch {
@@ -358,7 +359,7 @@ impl Stats {
         }
     }
 
-    fn add(&mut self, o: &Stats) {
+    pub(crate) fn add(&mut self, o: &Stats) {
         for (a, b) in self.nk.iter_mut().zip(&o.nk) {
             *a += b;
         }
@@ -390,94 +391,38 @@ pub(crate) fn ranges(n: usize, size: usize) -> Vec<(usize, usize)> {
 /// M-step accumulated on the fly. `centers = None` centres the statistics
 /// on the current means (the differences are then reused from the
 /// E-step); `Some` gives other centres (used to redo a pass when the
-/// shifted formula would cancel badly).
+/// shifted formula would cancel badly). Runs on the fastest body this CPU
+/// has; every body gives the same bits ([`crate::kernel::exact_simd`]).
 pub(crate) fn e_step_stats(
     comps: &Comps,
     data: &DMatrix<f64>,
     centers: Option<&[Vec<f64>]>,
 ) -> Stats {
+    e_step_stats_on(Body::best(), comps, data, centers)
+}
+
+/// [`e_step_stats`] on a given body ([`Body::Avx2Fma`] runs the two-lane
+/// pass: the exact pass has no product for FMA to fuse without changing
+/// its bits). Panics when the CPU cannot run it (a caller bug: check
+/// [`Body::available`]).
+pub(crate) fn e_step_stats_on(
+    body: Body,
+    comps: &Comps,
+    data: &DMatrix<f64>,
+    centers: Option<&[Vec<f64>]>,
+) -> Stats {
+    assert!(
+        body.available(),
+        "the {body:?} body does not run on this CPU"
+    );
     let (n, d, k) = (data.nrows(), comps.d, comps.k());
     let x = data.as_slice();
     let parts: Vec<Stats> = chunks(n)
         .into_par_iter()
-        .map(|(lo, hi)| {
-            let mut st = Stats::zeros(d, k);
-            let mut s = Scratch::new(d, k);
-            let mut start = lo;
-            while start < hi {
-                let len = BLOCK.min(hi - start);
-                log_prob_block(comps, x, n, start, len, &mut s);
-                for v in &s.lnorm[..len] {
-                    st.loglik += v;
-                }
-                for c in 0..k {
-                    let diff: &[f64] = match centers {
-                        None => &s.diff[c * d * BLOCK..(c + 1) * d * BLOCK],
-                        Some(cs) => {
-                            fill_diff(x, n, start, len, &cs[c], &mut s.diff_c);
-                            &s.diff_c
-                        }
-                    };
-                    let g: &[f64; BLOCK] =
-                        s.lp[c * BLOCK..(c + 1) * BLOCK].try_into().expect("block");
-                    st.nk[c] += sum(g);
-                    for j in 0..d {
-                        let dj = &diff[j * BLOCK..(j + 1) * BLOCK];
-                        let wj = &mut s.wd[j * BLOCK..(j + 1) * BLOCK];
-                        for ((w, gv), dv) in wj.iter_mut().zip(g).zip(dj) {
-                            *w = gv * dv;
-                        }
-                        st.s1[c * d + j] += sum(wj);
-                    }
-                    let s2 = &mut st.s2[c * d * d..(c + 1) * d * d];
-                    if comps.diag {
-                        for j in 0..d {
-                            s2[j * d + j] += dot(row(&s.wd, j), row(diff, j));
-                        }
-                        continue;
-                    }
-                    // Rows in pairs, columns in fours from the 4-aligned
-                    // column at or below the pair: a 2 × 4 tile of S keeps
-                    // its accumulators in registers and loads each
-                    // weighted row once per four columns. A few
-                    // lower-triangle entries are computed for nothing
-                    // (m_step reads l ≥ j only).
-                    let mut j = 0;
-                    while j < d {
-                        let pair = j + 1 < d;
-                        let mut l = j - j % 4;
-                        while l + 4 <= d {
-                            let r = [
-                                row(diff, l),
-                                row(diff, l + 1),
-                                row(diff, l + 2),
-                                row(diff, l + 3),
-                            ];
-                            if pair {
-                                let t = dot2x4(row(&s.wd, j), row(&s.wd, j + 1), r);
-                                for q in 0..4 {
-                                    s2[j * d + l + q] += t[0][q];
-                                    s2[(j + 1) * d + l + q] += t[1][q];
-                                }
-                            } else {
-                                let t = dot4(row(&s.wd, j), r);
-                                for q in 0..4 {
-                                    s2[j * d + l + q] += t[q];
-                                }
-                            }
-                            l += 4;
-                        }
-                        for jj in j..(j + 2).min(d) {
-                            for l in l.max(jj)..d {
-                                s2[jj * d + l] += dot(row(&s.wd, jj), row(diff, l));
-                            }
-                        }
-                        j += 2;
-                    }
-                }
-                start += len;
-            }
-            st
+        .map(|range| match body {
+            #[cfg(target_arch = "x86_64")]
+            Body::Avx512 => super::exact_simd::e_step_chunk(comps, x, n, centers, range),
+            _ => chunk_two_lane(comps, x, n, centers, range),
         })
         .collect();
     let mut total = Stats::zeros(d, k);
@@ -485,4 +430,212 @@ pub(crate) fn e_step_stats(
         total.add(p);
     }
     total
+}
+
+/// One chunk `lo..hi` of the exact pass on two-lane vectors.
+fn chunk_two_lane(
+    comps: &Comps,
+    x: &[f64],
+    n: usize,
+    centers: Option<&[Vec<f64>]>,
+    (lo, hi): (usize, usize),
+) -> Stats {
+    let (d, k) = (comps.d, comps.k());
+    let mut st = Stats::zeros(d, k);
+    let mut s = Scratch::new(d, k);
+    let mut start = lo;
+    while start < hi {
+        let len = BLOCK.min(hi - start);
+        log_prob_block(comps, x, n, start, len, &mut s);
+        add_block_stats(
+            comps,
+            (x, n, start, len),
+            centers,
+            &mut s,
+            &mut st,
+            BlockKernels {
+                fill: fill_diff,
+                sum: |g: &[f64; BLOCK]| sum(g),
+                weigh: |g: &[f64; BLOCK], dj: &[f64; BLOCK], wj: &mut [f64]| {
+                    for ((w, gv), dv) in wj.iter_mut().zip(g).zip(dj) {
+                        *w = gv * dv;
+                    }
+                    sum(wj)
+                },
+                dot: |a: &[f64; BLOCK], b: &[f64; BLOCK]| dot(a, b),
+            },
+        );
+        start += len;
+    }
+    st
+}
+
+/// A body's kernels over block rows, for [`add_block_stats`]: `fill` is
+/// [`fill_diff`]'s contract, `sum` and `dot` sum in [`super::lanes::sum`]'s
+/// order, `weigh(g, d, w)` writes w = g·d and returns its sum.
+pub(crate) struct BlockKernels<F, S, W, D> {
+    pub fill: F,
+    pub sum: S,
+    pub weigh: W,
+    pub dot: D,
+}
+
+/// The block's log-likelihood and M-step statistics into `st`, from the
+/// responsibilities and differences the E-step left in `s` (the
+/// differences about other centres when `centers` is given), through a
+/// body's kernels: the one loop every body runs, so that they add the same
+/// terms in the same order.
+#[inline(always)]
+pub(crate) fn add_block_stats<F, S, W, D>(
+    comps: &Comps,
+    (x, n, start, len): (&[f64], usize, usize, usize),
+    centers: Option<&[Vec<f64>]>,
+    s: &mut Scratch,
+    st: &mut Stats,
+    kern: BlockKernels<F, S, W, D>,
+) where
+    F: Fn(&[f64], usize, usize, usize, &[f64], &mut [f64]),
+    S: Fn(&[f64; BLOCK]) -> f64,
+    W: Fn(&[f64; BLOCK], &[f64; BLOCK], &mut [f64]) -> f64,
+    D: Fn(&[f64; BLOCK], &[f64; BLOCK]) -> f64,
+{
+    let (d, k) = (comps.d, comps.k());
+    for v in &s.lnorm[..len] {
+        st.loglik += v;
+    }
+    for c in 0..k {
+        let diff: &[f64] = match centers {
+            None => &s.diff[c * d * BLOCK..(c + 1) * d * BLOCK],
+            Some(cs) => {
+                (kern.fill)(x, n, start, len, &cs[c], &mut s.diff_c);
+                &s.diff_c
+            }
+        };
+        let g = row(&s.lp, c);
+        st.nk[c] += (kern.sum)(g);
+        for j in 0..d {
+            st.s1[c * d + j] +=
+                (kern.weigh)(g, row(diff, j), &mut s.wd[j * BLOCK..(j + 1) * BLOCK]);
+        }
+        let s2 = &mut st.s2[c * d * d..(c + 1) * d * d];
+        if comps.diag {
+            for j in 0..d {
+                s2[j * d + j] += (kern.dot)(row(&s.wd, j), row(diff, j));
+            }
+            continue;
+        }
+        scatter_full(d, &s.wd, diff, s2, &kern.dot);
+    }
+}
+
+/// s2 += the upper triangle of wd · diffᵀ for a full model, where `dot`
+/// is the plain dot product of two block rows (the body's own; every body
+/// sums in the order of [`super::lanes::dot`]).
+///
+/// Rows in pairs, columns in fours from the 4-aligned column at or below
+/// the pair: a 2 × 4 tile of S keeps its accumulators in registers and
+/// loads each weighted row once per four columns. A few lower-triangle
+/// entries are computed for nothing (m_step reads l ≥ j only).
+#[inline(always)]
+pub(crate) fn scatter_full(
+    d: usize,
+    wd: &[f64],
+    diff: &[f64],
+    s2: &mut [f64],
+    dot: impl Fn(&[f64; BLOCK], &[f64; BLOCK]) -> f64,
+) {
+    let mut j = 0;
+    while j < d {
+        let pair = j + 1 < d;
+        let mut l = j - j % 4;
+        while l + 4 <= d {
+            let r = [
+                row(diff, l),
+                row(diff, l + 1),
+                row(diff, l + 2),
+                row(diff, l + 3),
+            ];
+            if pair {
+                let t = dot2x4(row(wd, j), row(wd, j + 1), r);
+                for q in 0..4 {
+                    s2[j * d + l + q] += t[0][q];
+                    s2[(j + 1) * d + l + q] += t[1][q];
+                }
+            } else {
+                let t = dot4(row(wd, j), r);
+                for q in 0..4 {
+                    s2[j * d + l + q] += t[q];
+                }
+            }
+            l += 4;
+        }
+        for jj in j..(j + 2).min(d) {
+            for l in l.max(jj)..d {
+                s2[jj * d + l] += dot(row(wd, jj), row(diff, l));
+            }
+        }
+        j += 2;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Body, Stats, e_step_stats_on};
+    use crate::kernel::quadratic::tests::{bodies, problem};
+
+    fn bits(s: &Stats) -> Vec<u64> {
+        s.nk.iter()
+            .chain(&s.s1)
+            .chain(&s.s2)
+            .chain([&s.loglik])
+            .map(|v| v.to_bits())
+            .collect()
+    }
+
+    /// Every body gives the two-lane body's statistics bit for bit: every
+    /// D from 1 to 6 (the 2 × 4 scatter tiles start at 4), diagonal and
+    /// full, with the statistics about the means and about other centres,
+    /// on sizes that end inside a tile, inside a block and across chunks.
+    #[test]
+    fn exact_pass_is_bit_identical_on_every_body() {
+        for n in [5, 61, 1000, 9001] {
+            for d in 1..=6 {
+                for k in [1, 3, 7] {
+                    for diag in [false, true] {
+                        let (data, comps) = problem(n, d, k, 6.0, 1.0, diag);
+                        let others: Vec<Vec<f64>> = comps
+                            .comps
+                            .iter()
+                            .map(|c| c.mean.iter().map(|m| m + 0.25).collect())
+                            .collect();
+                        for centers in [None, Some(&others[..])] {
+                            let want = bits(&e_step_stats_on(Body::Sse2, &comps, &data, centers));
+                            for body in bodies() {
+                                let got = e_step_stats_on(body, &comps, &data, centers);
+                                assert_eq!(
+                                    bits(&got),
+                                    want,
+                                    "{body:?}, n {n}, d {d}, k {k}, diag {diag}, centres {}",
+                                    centers.is_some()
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// A sample lost by every component: −∞ and uniform weights on every
+    /// body, as on the two-lane one.
+    #[test]
+    fn a_lost_sample_is_minus_infinity_on_every_body() {
+        let (mut data, comps) = problem(70, 2, 3, 1.0, 0.01, false);
+        data[(65, 0)] = 1e200;
+        for body in bodies() {
+            let st = e_step_stats_on(body, &comps, &data, None);
+            assert_eq!(st.loglik, f64::NEG_INFINITY, "{body:?}");
+            assert!(st.nk.iter().all(|v| v.is_finite()), "{body:?}");
+        }
+    }
 }

@@ -6,6 +6,10 @@
 //!   log-sum-exp, the M-step statistics fused into the same pass, and the
 //!   fixed chunks that make every reduction independent of the thread
 //!   count.
+//! - [`exact_simd`]: [`exact`]'s chunk pass on 512-bit registers where
+//!   the CPU has AVX-512F, bit for bit the two-lane body's result (every
+//!   fitted model is the same on either).
+//! - [`zmm`]: the AVX-512 loads, stores and masks both 512-bit bodies use.
 //! - [`quadratic`]: the fast pass for well-conditioned mixtures, every
 //!   component's log-density as a linear function of shared quadratic
 //!   features, with the precision bound that decides when it may run.
@@ -36,9 +40,13 @@
 //! [`crate::checks`].
 
 pub(crate) mod exact;
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod exact_simd;
 pub(crate) mod exp_lanes;
 pub(crate) mod exp_x8;
 pub(crate) mod fast_exp;
 pub(crate) mod lanes;
 pub(crate) mod linalg;
 pub(crate) mod quadratic;
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod zmm;

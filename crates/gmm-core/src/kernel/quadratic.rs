@@ -477,7 +477,7 @@ pub(crate) fn e_step_stats_on(body: Body, q: &QuadForm, k: usize, data: &DMatrix
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::{
         Basis, Body, QuadForm, e_step_stats, e_step_stats_on, log_densities_fused,
         log_densities_sse2,
@@ -489,8 +489,9 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
 
     /// n samples around k centres spread `spread` apart, with random
-    /// full covariances, and the mixture they were drawn from.
-    fn problem(
+    /// full covariances, and the mixture they were drawn from (also the
+    /// exact pass's test problem).
+    pub(crate) fn problem(
         n: usize,
         d: usize,
         k: usize,
@@ -538,7 +539,7 @@ mod tests {
     }
 
     /// The bodies this CPU runs, each forced explicitly by the tests.
-    fn bodies() -> Vec<Body> {
+    pub(crate) fn bodies() -> Vec<Body> {
         let b: Vec<Body> = Body::ALL.into_iter().filter(|b| b.available()).collect();
         eprintln!("bodies exercised on this CPU: {b:?}");
         b

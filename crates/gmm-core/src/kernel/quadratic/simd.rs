@@ -35,6 +35,7 @@ use std::arch::x86_64::*;
 use super::{QuadForm, log_densities_fused};
 use crate::kernel::exact::BLOCK;
 use crate::kernel::exp_x8::exp_nonpositive_x8;
+use crate::kernel::zmm::{L, TILES, centred, lanes, ld, load, prefetch_next, st, store};
 
 /// Whether this CPU runs the AVX2 + FMA body.
 pub(crate) fn has_avx2_fma() -> bool {
@@ -62,11 +63,6 @@ pub(crate) fn log_densities_avx2_fma(coef: &[f64], f: usize, k: usize, z: &[f64]
 fn fused_avx2(coef: &[f64], f: usize, k: usize, z: &[f64], lp: &mut [f64]) {
     log_densities_fused(coef, f, k, z, lp);
 }
-
-/// Lanes per register.
-const L: usize = 8;
-/// Tiles of [`L`] samples per block.
-const TILES: usize = BLOCK / L;
 
 /// The per-chunk state of the AVX-512 pass (allocated once per chunk).
 pub(crate) struct Chunk {
@@ -142,57 +138,6 @@ pub(crate) unsafe fn block(
     ll
 }
 
-#[target_feature(enable = "avx512f")]
-#[inline]
-fn load(v: &[f64], at: usize) -> __m512d {
-    let s = &v[at..at + L];
-    // SAFETY: `s` holds eight f64 (bounds-checked above); unaligned load.
-    unsafe { _mm512_loadu_pd(s.as_ptr()) }
-}
-
-#[target_feature(enable = "avx512f")]
-#[inline]
-fn store(v: &mut [f64], at: usize, x: __m512d) {
-    let s = &mut v[at..at + L];
-    // SAFETY: `s` holds eight f64 (bounds-checked above); unaligned store.
-    unsafe { _mm512_storeu_pd(s.as_mut_ptr(), x) }
-}
-
-/// Eight f64 from `p + at`, unaligned.
-///
-/// # Safety
-/// `p + at .. p + at + 8` must be inside one allocation the caller reads:
-/// every caller asserts the lengths of its slices once, up front, for all
-/// the offsets it uses (the bounds checks of `load` per access were a
-/// third of the statistics step's instructions).
-#[target_feature(enable = "avx512f")]
-#[inline]
-unsafe fn ld(p: *const f64, at: usize) -> __m512d {
-    // SAFETY: as the function's contract.
-    unsafe { _mm512_loadu_pd(p.add(at)) }
-}
-
-/// Eight f64 to `p + at`, unaligned.
-///
-/// # Safety
-/// As [`ld`], for a slice the caller writes.
-#[target_feature(enable = "avx512f")]
-#[inline]
-unsafe fn st(p: *mut f64, at: usize, x: __m512d) {
-    // SAFETY: as the function's contract.
-    unsafe { _mm512_storeu_pd(p.add(at), x) }
-}
-
-/// Lanes `0..valid` set.
-#[inline(always)]
-fn lanes(valid: usize) -> __mmask8 {
-    if valid >= L {
-        0xff
-    } else {
-        ((1u16 << valid) - 1) as u8
-    }
-}
-
 /// Step 1: the F × BLOCK features of samples `start..start + len`, zero
 /// in the padding lanes; bit-identical to `fill_features`.
 #[target_feature(enable = "avx512f")]
@@ -211,38 +156,6 @@ pub(crate) fn features(q: &QuadForm, x: &[f64], n: usize, start: usize, len: usi
         10 if full => features_full::<10>(q, x, n, start, len, z),
         _ => features_any(q, x, n, start, len, z),
     }
-}
-
-/// Prefetches the next block's samples, one cache line (eight f64) at a
-/// time: the hardware prefetcher left the features waiting on the D
-/// column streams (the load of x was most of their time in a profile).
-#[target_feature(enable = "avx512f")]
-#[inline]
-fn prefetch_next(x: &[f64], n: usize, d: usize, start: usize) {
-    for j in 0..d {
-        for line in (0..BLOCK).step_by(L) {
-            let p = x.as_ptr().wrapping_add(j * n + start + BLOCK + line);
-            // A prefetch is a hint: it never faults, even past the end
-            // of `x` (hence `wrapping_add`).
-            _mm_prefetch::<_MM_HINT_T0>(p.cast());
-        }
-    }
-}
-
-/// Tile `o` of x − c for D columns, zero in the padding lanes.
-#[target_feature(enable = "avx512f")]
-#[inline]
-fn centred(x: &[f64], n: usize, start: usize, o: usize, valid: usize, c: f64, j: usize) -> __m512d {
-    let m = lanes(valid);
-    let v = if valid == 0 {
-        _mm512_setzero_pd()
-    } else {
-        let src = &x[j * n + start + o..];
-        // SAFETY: lane l is read only when l < valid, and
-        // start + o + valid ≤ n, so inside column j.
-        unsafe { _mm512_maskz_loadu_pd(m, src.as_ptr()) }
-    };
-    _mm512_maskz_sub_pd(m, v, _mm512_set1_pd(c))
 }
 
 /// [`features`] for full covariances in D dimensions known at compile
