@@ -310,8 +310,12 @@ pub fn demo_files(runs_dir: &Path) -> Result<Vec<PathBuf>> {
 /// Reads every demonstration of `runs_dir` (see [`demo_files`]); a file that
 /// cannot be read is an error naming it.
 pub fn read_runs(runs_dir: &Path) -> Result<Vec<(String, RecordedRun)>> {
+    use rayon::prelude::*;
+    // Decoding is most of the read; the files are independent, and the
+    // result keeps the sorted order of `demo_files` (the first error in
+    // that order is the one reported).
     demo_files(runs_dir)?
-        .into_iter()
+        .into_par_iter()
         .map(|p| {
             let run = read_run(&p).map_err(|e| {
                 data_err(&p, format!("cannot be read (corrupt or truncated?): {e}"))

@@ -313,11 +313,11 @@ impl StateModel {
 }
 
 /// Fits the state model on `ds` (module docs). `on_candidate(k, is_final)`
-/// is called before each candidate K and before the final fit.
+/// is called when each candidate K's fits are done and once K is chosen.
 pub fn fit_state(
     ds: &StateDataset,
     cfg: &TrainConfig,
-    on_candidate: &mut dyn FnMut(usize, bool),
+    on_candidate: &mut (dyn FnMut(usize, bool) + Send),
 ) -> Result<StateModel> {
     let fit = fit_data(&ds.data, &ds.groups, ds.n_demos, 0, cfg, on_candidate)?;
     Ok(StateModel {
