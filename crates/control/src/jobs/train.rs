@@ -12,6 +12,7 @@
 //! model intact, and the next run removes the temporary file it left). The selection tables are in the [`Output`].
 
 use std::path::PathBuf;
+use std::sync::Mutex;
 
 use crate::ControlError;
 use crate::jobs::{Event, JobError, Progress};
@@ -19,7 +20,7 @@ use crate::learn::dataset::{Dataset, Filter, PreprocessConfig, build_dataset, re
 use crate::learn::policy_model::PolicyModel;
 use crate::learn::routes;
 use crate::learn::state_data::{StateDataConfig, build_state_dataset, fit_state};
-use crate::learn::tpgmm_data::{build_tp_dataset, fit_tpgmm};
+use crate::learn::tpgmm_data::{TpGmmModel, build_tp_dataset, fit_tpgmm};
 use crate::learn::training::{self, TrainConfig, VariableFit, format_table};
 
 /// Options of [`run`] (the `train` binary's arguments).
@@ -243,56 +244,41 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
         total: (4 + u64::from(opts.state)) * per_var + 2 * u64::from(opts.tpgmm),
         unit: "fits",
     });
-    let fits = training::train(&dataset, &cfg, &mut |p| {
-        progress.event(Event::Doing(match p {
-            training::Progress::Candidate { variable, k } => {
-                format!("{} K={k} (cross-validation)", variable.name())
-            }
-            training::Progress::Final { variable, k } => {
-                format!("{} K={k} (final fit)", variable.name())
-            }
-        }));
-        progress.event(Event::Step);
-    })
-    .map_err(classify)?;
-    let mut tables: Vec<String> = fits.iter().map(table).collect();
-    // The TP-GMMs model the x variable's rows: K is the one its sweep chose.
-    let x_k = fits[0].fit.chosen_k;
-    let mut model = PolicyModel::from_training(&dataset, &cfg, fits);
-    if opts.tpgmm {
-        let mut fitted = Vec::with_capacity(2);
-        for (name, with_obstacles) in [("tpgmm", false), ("tpgmm-map", true)] {
-            progress.event(Event::Doing(format!("{name} K={x_k} (TP-GMM fit)")));
-            if let Some(ds) =
-                build_tp_dataset(&dataset, time_runs, with_obstacles).map_err(classify)?
-            {
-                let m = fit_tpgmm(&ds, x_k, &cfg).map_err(classify)?;
-                tables.push(m.summary(name));
-                fitted.push(m);
-            } else {
-                tables.push(format!(
-                    "{name}: skipped, map `{}` has no static obstacle to make a frame of\n",
-                    dataset.map.name
-                ));
-            }
-            progress.event(Event::Step);
+    // Two independent halves, run side by side on rayon's pool (each is
+    // parallel inside, and work-stealing fills the cores from both): the
+    // time-indexed variables and then the TP-GMMs (they take the x
+    // variable's K), and the state model's own sweep. Every fit is the one
+    // it would be alone, so the bundle is the same bits as a sequential run.
+    let progress = Mutex::new(progress);
+    let emit = |events: &[Event]| {
+        let mut p = progress.lock().unwrap_or_else(|e| e.into_inner());
+        for e in events {
+            p.event(e.clone());
         }
-        let mut fitted = fitted.into_iter();
-        if let Some(plain) = fitted.next() {
-            model = model.with_tpgmm(plain, fitted.next());
-        }
-    }
-    if opts.state {
-        let rows = build_state_dataset(&runs, &pre, &state_cfg).map_err(classify)?;
-        let state = fit_state(&rows, &cfg, &mut |k, is_final| {
-            progress.event(Event::Doing(if is_final {
-                format!("state K={k} (final fit)")
-            } else {
-                format!("state K={k} (cross-validation)")
-            }));
-            progress.event(Event::Step);
-        })
-        .map_err(classify)?;
+    };
+    let (time_indexed, state) = rayon::join(
+        || fit_time_indexed(&dataset, time_runs, &cfg, opts.tpgmm, &emit),
+        || {
+            opts.state
+                .then(|| {
+                    let rows = build_state_dataset(&runs, &pre, &state_cfg).map_err(classify)?;
+                    fit_state(&rows, &cfg, &mut |k, is_final| {
+                        emit(&[
+                            Event::Doing(if is_final {
+                                format!("state K={k} (chosen)")
+                            } else {
+                                format!("state K={k} (cross-validation)")
+                            }),
+                            Event::Step,
+                        ])
+                    })
+                    .map_err(classify)
+                })
+                .transpose()
+        },
+    );
+    let (mut model, mut tables) = time_indexed?;
+    if let Some(state) = state? {
         tables.push(state.format_table());
         model = model.with_state(state);
     }
@@ -311,6 +297,82 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
         model,
         model_path,
     })
+}
+
+/// The time-indexed half of the job: the four variables' GMMs (one
+/// parallel batch), then the TP-GMMs (side by side), with their tables.
+fn fit_time_indexed(
+    dataset: &Dataset,
+    time_runs: &[(String, sim2d::read::RecordedRun)],
+    cfg: &TrainConfig,
+    tpgmm: bool,
+    emit: &(dyn Fn(&[Event]) + Sync),
+) -> Result<(PolicyModel, Vec<String>), JobError> {
+    let fits = training::train(dataset, cfg, &mut |p| {
+        emit(&[
+            Event::Doing(match p {
+                training::Progress::Candidate { variable, k } => {
+                    format!("{} K={k} (cross-validation)", variable.name())
+                }
+                training::Progress::Final { variable, k } => {
+                    format!("{} K={k} (chosen)", variable.name())
+                }
+            }),
+            Event::Step,
+        ])
+    })
+    .map_err(classify)?;
+    let mut tables: Vec<String> = fits.iter().map(table).collect();
+    // The TP-GMMs model the x variable's rows: K is the one its sweep chose.
+    let x_k = fits[0].fit.chosen_k;
+    let mut model = PolicyModel::from_training(dataset, cfg, fits);
+    if !tpgmm {
+        return Ok((model, tables));
+    }
+    let (plain, with_map) = rayon::join(
+        || fit_one_tpgmm(dataset, time_runs, cfg, x_k, "tpgmm", false, emit),
+        || fit_one_tpgmm(dataset, time_runs, cfg, x_k, "tpgmm-map", true, emit),
+    );
+    let (plain, with_map) = (plain?, with_map?);
+    let mut fitted = Vec::with_capacity(2);
+    for (table, m) in [plain, with_map] {
+        tables.push(table);
+        fitted.extend(m);
+    }
+    let mut fitted = fitted.into_iter();
+    if let Some(plain) = fitted.next() {
+        model = model.with_tpgmm(plain, fitted.next());
+    }
+    Ok((model, tables))
+}
+
+/// One TP-GMM (`with_obstacles`: the obstacles' frames too) with its
+/// table, or only a line saying why the map has none.
+fn fit_one_tpgmm(
+    dataset: &Dataset,
+    time_runs: &[(String, sim2d::read::RecordedRun)],
+    cfg: &TrainConfig,
+    k: usize,
+    name: &str,
+    with_obstacles: bool,
+    emit: &(dyn Fn(&[Event]) + Sync),
+) -> Result<(String, Option<TpGmmModel>), JobError> {
+    emit(&[Event::Doing(format!("{name} K={k} (TP-GMM fit)"))]);
+    let out = match build_tp_dataset(dataset, time_runs, with_obstacles).map_err(classify)? {
+        Some(ds) => {
+            let m = fit_tpgmm(&ds, k, cfg).map_err(classify)?;
+            (m.summary(name), Some(m))
+        }
+        None => (
+            format!(
+                "{name}: skipped, map `{}` has no static obstacle to make a frame of\n",
+                dataset.map.name
+            ),
+            None,
+        ),
+    };
+    emit(&[Event::Step]);
+    Ok(out)
 }
 
 #[cfg(test)]
