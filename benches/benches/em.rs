@@ -61,6 +61,32 @@ fn em_kernels(c: &mut Criterion) {
     }
     g.finish();
 
+    // The exact pass at a sweep's size: a few thousand rows of [t, v], a
+    // mixture too tight for the fast pass (train's K sweep runs this).
+    let (n2, d2, k2) = (4_000, 2, 7);
+    let (data2, init2) = em_data::synthetic(n2, d2, k2, 7);
+    let InitMethod::Given {
+        weights,
+        means,
+        covariances,
+    } = init2
+    else {
+        unreachable!("em_data::synthetic gives a Given init")
+    };
+    let model2 =
+        GaussianMixture::from_params(weights, means, covariances, gmm_core::CovarianceType::Full)
+            .expect("valid initial mixture");
+    let exact = bench::ExactPass::new(&model2, data2).expect("widths agree");
+    let mut g = c.benchmark_group(format!("em_exact_pass_n{n2}_d{d2}_k{k2}"));
+    for body in [Body::Sse2, Body::Avx512] {
+        if bench::available(body) {
+            g.bench_function(format!("{body:?}"), |b| {
+                b.iter(|| black_box(exact.e_step(body)))
+            });
+        }
+    }
+    g.finish();
+
     let mut g = c.benchmark_group("em_avx512_step_per_block");
     g.throughput(Throughput::Elements(BlockSteps::BLOCK as u64));
     if let Some(mut steps) = pass.avx512_block(4096) {

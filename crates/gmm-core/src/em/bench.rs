@@ -1,13 +1,14 @@
-//! Entry points into the fast EM pass, for the criterion benches
-//! (`benches/benches/em.rs`) and for profiling: the whole pass on a chosen
-//! body, each step of the AVX-512 body on one block, and the AVX-512 FMA
-//! peak of the machine to compare them with. Not needed to fit a model.
+//! Entry points into the EM passes, for the criterion benches
+//! (`benches/benches/em.rs`) and for profiling: the whole fast pass and the
+//! whole exact pass on a chosen body, each step of the fast pass's AVX-512
+//! body on one block, and the AVX-512 FMA peak of the machine to compare
+//! them with. Not needed to fit a model.
 //! x86-64 only (the bodies it times are).
 
 use nalgebra::DMatrix;
 
 use crate::GaussianMixture;
-use crate::kernel::exact::{BLOCK, Comps};
+use crate::kernel::exact::{self, BLOCK, Comps};
 use crate::kernel::quadratic::{self, Basis, QuadForm, simd};
 
 pub use crate::kernel::quadratic::Body;
@@ -73,6 +74,33 @@ impl FastPass {
             s.run(step);
         }
         Some(s)
+    }
+}
+
+/// The exact pass (per-component differences, the pass EM takes when the
+/// fast pass's precision bound declines) of one mixture over one data set.
+#[derive(Debug, Clone)]
+pub struct ExactPass {
+    comps: Comps,
+    data: DMatrix<f64>,
+}
+
+impl ExactPass {
+    /// The pass of `model` over `data` (one sample per row); `None` when
+    /// the widths differ or `data` is empty.
+    pub fn new(model: &GaussianMixture, data: DMatrix<f64>) -> Option<Self> {
+        (data.ncols() == model.n_features() && data.nrows() > 0).then(|| Self {
+            comps: Comps::from_model(model),
+            data,
+        })
+    }
+
+    /// One E-step with the M-step statistics on `body` (every body gives
+    /// the same bits), on the rayon pool. Returns the log-likelihood;
+    /// `None` when the CPU cannot run `body`.
+    pub fn e_step(&self, body: Body) -> Option<f64> {
+        body.available()
+            .then(|| exact::e_step_stats_on(body, &self.comps, &self.data, None).loglik)
     }
 }
 

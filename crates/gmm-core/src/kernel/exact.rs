@@ -447,6 +447,9 @@ fn chunk_two_lane(
     while start < hi {
         let len = BLOCK.min(hi - start);
         log_prob_block(comps, x, n, start, len, &mut s);
+        for v in &s.lnorm[..len] {
+            st.loglik += v;
+        }
         add_block_stats(
             comps,
             (x, n, start, len),
@@ -480,7 +483,8 @@ pub(crate) struct BlockKernels<F, S, W, D> {
     pub dot: D,
 }
 
-/// The block's log-likelihood and M-step statistics into `st`, from the
+/// The block's M-step statistics into `st` (its log-likelihood is the
+/// caller's: Σ lnorm in sample order), from the
 /// responsibilities and differences the E-step left in `s` (the
 /// differences about other centres when `centers` is given), through a
 /// body's kernels: the one loop every body runs, so that they add the same
@@ -500,9 +504,6 @@ pub(crate) fn add_block_stats<F, S, W, D>(
     D: Fn(&[f64; BLOCK], &[f64; BLOCK]) -> f64,
 {
     let (d, k) = (comps.d, comps.k());
-    for v in &s.lnorm[..len] {
-        st.loglik += v;
-    }
     for c in 0..k {
         let diff: &[f64] = match centers {
             None => &s.diff[c * d * BLOCK..(c + 1) * d * BLOCK],

@@ -75,7 +75,7 @@ fn block(
 ) {
     prefetch_next(x, n, comps.d, start);
     log_densities(comps, x, n, start, len, s);
-    normalise(comps.k(), len, &mut s.lp, &mut s.lnorm);
+    st.loglik = normalise(comps.k(), len, &mut s.lp, &mut s.lnorm, st.loglik);
     add_block_stats(
         comps,
         (x, n, start, len),
@@ -168,10 +168,12 @@ fn log_densities(comps: &Comps, x: &[f64], n: usize, start: usize, len: usize, s
 }
 
 /// `exact::normalise_block` on eight lanes: log-densities → responsibilities
-/// (zero in the padding), each sample's log-likelihood into `lnorm`.
+/// (zero in the padding), each sample's log-likelihood into `lnorm`;
+/// returns `loglik` plus the block's log-likelihoods added in sample order
+/// (in the loop of the logarithms, whose latency hides the additions').
 #[target_feature(enable = "avx512f")]
 #[inline(never)]
-fn normalise(k: usize, len: usize, lp: &mut [f64], lnorm: &mut [f64]) {
+fn normalise(k: usize, len: usize, lp: &mut [f64], lnorm: &mut [f64], mut loglik: f64) -> f64 {
     let mut mx = [0.0; BLOCK];
     let mut total = [0.0; BLOCK];
     for t in 0..TILES {
@@ -204,7 +206,9 @@ fn normalise(k: usize, len: usize, lp: &mut [f64], lnorm: &mut [f64]) {
             }
             lnorm[b] = f64::NEG_INFINITY;
         }
+        loglik += lnorm[b];
     }
+    loglik
 }
 
 /// The lanes of a block accumulator added in the pairs of
