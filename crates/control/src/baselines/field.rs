@@ -40,6 +40,18 @@ pub struct NearestField {
     /// Per cell, the squared distance from its centre to its seed (`+∞` for
     /// [`NONE`]): kept so that a relaxation computes only its neighbours'.
     d2: Vec<f64>,
+    /// Per cell, its seed's x and y (`+∞` for [`NONE`], so that a distance
+    /// to no seed is `+∞` without a test): the propagation reads a
+    /// neighbour's seed without going through `seeds`.
+    sx: Vec<f64>,
+    sy: Vec<f64>,
+    /// Per cell of the row being swept, whether the cell kept its own seed
+    /// against the previous row's three (the tie rule of [`Self::sweep_row`]).
+    own_won: Vec<bool>,
+    /// The previous row of a sweep with a cell of no seed at each end.
+    pad_k: Vec<u32>,
+    pad_x: Vec<f64>,
+    pad_y: Vec<f64>,
     /// Cell centres' x per column and y per row (m).
     cx: Vec<f64>,
     cy: Vec<f64>,
@@ -85,6 +97,12 @@ impl NearestField {
         ];
         self.nearest.resize(n * n, NONE);
         self.d2.resize(n * n, f64::INFINITY);
+        self.sx.clear();
+        self.sy.clear();
+        self.sx.resize(n * n, f64::INFINITY);
+        self.sy.resize(n * n, f64::INFINITY);
+        self.own_won.clear();
+        self.own_won.resize(n, false);
         // The centres as `d2_to_centre` computes them, once per column and row.
         self.cx.clear();
         self.cy.clear();
@@ -102,68 +120,108 @@ impl NearestField {
             if self.nearest[c] == NONE || d2 < self.d2[c] {
                 self.nearest[c] = k;
                 self.d2[c] = d2;
+                self.sx[c] = s[0];
+                self.sy[c] = s[1];
             }
         }
         if self.seeds.is_empty() {
             return;
         }
-        // The two raster passes (module docs). The border cells check only
-        // their neighbours inside the grid, the inner ones all four without
-        // a bounds test; a neighbour holding the same seed as the cell, or
-        // as the neighbour checked just before, cannot be strictly nearer
-        // and is passed over. Each cell so takes the seed the plain
-        // neighbour-by-neighbour minimum takes, bit for bit.
-        let n = n as isize;
-        let up = [(-1, 0), (-1, -1), (0, -1), (1, -1)];
-        let down = [(1, 0), (1, 1), (0, 1), (-1, 1)];
+        // The two raster passes (module docs): upward, each row takes the
+        // nearest of its own seed, its left neighbour's (just updated) and
+        // the previous row's three below it, then its right neighbour's
+        // back along the row; downward, the mirror image.
         for iy in 0..n {
-            for ix in 0..n {
-                self.relax(ix, iy, &up);
-            }
-            for ix in (0..n).rev() {
-                self.relax(ix, iy, &[(1, 0)]);
-            }
+            self.sweep_row(iy, iy.checked_sub(1), 1);
         }
         for iy in (0..n).rev() {
-            for ix in (0..n).rev() {
-                self.relax(ix, iy, &down);
-            }
-            for ix in 0..n {
-                self.relax(ix, iy, &[(-1, 0)]);
-            }
+            self.sweep_row(iy, (iy + 1 < n).then_some(iy + 1), -1);
         }
     }
 
-    /// Takes for cell `(ix, iy)` the nearest of its own seed and those of
-    /// the neighbours at `offsets`.
-    #[inline]
-    fn relax(&mut self, ix: isize, iy: isize, offsets: &[(isize, isize)]) {
-        let n = self.n as isize;
-        let c = (iy * n + ix) as usize;
-        let mut best = self.nearest[c];
-        let mut best_d2 = self.d2[c];
-        let (cx, cy) = (self.cx[ix as usize], self.cy[iy as usize]);
-        let inner = ix > 0 && iy > 0 && ix < n - 1 && iy < n - 1;
-        let mut last = NONE;
-        for &(dx, dy) in offsets {
-            let (jx, jy) = (ix + dx, iy + dy);
-            if !inner && (jx < 0 || jy < 0 || jx >= n || jy >= n) {
-                continue;
+    /// One row of a raster pass, direction `s` (+1 upward, −1 downward):
+    /// each cell takes, of its own seed and its neighbours' at `(−s, 0)`,
+    /// then `(−s, ∓1)`, `(0, ∓1)`, `(+s, ∓1)` (the row `prev`), the first
+    /// strictly nearest in that order; then, sweeping back, its
+    /// neighbour's at `(+s, 0)` if strictly nearer. This is the plain
+    /// neighbour-by-neighbour relaxation, bit for bit, in three loops: the
+    /// previous row's three neighbours first (independent across the row),
+    /// then the in-row neighbour in sweep order (the one dependency), which
+    /// wins a tie exactly when the cell had not kept its own seed (it comes
+    /// right after the cell's own seed in the order).
+    fn sweep_row(&mut self, iy: usize, prev: Option<usize>, s: isize) {
+        let n = self.n;
+        let cy = self.cy[iy];
+        let row = iy * n..(iy + 1) * n;
+        // The previous row, padded with a cell of no seed at each end so
+        // that every cell has its three neighbours there (a missing one is
+        // +∞ away and never nearer).
+        self.pad_k.clear();
+        self.pad_x.clear();
+        self.pad_y.clear();
+        match prev {
+            Some(py) => {
+                let pr = py * n..(py + 1) * n;
+                self.pad_k.push(NONE);
+                self.pad_k.extend_from_slice(&self.nearest[pr.clone()]);
+                self.pad_k.push(NONE);
+                for (pad, src) in [(&mut self.pad_x, &self.sx), (&mut self.pad_y, &self.sy)] {
+                    pad.push(f64::INFINITY);
+                    pad.extend_from_slice(&src[pr.clone()]);
+                    pad.push(f64::INFINITY);
+                }
             }
-            let k = self.nearest[(jy * n + jx) as usize];
-            if k == NONE || k == best || k == last {
-                continue;
-            }
-            last = k;
-            let s = self.seeds[k as usize];
-            let d2 = (s[0] - cx).powi(2) + (s[1] - cy).powi(2);
-            if d2 < best_d2 {
-                best = k;
-                best_d2 = d2;
+            None => {
+                self.pad_k.resize(n + 2, NONE);
+                self.pad_x.resize(n + 2, f64::INFINITY);
+                self.pad_y.resize(n + 2, f64::INFINITY);
             }
         }
-        self.nearest[c] = best;
-        self.d2[c] = best_d2;
+        let (k, d2) = (&mut self.nearest[row.clone()], &mut self.d2[row.clone()]);
+        let (sx, sy) = (&mut self.sx[row.clone()], &mut self.sy[row]);
+        let (pk, px, py) = (&self.pad_k[..], &self.pad_x[..], &self.pad_y[..]);
+        let (cxs, own_won) = (&self.cx[..n], &mut self.own_won[..n]);
+        // The previous row's three neighbours, in order, without branches:
+        // the nearest of the cell and them is a chain of selects.
+        for ix in 0..n {
+            let cx = cxs[ix];
+            let (mut bk, mut bd, mut bx, mut by) = (k[ix], d2[ix], sx[ix], sy[ix]);
+            let mut own = true;
+            for dx in [-s, 0, s] {
+                let j = (ix + 1).wrapping_add_signed(dx);
+                let (x, y) = (px[j], py[j]);
+                let d = (x - cx).powi(2) + (y - cy).powi(2);
+                let nearer = d < bd;
+                bk = if nearer { pk[j] } else { bk };
+                bd = if nearer { d } else { bd };
+                bx = if nearer { x } else { bx };
+                by = if nearer { y } else { by };
+                own &= !nearer;
+            }
+            (k[ix], d2[ix], sx[ix], sy[ix]) = (bk, bd, bx, by);
+            own_won[ix] = own;
+        }
+        // The in-row neighbour behind, in sweep order (a tie goes to it
+        // unless the cell kept its own seed), then the one ahead on the way
+        // back (strictly nearer only). The neighbour's seed rides in
+        // registers from one cell to the next.
+        for (behind, tie_rule) in [(s > 0, true), (s < 0, false)] {
+            let at = |t: usize| if behind { t } else { n - 1 - t };
+            let first = at(0);
+            let (mut nk, mut nx, mut ny) = (k[first], sx[first], sy[first]);
+            for t in 1..n {
+                let ix = at(t);
+                let cx = cxs[ix];
+                let d = (nx - cx).powi(2) + (ny - cy).powi(2);
+                // `|` and `&`, not `||` and `&&`: no branch to mispredict.
+                let take = (d < d2[ix]) | (tie_rule & (d == d2[ix]) & !own_won[ix] & d.is_finite());
+                k[ix] = if take { nk } else { k[ix] };
+                d2[ix] = if take { d } else { d2[ix] };
+                sx[ix] = if take { nx } else { sx[ix] };
+                sy[ix] = if take { ny } else { sy[ix] };
+                (nk, nx, ny) = (k[ix], sx[ix], sy[ix]);
+            }
+        }
     }
 
     fn d2_to_centre(&self, c: usize, s: [f64; 2]) -> f64 {
@@ -295,6 +353,83 @@ mod tests {
             "p95 {}",
             errs[errs.len() * 95 / 100]
         );
+    }
+
+    /// The plain neighbour-by-neighbour relaxation the sweeps must equal:
+    /// each cell in raster order against its neighbours one by one, in the
+    /// module docs' order, strictly nearer wins.
+    fn reference_nearest(f: &NearestField) -> Vec<u32> {
+        let n = f.n as isize;
+        let mut k: Vec<u32> = vec![NONE; f.nearest.len()];
+        let mut d2 = vec![f64::INFINITY; f.nearest.len()];
+        for (i, s) in f.seeds.iter().enumerate() {
+            let c = f.cell_inside(*s).expect("kept seeds are inside");
+            let d = f.d2_to_centre(c, *s);
+            if k[c] == NONE || d < d2[c] {
+                k[c] = i as u32;
+                d2[c] = d;
+            }
+        }
+        let mut relax = |ix: isize, iy: isize, offs: &[(isize, isize)]| {
+            let c = (iy * n + ix) as usize;
+            let (cx, cy) = (f.cx[ix as usize], f.cy[iy as usize]);
+            for &(dx, dy) in offs {
+                let (jx, jy) = (ix + dx, iy + dy);
+                if jx < 0 || jy < 0 || jx >= n || jy >= n {
+                    continue;
+                }
+                let j = k[(jy * n + jx) as usize];
+                if j == NONE {
+                    continue;
+                }
+                let s = f.seeds[j as usize];
+                let d = (s[0] - cx).powi(2) + (s[1] - cy).powi(2);
+                if d < d2[c] {
+                    k[c] = j;
+                    d2[c] = d;
+                }
+            }
+        };
+        let up = [(-1, 0), (-1, -1), (0, -1), (1, -1)];
+        let down = [(1, 0), (1, 1), (0, 1), (-1, 1)];
+        for iy in 0..n {
+            (0..n).for_each(|ix| relax(ix, iy, &up));
+            (0..n).rev().for_each(|ix| relax(ix, iy, &[(1, 0)]));
+        }
+        for iy in (0..n).rev() {
+            (0..n).rev().for_each(|ix| relax(ix, iy, &down));
+            (0..n).for_each(|ix| relax(ix, iy, &[(-1, 0)]));
+        }
+        k
+    }
+
+    /// The three-loop sweeps pick every cell's seed as the plain
+    /// relaxation does, ties included: seeds on the grid's lattice (equal
+    /// distances from many centres), a wall, scattered points, a lone one.
+    #[test]
+    fn the_sweeps_equal_the_plain_relaxation() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut f = NearestField::new();
+        for case in 0..60 {
+            let mut seeds: Vec<[f64; 2]> = Vec::new();
+            match case % 4 {
+                0 => seeds.extend((0..40).map(|_| {
+                    [
+                        0.05 * rng.random_range(-38..38) as f64,
+                        0.05 * rng.random_range(-38..38) as f64,
+                    ]
+                })),
+                1 => seeds.extend((0..60).map(|i| [0.8, -1.0 + 0.03 * i as f64])),
+                2 => seeds.extend(
+                    (0..rng.random_range(1..300))
+                        .map(|_| [rng.random_range(-2.0..2.0), rng.random_range(-2.0..2.0)]),
+                ),
+                _ => seeds.push([rng.random_range(-1.9..1.9), rng.random_range(-1.9..1.9)]),
+            }
+            let centre = [0.025 * rng.random_range(-4..4) as f64, 0.0];
+            f.build(centre, 2.0, 0.05, seeds.iter().copied());
+            assert_eq!(f.nearest, reference_nearest(&f), "case {case}");
+        }
     }
 
     #[test]
