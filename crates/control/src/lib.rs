@@ -29,6 +29,7 @@ pub mod demonstrator;
 pub mod episode;
 pub mod error;
 pub mod eval;
+pub mod exact_math;
 pub mod figures;
 pub mod jobs;
 pub mod learn;

@@ -29,6 +29,8 @@
 //!   evidence of free space and clears nothing.
 
 use std::collections::HashMap;
+
+use crate::exact_math::floor_i64;
 use std::hash::{BuildHasherDefault, Hasher};
 
 use super::{Beam, ScanFrame};
@@ -183,6 +185,11 @@ pub struct ObstacleMemory {
     /// Cell → index into `points`. A fixed-key hasher keeps every run
     /// identical (the default one is seeded per process).
     index: HashMap<Cell, usize, BuildHasherDefault<CellHasher>>,
+    /// The cell of the last insert and its index: the beams of a scan hit
+    /// a surface in order, a few dozen to a cell, so most inserts find
+    /// their cell here without hashing. Cleared whenever indices move
+    /// (a removal, a rebuild); an insert only appends or updates.
+    last: Option<(Cell, usize)>,
 }
 
 impl ObstacleMemory {
@@ -194,6 +201,7 @@ impl ObstacleMemory {
             points: Vec::new(),
             cells: Vec::new(),
             index: HashMap::default(),
+            last: None,
         })
     }
 
@@ -222,19 +230,21 @@ impl ObstacleMemory {
         self.points.clear();
         self.cells.clear();
         self.index.clear();
+        self.last = None;
     }
 
     fn cell_of(&self, p: [f64; 2]) -> Cell {
         // Saturating float → int casts: a point 1e18 m away cannot wrap onto
         // a near cell (and finite points never get here as NaN).
         (
-            (p[0] / self.config.cell).floor() as i64,
-            (p[1] / self.config.cell).floor() as i64,
+            floor_i64(p[0] / self.config.cell),
+            floor_i64(p[1] / self.config.cell),
         )
     }
 
     fn remove_at(&mut self, i: usize) {
         let cell = self.cells[i];
+        self.last = None;
         self.index.remove(&cell);
         self.points.swap_remove(i);
         self.cells.swap_remove(i);
@@ -246,8 +256,13 @@ impl ObstacleMemory {
     /// Remembers the return `p` seen at `t`, replacing the cell's older point.
     pub(crate) fn insert(&mut self, p: [f64; 2], t: f64) {
         let cell = self.cell_of(p);
-        match self.index.get(&cell) {
-            Some(&i) => {
+        let found = match self.last {
+            Some((c, i)) if c == cell => Some(i),
+            _ => self.index.get(&cell).copied(),
+        };
+        match found {
+            Some(i) => {
+                self.last = Some((cell, i));
                 let old = self.points[i];
                 // A later stamp is a new scan; the same stamp is another
                 // beam of the scan that already counted.
@@ -261,6 +276,7 @@ impl ObstacleMemory {
                 };
             }
             None => {
+                self.last = Some((cell, self.points.len()));
                 self.index.insert(cell, self.points.len());
                 self.points.push(MemoryPoint {
                     p,
@@ -407,6 +423,7 @@ impl ObstacleMemory {
         let cells: Vec<Cell> = kept_idx.iter().map(|&i| self.cells[i]).collect();
         self.points = points;
         self.cells = cells;
+        self.last = None;
         self.index.clear();
         for (i, c) in self.cells.iter().enumerate() {
             self.index.insert(*c, i);

@@ -96,6 +96,11 @@ pub struct ScanFrame {
     pub range_max: f64,
     /// Whether the beams go all the way round (the first and last are neighbours).
     pub full_ring: bool,
+    /// For a cone inside the front half-plane, the unit directions one beam
+    /// increment outside its first and last beams (lower bearing, then
+    /// upper): a point beyond them is outside the cone, told by two cross
+    /// products before `atan2` ([`ScanFrame::beam_of`]).
+    front_cone: Option<[[f64; 2]; 2]>,
 }
 
 impl ScanFrame {
@@ -108,6 +113,20 @@ impl ScanFrame {
         n_beams: usize,
         range_max: f64,
     ) -> Self {
+        use std::f64::consts::FRAC_PI_2;
+        let full_ring = angle_increment.abs() * n_beams as f64 >= std::f64::consts::TAU - 1e-9;
+        let last = angle_min + angle_increment * (n_beams as f64 - 1.0);
+        let (lo, hi) = (
+            angle_min.min(last) - angle_increment.abs(),
+            angle_min.max(last) + angle_increment.abs(),
+        );
+        // NaN bounds fail the comparisons: no shortcut then.
+        let front_cone =
+            (!full_ring && n_beams > 1 && lo > -FRAC_PI_2 && hi < FRAC_PI_2).then(|| {
+                let (sl, cl) = lo.sin_cos();
+                let (sh, ch) = hi.sin_cos();
+                [[cl, sl], [ch, sh]]
+            });
         Self {
             origin,
             heading,
@@ -115,14 +134,16 @@ impl ScanFrame {
             angle_increment,
             n_beams,
             range_max,
-            full_ring: angle_increment.abs() * n_beams as f64 >= std::f64::consts::TAU - 1e-9,
+            full_ring,
+            front_cone,
         }
     }
 
     /// The beam nearest to the point `(x, y)` of the sensor frame, if the
     /// point is inside the scan's cone.
     pub fn beam_of(&self, x: f64, y: f64) -> Option<usize> {
-        use std::f64::consts::{FRAC_PI_2, PI, TAU};
+        use crate::exact_math::{rem_euclid_tau, round};
+        use std::f64::consts::{FRAC_PI_2, PI};
         let n = self.n_beams;
         if n == 0 || (x == 0.0 && y == 0.0) {
             return None;
@@ -134,10 +155,19 @@ impl ScanFrame {
         if !self.full_ring && a0.min(a1) > -FRAC_PI_2 && a0.max(a1) < FRAC_PI_2 && x <= 0.0 {
             return None;
         }
+        // Beside the cone (x > 0 here, as the cone lies in the front half):
+        // past a bound that is a whole increment outside the last beam, so
+        // past the half increment within which a point still rounds to it;
+        // the cross products' rounding is some 1e-16 of that margin.
+        if let Some([l, h]) = self.front_cone
+            && (h[0] * y - h[1] * x > 0.0 || l[0] * y - l[1] * x < 0.0)
+        {
+            return None;
+        }
         let bearing = y.atan2(x);
         if inc.is_nan() || inc == 0.0 {
             // One beam: the point must be on it (within half a degree).
-            return ((bearing - self.angle_min + PI).rem_euclid(TAU) - PI)
+            return (rem_euclid_tau(bearing - self.angle_min + PI) - PI)
                 .abs()
                 .lt(&0.5f64.to_radians())
                 .then_some(0);
@@ -145,13 +175,13 @@ impl ScanFrame {
         // A negative increment (a clockwise scan) is the mirror image.
         let diff = (bearing - self.angle_min) * inc.signum();
         let rel = if self.full_ring {
-            diff.rem_euclid(TAU)
+            rem_euclid_tau(diff)
         } else {
             // Into [−π, π) from beam 0, so a cone that straddles ±π is
             // handled.
-            (diff + PI).rem_euclid(TAU) - PI
+            rem_euclid_tau(diff + PI) - PI
         };
-        let k = (rel / inc.abs()).round();
+        let k = round(rel / inc.abs());
         if self.full_ring {
             Some((k as usize) % n)
         } else if k < 0.0 || k > n as f64 - 1.0 {
@@ -416,6 +446,18 @@ impl Perception {
         self.tracker.update(now, &self.clusters);
         self.summary = summary;
         self.frame = Some(*frame);
+    }
+
+    /// The unit directions `(cos, sin)` of `scan`'s beams in the sensor
+    /// frame, if the last processed scan had its layout (the perception
+    /// keeps them from scan to scan); `None` otherwise.
+    pub fn beam_directions(&self, scan: &LaserScan) -> Option<&[[f64; 2]]> {
+        let key = (
+            scan.angle_min.to_bits(),
+            scan.angle_increment.to_bits(),
+            scan.ranges.len(),
+        );
+        (key == self.dirs_key).then_some(&self.dirs[..])
     }
 
     /// The obstacle memory.

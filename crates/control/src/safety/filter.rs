@@ -191,7 +191,7 @@ pub fn first_hit(kappa: f64, p: [f64; 2], d: f64) -> f64 {
     let sign = kappa.signum();
     // The centre starts at angle −sign·π/2 round C and turns with sign.
     let gamma = q[1].atan2(q[0]);
-    let delta = (sign * (gamma + sign * FRAC_PI_2)).rem_euclid(TAU);
+    let delta = crate::exact_math::rem_euclid_tau(sign * (gamma + sign * FRAC_PI_2));
     if delta + w >= TAU {
         // The start lies inside the hit interval (rounding): hit now.
         return 0.0;

@@ -506,12 +506,21 @@ impl SafetyLayer {
             && scan.angle_min.is_finite()
             && scan.angle_increment.is_finite()
         {
+            // The perception's directions of this layout when it has them
+            // (the same angles, so the same bits): no sin and cos per beam.
+            let dirs = self.perception.beam_directions(scan);
             for (i, &r) in scan.ranges.iter().enumerate() {
                 if Beam::classify(r, scan.range_min, scan.range_max) == Beam::TooClose {
-                    let a = scan.angle_min + scan.angle_increment * i as f64;
+                    let [c, s] = dirs.map_or_else(
+                        || {
+                            let a = scan.angle_min + scan.angle_increment * i as f64;
+                            [a.cos(), a.sin()]
+                        },
+                        |d| d[i],
+                    );
                     self.scene
                         .points
-                        .push([off + scan.range_min * a.cos(), scan.range_min * a.sin()]);
+                        .push([off + scan.range_min * c, scan.range_min * s]);
                 }
             }
         }
