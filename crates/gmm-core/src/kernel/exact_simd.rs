@@ -76,6 +76,13 @@ fn block(
     prefetch_next(x, n, comps.d, start);
     log_densities(comps, x, n, start, len, s);
     st.loglik = normalise(comps.k(), len, &mut s.lp, &mut s.lnorm, st.loglik);
+    let at = (x, n, start, len);
+    match comps.d {
+        1 => return stats_small::<1>(comps, at, centers, s, st),
+        2 => return stats_small::<2>(comps, at, centers, s, st),
+        3 => return stats_small::<3>(comps, at, centers, s, st),
+        _ => {}
+    }
     add_block_stats(
         comps,
         (x, n, start, len),
@@ -99,6 +106,62 @@ fn block(
             dot: |a: &[f64; BLOCK], b: &[f64; BLOCK]| dot(a, b),
         },
     );
+}
+
+/// [`add_block_stats`] for D ≤ 3 in one pass over the block's tiles: the
+/// responsibility, the weighted differences and every product stay in
+/// registers (1 + D + D(D+1)/2 accumulators), where the general loop makes
+/// a pass and a store per statistic. Each accumulator adds the same
+/// products in the same tile order, and [`reduce`] ends it the same way,
+/// so the statistics are the same bits. (For D ≥ 4 the full scatter's
+/// two-lane tiles fix another order: the general loop runs.)
+#[target_feature(enable = "avx512f")]
+#[inline]
+fn stats_small<const D: usize>(
+    comps: &Comps,
+    (x, n, start, len): (&[f64], usize, usize, usize),
+    centers: Option<&[Vec<f64>]>,
+    s: &mut Scratch,
+    st: &mut Stats,
+) {
+    let zero = _mm512_setzero_pd();
+    for c in 0..comps.k() {
+        if let Some(cs) = centers {
+            fill_diff(x, n, start, len, &cs[c], &mut s.diff_c);
+        }
+        let diff: &[f64] = match centers {
+            None => &s.diff[c * D * BLOCK..(c + 1) * D * BLOCK],
+            Some(_) => &s.diff_c,
+        };
+        let g = &s.lp[c * BLOCK..(c + 1) * BLOCK];
+        let mut acc_n = zero;
+        let mut acc_1 = [zero; D];
+        let mut acc_2 = [[zero; D]; D];
+        for t in 0..TILES {
+            let o = L * t;
+            let gv = load(g, o);
+            acc_n = _mm512_add_pd(acc_n, gv);
+            let dv: [__m512d; D] = std::array::from_fn(|j| load(diff, j * BLOCK + o));
+            for j in 0..D {
+                let w = _mm512_mul_pd(gv, dv[j]);
+                acc_1[j] = _mm512_add_pd(acc_1[j], w);
+                // The upper triangle's row j; only its diagonal when diagonal.
+                let last = if comps.diag { j + 1 } else { D };
+                for l in j..last {
+                    acc_2[j][l] = _mm512_add_pd(acc_2[j][l], _mm512_mul_pd(w, dv[l]));
+                }
+            }
+        }
+        st.nk[c] += reduce(acc_n);
+        let s2 = &mut st.s2[c * D * D..(c + 1) * D * D];
+        for j in 0..D {
+            st.s1[c * D + j] += reduce(acc_1[j]);
+            let last = if comps.diag { j + 1 } else { D };
+            for l in j..last {
+                s2[j * D + l] += reduce(acc_2[j][l]);
+            }
+        }
+    }
 }
 
 /// `diff[j*BLOCK + b] = x[start+b, j] − center[j]`, zero in the padding
