@@ -22,8 +22,13 @@
 //!   run the two-lane kernels as they are (the rest of the pass around
 //!   them is still in 512-bit lanes).
 //!
-//! A test (`exact_pass_is_bit_identical_on_every_body`) checks whole fits
-//! and statistics bit for bit against the two-lane body.
+//! For D ≤ 3 (a K sweep's [t, v] data) the differences and the statistics
+//! stay in registers ([`log_densities_small`], [`stats_small`]): D known at
+//! compile time, one pass over a block's tiles each, the same operations
+//! in the same order as the general loops.
+//!
+//! A test (`exact_pass_is_bit_identical_on_every_body`) checks the
+//! statistics bit for bit against the two-lane body.
 
 #![allow(unsafe_code)]
 // Tiles are indexed by compile-time bounds.
@@ -195,6 +200,12 @@ fn fill_diff(x: &[f64], n: usize, start: usize, len: usize, center: &[f64], diff
 #[target_feature(enable = "avx512f")]
 #[inline(never)]
 fn log_densities(comps: &Comps, x: &[f64], n: usize, start: usize, len: usize, s: &mut Scratch) {
+    match comps.d {
+        1 => return log_densities_small::<1>(comps, x, n, start, len, s),
+        2 => return log_densities_small::<2>(comps, x, n, start, len, s),
+        3 => return log_densities_small::<3>(comps, x, n, start, len, s),
+        _ => {}
+    }
     let d = comps.d;
     for (k, comp) in comps.comps.iter().enumerate() {
         let diff = &mut s.diff[k * d * BLOCK..(k + 1) * d * BLOCK];
@@ -220,6 +231,64 @@ fn log_densities(comps: &Comps, x: &[f64], n: usize, start: usize, len: usize, s
                     }
                     maha = _mm512_add_pd(maha, _mm512_mul_pd(y, y));
                 }
+            }
+            store(
+                &mut s.lp,
+                k * BLOCK + o,
+                _mm512_sub_pd(log_const, _mm512_mul_pd(half, maha)),
+            );
+        }
+    }
+}
+
+/// [`log_densities`] for D ≤ 3: each tile's differences are formed in
+/// registers, stored once (the statistics read them) and used from the
+/// registers, where the general loop fills them in a pass of its own and
+/// loads them back. The same operations on the same values: the same bits.
+#[target_feature(enable = "avx512f")]
+#[inline(never)]
+fn log_densities_small<const D: usize>(
+    comps: &Comps,
+    x: &[f64],
+    n: usize,
+    start: usize,
+    len: usize,
+    s: &mut Scratch,
+) {
+    let half = _mm512_set1_pd(0.5);
+    let full = len / L;
+    // One bounds check per column: the full tiles load plainly.
+    let cols: [&[f64]; D] = std::array::from_fn(|j| &x[j * n + start..j * n + start + len]);
+    for (k, comp) in comps.comps.iter().enumerate() {
+        let mean: [__m512d; D] = std::array::from_fn(|j| _mm512_set1_pd(comp.mean[j]));
+        let prec: [__m512d; 9] =
+            std::array::from_fn(|i| _mm512_set1_pd(comp.prec.get(i).copied().unwrap_or(0.0)));
+        let diff = &mut s.diff[k * D * BLOCK..(k + 1) * D * BLOCK];
+        let log_const = _mm512_set1_pd(comp.log_const);
+        for t in 0..TILES {
+            let o = L * t;
+            let dv: [__m512d; D] = std::array::from_fn(|j| {
+                let v = if t < full {
+                    _mm512_sub_pd(load(cols[j], o), mean[j])
+                } else {
+                    let valid = len.saturating_sub(o).min(L);
+                    centred(x, n, start, o, valid, comp.mean[j], j)
+                };
+                store(diff, j * BLOCK + o, v);
+                v
+            });
+            let mut maha = _mm512_setzero_pd();
+            for j in 0..D {
+                let y = if comps.diag {
+                    _mm512_mul_pd(dv[j], prec[j])
+                } else {
+                    let mut y = _mm512_setzero_pd();
+                    for l in 0..=j {
+                        y = _mm512_add_pd(y, _mm512_mul_pd(prec[j * D + l], dv[l]));
+                    }
+                    y
+                };
+                maha = _mm512_add_pd(maha, _mm512_mul_pd(y, y));
             }
             store(
                 &mut s.lp,
