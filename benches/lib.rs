@@ -1,6 +1,7 @@
 //! Shared helpers for the criterion benchmarks in `benches/`.
 
 pub mod gmr_model;
+pub mod scene;
 
 /// The `main` of every benchmark here: `criterion_main!` over the given
 /// benchmark functions, with criterion's default configuration but no

@@ -20,30 +20,17 @@ use control::baselines::dwa::{Dwa, DwaConfig};
 use control::baselines::field::NearestField;
 use control::controller::{Localisation, MapAwareController, RobotSpec, SensorView};
 use criterion::{BatchSize, Criterion};
-use sim2d::map::{MovingObstacle, Shape};
-use sim2d::world::{World, WorldConfig};
+use gmrnav_benches::scene::task1_with_crossing;
 use sim2d::{Map, Observation, Pose2};
 
 /// The world, warmed up by `c` for 3 s, and the next observation.
 fn warm<C: MapAwareController>(c: &mut C) -> (Map, RobotSpec, Observation) {
-    let mut map = Map::builtin("task1").unwrap();
-    map.moving.push(MovingObstacle {
-        shape: Shape::Circle([0.0, 0.0, 0.15]),
-        path: vec![[2.5, 1.0], [2.5, 4.5]],
-        speed: 0.3,
-    });
-    let mut config = WorldConfig::default();
-    config.sensor.noise = true;
-    config.odom_slip = 0.05;
-    let spec = RobotSpec::from_world(&config);
-    assert_eq!(spec.sensor.n_beams, 640);
-    let mut world = World::new(&map, config).unwrap();
     let start = Pose2 {
         x: 0.8,
         y: 2.7,
         theta: 0.0,
     };
-    let mut obs = world.reset(start, 3).unwrap();
+    let (map, spec, mut world, mut obs) = task1_with_crossing(2.5, 1.0, start);
     let loc = Localisation::ground_truth(&obs);
     c.reset(
         &map,

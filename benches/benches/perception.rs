@@ -10,36 +10,19 @@
 
 use std::hint::black_box;
 
-use control::controller::RobotSpec;
 use control::perception::{Perception, PerceptionConfig};
 use criterion::{BatchSize, Criterion};
-use sim2d::map::{MovingObstacle, Shape};
-use sim2d::world::{World, WorldConfig};
-use sim2d::{Map, Pose2, Twist};
+use gmrnav_benches::scene::task1_with_crossing;
+use sim2d::world::World;
+use sim2d::{Pose2, Twist};
 
 fn bench(c: &mut Criterion) {
-    let mut map = Map::builtin("task1").unwrap();
-    map.moving.push(MovingObstacle {
-        shape: Shape::Circle([0.0, 0.0, 0.15]),
-        path: vec![[2.5, 1.0], [2.5, 4.5]],
-        speed: 0.3,
-    });
-    let mut config = WorldConfig::default();
-    config.sensor.noise = true;
-    config.odom_slip = 0.05;
-    let spec = RobotSpec::from_world(&config);
-    assert_eq!(spec.sensor.n_beams, 640);
-    let mut world = World::new(&map, config).unwrap();
-    world
-        .reset(
-            Pose2 {
-                x: 0.8,
-                y: 2.7,
-                theta: 0.0,
-            },
-            3,
-        )
-        .unwrap();
+    let start = Pose2 {
+        x: 0.8,
+        y: 2.7,
+        theta: 0.0,
+    };
+    let (_, spec, mut world, _) = task1_with_crossing(2.5, 1.0, start);
     let mut perception = Perception::new(PerceptionConfig::default()).unwrap();
     let cmd = Twist {
         v: 0.2,

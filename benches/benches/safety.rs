@@ -21,25 +21,12 @@ use std::hint::black_box;
 use control::controller::{ConstantCommand, RobotSpec, SensorController, SensorView};
 use control::safety::{SafetyConfig, SafetyLayer};
 use criterion::{BatchSize, Criterion};
-use sim2d::map::{MovingObstacle, Shape};
-use sim2d::world::{World, WorldConfig};
-use sim2d::{Map, Observation, Pose2, Twist};
+use gmrnav_benches::scene::task1_with_crossing;
+use sim2d::{Observation, Pose2, Twist};
 
 /// A layer warmed up over `steps` steps from `start`, and the next observation.
 fn warmed(start: Pose2, cmd: Twist, steps: usize) -> (SafetyLayer, Observation, RobotSpec) {
-    let mut map = Map::builtin("task1").unwrap();
-    map.moving.push(MovingObstacle {
-        shape: Shape::Circle([0.0, 0.0, 0.15]),
-        path: vec![[2.9, 1.6], [2.9, 4.5]],
-        speed: 0.3,
-    });
-    let mut config = WorldConfig::default();
-    config.sensor.noise = true;
-    config.odom_slip = 0.05;
-    let spec = RobotSpec::from_world(&config);
-    assert_eq!(spec.sensor.n_beams, 640);
-    let mut world = World::new(&map, config).unwrap();
-    let mut obs = world.reset(start, 3).unwrap();
+    let (map, spec, mut world, mut obs) = task1_with_crossing(2.9, 1.6, start);
     let mut layer =
         SafetyLayer::new(Box::new(ConstantCommand(cmd)), SafetyConfig::default()).unwrap();
     SensorController::reset(
