@@ -1,6 +1,5 @@
-//! Synthetic EM benchmark data shared by `benches/em.rs` and
-//! `examples/em_time.rs` (included with `#[path]`, so it stays out of the
-//! shared library of the benches crate).
+//! Synthetic EM benchmark data for `benches/em.rs` (included with
+//! `#[path]`, so it stays out of the shared library of the benches crate).
 
 use gmm_core::em::InitMethod;
 use nalgebra::{DMatrix, DVector};
@@ -30,4 +29,31 @@ pub fn synthetic(n: usize, d: usize, k: usize, seed: u64) -> (DMatrix<f64>, Init
         covariances: vec![DMatrix::identity(d, d); k],
     };
     (data, init)
+}
+
+/// [`synthetic`]'s data and its initial mixture as a model (full
+/// covariances): the mixture whose E-step the kernel benches time.
+pub fn synthetic_model(
+    n: usize,
+    d: usize,
+    k: usize,
+    seed: u64,
+) -> (DMatrix<f64>, gmm_core::GaussianMixture) {
+    let (data, init) = synthetic(n, d, k, seed);
+    let InitMethod::Given {
+        weights,
+        means,
+        covariances,
+    } = init
+    else {
+        unreachable!("synthetic gives a Given init")
+    };
+    let model = gmm_core::GaussianMixture::from_params(
+        weights,
+        means,
+        covariances,
+        gmm_core::CovarianceType::Full,
+    )
+    .expect("valid initial mixture");
+    (data, model)
 }

@@ -31,23 +31,9 @@ fn em_iteration(c: &mut Criterion) {
 
 #[cfg(target_arch = "x86_64")]
 fn em_kernels(c: &mut Criterion) {
-    use gmm_core::GaussianMixture;
-    use gmm_core::em::InitMethod;
     use gmm_core::em::bench::{self, BlockSteps, Body, FastPass, Step};
 
-    let (n, d, k) = (100_000, 8, 10);
-    let (data, init) = em_data::synthetic(n, d, k, 7);
-    let InitMethod::Given {
-        weights,
-        means,
-        covariances,
-    } = init
-    else {
-        unreachable!("em_data::synthetic gives a Given init")
-    };
-    let model =
-        GaussianMixture::from_params(weights, means, covariances, gmm_core::CovarianceType::Full)
-            .expect("valid initial mixture");
+    let (data, model) = em_data::synthetic_model(100_000, 8, 10, 7);
     let pass = FastPass::new(&model, data).expect("the benchmark mixture takes the fast pass");
 
     let mut g = c.benchmark_group("em_fast_pass_n100000_d8_k10");
@@ -64,18 +50,7 @@ fn em_kernels(c: &mut Criterion) {
     // The exact pass at a sweep's size: a few thousand rows of [t, v], a
     // mixture too tight for the fast pass (train's K sweep runs this).
     let (n2, d2, k2) = (4_000, 2, 7);
-    let (data2, init2) = em_data::synthetic(n2, d2, k2, 7);
-    let InitMethod::Given {
-        weights,
-        means,
-        covariances,
-    } = init2
-    else {
-        unreachable!("em_data::synthetic gives a Given init")
-    };
-    let model2 =
-        GaussianMixture::from_params(weights, means, covariances, gmm_core::CovarianceType::Full)
-            .expect("valid initial mixture");
+    let (data2, model2) = em_data::synthetic_model(n2, d2, k2, 7);
     let exact = bench::ExactPass::new(&model2, data2).expect("widths agree");
     let mut g = c.benchmark_group(format!("em_exact_pass_n{n2}_d{d2}_k{k2}"));
     for body in [Body::Sse2, Body::Avx512] {

@@ -296,9 +296,8 @@ pub fn fit_all(
         })
         .collect();
     done.sort_by_key(|(i, _)| *i);
-    let results = done.into_iter().map(|(_, r)| r);
+    let mut results = done.into_iter().map(|(_, r)| r);
     let on_candidate = left.into_inner().unwrap_or_else(|e| e.into_inner()).1;
-    let mut results = results;
     let mut out = Vec::with_capacity(jobs.len());
     for (j, (job, sweep)) in jobs.iter().zip(&sweeps).enumerate() {
         let per_k = sweep.folds + 1;

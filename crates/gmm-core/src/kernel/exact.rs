@@ -432,13 +432,13 @@ pub(crate) fn e_step_stats_on(
     total
 }
 
-/// One chunk `lo..hi` of the exact pass on two-lane vectors.
-fn chunk_two_lane(
+/// A chunk `lo..hi` of the exact pass, block by block: `block(start, len,
+/// scratch, stats)` adds each block of `len ≤ BLOCK` samples from `start`
+/// into the chunk's statistics (every body's chunk loop).
+pub(crate) fn chunk_stats(
     comps: &Comps,
-    x: &[f64],
-    n: usize,
-    centers: Option<&[Vec<f64>]>,
     (lo, hi): (usize, usize),
+    mut block: impl FnMut(usize, usize, &mut Scratch, &mut Stats),
 ) -> Stats {
     let (d, k) = (comps.d, comps.k());
     let mut st = Stats::zeros(d, k);
@@ -446,7 +446,22 @@ fn chunk_two_lane(
     let mut start = lo;
     while start < hi {
         let len = BLOCK.min(hi - start);
-        log_prob_block(comps, x, n, start, len, &mut s);
+        block(start, len, &mut s, &mut st);
+        start += len;
+    }
+    st
+}
+
+/// One chunk `lo..hi` of the exact pass on two-lane vectors.
+fn chunk_two_lane(
+    comps: &Comps,
+    x: &[f64],
+    n: usize,
+    centers: Option<&[Vec<f64>]>,
+    range: (usize, usize),
+) -> Stats {
+    chunk_stats(comps, range, |start, len, s, st| {
+        log_prob_block(comps, x, n, start, len, s);
         for v in &s.lnorm[..len] {
             st.loglik += v;
         }
@@ -454,8 +469,8 @@ fn chunk_two_lane(
             comps,
             (x, n, start, len),
             centers,
-            &mut s,
-            &mut st,
+            s,
+            st,
             BlockKernels {
                 fill: fill_diff,
                 sum: |g: &[f64; BLOCK]| sum(g),
@@ -468,9 +483,7 @@ fn chunk_two_lane(
                 dot: |a: &[f64; BLOCK], b: &[f64; BLOCK]| dot(a, b),
             },
         );
-        start += len;
-    }
-    st
+    })
 }
 
 /// A body's kernels over block rows, for [`add_block_stats`]: `fill` is

@@ -6,10 +6,10 @@
 //! Every step either works lane by lane or reduces in a fixed order that
 //! eight lanes can reproduce:
 //! - the differences, the Mahalanobis distances, the maximum, the
-//!   exponentials ([`exp_nonpositive_x8`] is the two-lane exp operation for
-//!   operation) and the responsibilities are per sample, with the same
-//!   operations in the same order (separate multiplies and adds, never a
-//!   fused one);
+//!   exponentials ([`super::exp_x8::exp_nonpositive_x8`] is the two-lane
+//!   exp operation for operation) and the responsibilities are per sample,
+//!   with the same operations in the same order (separate multiplies and
+//!   adds, never a fused one);
 //! - the per-sample `ln` and the block's log-likelihood stay scalar, in
 //!   sample order;
 //! - a block sum ([`super::lanes::sum`], [`super::lanes::dot`]) has eight
@@ -36,9 +36,8 @@
 
 use std::arch::x86_64::*;
 
-use super::exact::{BLOCK, BlockKernels, Comps, Scratch, Stats, add_block_stats};
-use super::exp_x8::exp_nonpositive_x8;
-use super::zmm::{L, TILES, centred, lanes, load, prefetch_next, store};
+use super::exact::{BLOCK, BlockKernels, Comps, Scratch, Stats, add_block_stats, chunk_stats};
+use super::zmm::{L, TILES, centred, exp_rows, lanes, load, prefetch_next, store, tile_max};
 
 /// One chunk `lo..hi` of the exact pass on AVX-512 (the contract of the
 /// two-lane chunk in [`super::exact::e_step_stats_on`]). Panics when the
@@ -48,23 +47,16 @@ pub(crate) fn e_step_chunk(
     x: &[f64],
     n: usize,
     centers: Option<&[Vec<f64>]>,
-    (lo, hi): (usize, usize),
+    range: (usize, usize),
 ) -> Stats {
     assert!(
         super::quadratic::simd::has_avx512(),
         "the AVX-512 body needs a CPU with AVX-512F"
     );
-    let (d, k) = (comps.d, comps.k());
-    let mut st = Stats::zeros(d, k);
-    let mut s = Scratch::new(d, k);
-    let mut start = lo;
-    while start < hi {
-        let len = BLOCK.min(hi - start);
+    chunk_stats(comps, range, |start, len, s, st| {
         // SAFETY: the CPU has AVX-512F (checked above).
-        unsafe { block(comps, x, n, centers, (start, len), &mut s, &mut st) };
-        start += len;
-    }
-    st
+        unsafe { block(comps, x, n, centers, (start, len), s, st) }
+    })
 }
 
 /// One block: the E-step into `s`, then its statistics into `st`.
@@ -215,23 +207,12 @@ fn log_densities(comps: &Comps, x: &[f64], n: usize, start: usize, len: usize, s
         let log_const = _mm512_set1_pd(comp.log_const);
         for t in 0..TILES {
             let o = L * t;
-            let mut maha = _mm512_setzero_pd();
-            if comps.diag {
-                for j in 0..d {
-                    let y = _mm512_mul_pd(load(diff, j * BLOCK + o), _mm512_set1_pd(comp.prec[j]));
-                    maha = _mm512_add_pd(maha, _mm512_mul_pd(y, y));
-                }
-            } else {
-                for j in 0..d {
-                    // Row j of L⁻¹ (columns 0..=j) times the tile.
-                    let mut y = _mm512_setzero_pd();
-                    for (l, &p) in comp.prec[j * d..j * d + j + 1].iter().enumerate() {
-                        let dl = load(diff, l * BLOCK + o);
-                        y = _mm512_add_pd(y, _mm512_mul_pd(_mm512_set1_pd(p), dl));
-                    }
-                    maha = _mm512_add_pd(maha, _mm512_mul_pd(y, y));
-                }
-            }
+            let maha = mahalanobis(
+                d,
+                comps.diag,
+                |i| _mm512_set1_pd(comp.prec[i]),
+                |l| load(diff, l * BLOCK + o),
+            );
             store(
                 &mut s.lp,
                 k * BLOCK + o,
@@ -239,6 +220,35 @@ fn log_densities(comps: &Comps, x: &[f64], n: usize, start: usize, len: usize, s
             );
         }
     }
+}
+
+/// One tile's squared Mahalanobis distances |L⁻¹ (x − μ)|² in `d`
+/// dimensions from the inverse factor's entries `prec(i)` (row-major
+/// lower triangle; the inverse standard deviations when `diag`) and the
+/// differences `diff(l)`: each row of L⁻¹ times the tile, squared and
+/// added, in the order both log-density loops use.
+#[target_feature(enable = "avx512f")]
+#[inline]
+fn mahalanobis(
+    d: usize,
+    diag: bool,
+    prec: impl Fn(usize) -> __m512d,
+    diff: impl Fn(usize) -> __m512d,
+) -> __m512d {
+    let mut maha = _mm512_setzero_pd();
+    for j in 0..d {
+        let y = if diag {
+            _mm512_mul_pd(diff(j), prec(j))
+        } else {
+            let mut y = _mm512_setzero_pd();
+            for l in 0..=j {
+                y = _mm512_add_pd(y, _mm512_mul_pd(prec(j * d + l), diff(l)));
+            }
+            y
+        };
+        maha = _mm512_add_pd(maha, _mm512_mul_pd(y, y));
+    }
+    maha
 }
 
 /// [`log_densities`] for D ≤ 3: each tile's differences are formed in
@@ -277,19 +287,7 @@ fn log_densities_small<const D: usize>(
                 store(diff, j * BLOCK + o, v);
                 v
             });
-            let mut maha = _mm512_setzero_pd();
-            for j in 0..D {
-                let y = if comps.diag {
-                    _mm512_mul_pd(dv[j], prec[j])
-                } else {
-                    let mut y = _mm512_setzero_pd();
-                    for l in 0..=j {
-                        y = _mm512_add_pd(y, _mm512_mul_pd(prec[j * D + l], dv[l]));
-                    }
-                    y
-                };
-                maha = _mm512_add_pd(maha, _mm512_mul_pd(y, y));
-            }
+            let maha = mahalanobis(D, comps.diag, |i| prec[i], |l| dv[l]);
             store(
                 &mut s.lp,
                 k * BLOCK + o,
@@ -310,16 +308,8 @@ fn normalise(k: usize, len: usize, lp: &mut [f64], lnorm: &mut [f64], mut loglik
     let mut total = [0.0; BLOCK];
     for t in 0..TILES {
         let o = L * t;
-        let mut m = load(lp, o);
-        for c in 1..k {
-            m = _mm512_max_pd(m, load(lp, c * BLOCK + o));
-        }
-        let mut sum = _mm512_setzero_pd();
-        for c in 0..k {
-            let e = exp_nonpositive_x8(_mm512_sub_pd(load(lp, c * BLOCK + o), m));
-            store(lp, c * BLOCK + o, e);
-            sum = _mm512_add_pd(sum, e);
-        }
+        let m = tile_max(lp, k, o);
+        let sum = exp_rows(lp, k, o, m);
         let inv = _mm512_div_pd(_mm512_set1_pd(1.0), sum);
         let valid = lanes(len.saturating_sub(o).min(L));
         for c in 0..k {

@@ -7,6 +7,7 @@
 use std::arch::x86_64::*;
 
 use super::exact::BLOCK;
+use super::exp_x8::exp_nonpositive_x8;
 
 /// Lanes per register.
 pub(crate) const L: usize = 8;
@@ -104,4 +105,30 @@ pub(crate) fn centred(
         unsafe { _mm512_maskz_loadu_pd(m, src.as_ptr()) }
     };
     _mm512_maskz_sub_pd(m, v, _mm512_set1_pd(c))
+}
+
+/// The maximum over the `k` rows (each [`BLOCK`] long) of `lp` at tile `o`:
+/// the log-sum-exp's shift.
+#[target_feature(enable = "avx512f")]
+#[inline]
+pub(crate) fn tile_max(lp: &[f64], k: usize, o: usize) -> __m512d {
+    let mut m = load(lp, o);
+    for c in 1..k {
+        m = _mm512_max_pd(m, load(lp, c * BLOCK + o));
+    }
+    m
+}
+
+/// Replaces tile `o` of each of the `k` rows of `lp` by `exp(lp − shift)`
+/// and returns their sum, added in row order.
+#[target_feature(enable = "avx512f")]
+#[inline]
+pub(crate) fn exp_rows(lp: &mut [f64], k: usize, o: usize, shift: __m512d) -> __m512d {
+    let mut sum = _mm512_setzero_pd();
+    for c in 0..k {
+        let e = exp_nonpositive_x8(_mm512_sub_pd(load(lp, c * BLOCK + o), shift));
+        store(lp, c * BLOCK + o, e);
+        sum = _mm512_add_pd(sum, e);
+    }
+    sum
 }

@@ -10,7 +10,7 @@
 //! 2. lp = A·z, a register-blocked product: up to 6 components × 4 tiles
 //!    = 24 accumulators, each feature row loaded once per group of
 //!    components and each coefficient broadcast into the FMA;
-//! 3. the log-sum-exp per tile in lanes ([`exp_nonpositive_x8`], the
+//! 3. the log-sum-exp per tile in lanes (`zmm::exp_rows`: `exp_x8`, the
 //!    two-lane exp's bits), the responsibilities, and the block's
 //!    log-likelihood as Σ max + Σ_lanes ln Π_tiles (total): one `ln` per
 //!    lane and block instead of one per sample (each total is in [1, K],
@@ -34,8 +34,10 @@ use std::arch::x86_64::*;
 
 use super::{QuadForm, log_densities_fused};
 use crate::kernel::exact::BLOCK;
-use crate::kernel::exp_x8::exp_nonpositive_x8;
-use crate::kernel::zmm::{L, TILES, centred, lanes, ld, load, prefetch_next, st, store};
+
+use crate::kernel::zmm::{
+    L, TILES, centred, exp_rows, lanes, ld, load, prefetch_next, st, store, tile_max,
+};
 
 /// Whether this CPU runs the AVX2 + FMA body.
 pub(crate) fn has_avx2_fma() -> bool {
@@ -308,18 +310,10 @@ pub(crate) fn normalise(k: usize, len: usize, lp: &mut [f64]) -> f64 {
     for t in 0..TILES {
         let o = L * t;
         let valid = lanes(len.saturating_sub(o).min(L));
-        let mut mx = load(lp, o);
-        for c in 1..k {
-            mx = _mm512_max_pd(mx, load(lp, c * BLOCK + o));
-        }
+        let mx = tile_max(lp, k, o);
         let finite = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(mx, _mm512_set1_pd(f64::NEG_INFINITY));
         let shift = _mm512_maskz_mov_pd(finite, mx);
-        let mut total = _mm512_setzero_pd();
-        for c in 0..k {
-            let e = exp_nonpositive_x8(_mm512_sub_pd(load(lp, c * BLOCK + o), shift));
-            store(lp, c * BLOCK + o, e);
-            total = _mm512_add_pd(total, e);
-        }
+        let total = exp_rows(lp, k, o, shift);
         let inv = _mm512_div_pd(_mm512_set1_pd(1.0), total);
         for c in 0..k {
             let g = _mm512_mul_pd(load(lp, c * BLOCK + o), inv);
