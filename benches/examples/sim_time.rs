@@ -5,7 +5,7 @@
 //! line carries a hash of every observation's ranges.
 //!
 //! ```text
-//! cargo run --release -p gmrnav-benches --example sim_time -- [kinect|no_sensor|noise|batch64] RUNS
+//! cargo run --release -p gmrnav-benches --example sim_time -- [kinect|no_sensor|noise|batch64|cores] RUNS
 //! ```
 //! `noise` is `kinect` with the sensor's range noise on. `batch64` is the
 //! `sim_batch64` bench's workload (64 worlds × 0.5 simulated s, RUNS
@@ -14,6 +14,13 @@
 //! 2-thread run's busiest worker bounds its wall time from below, so
 //! (1-thread CPU) / (busiest 2-thread worker's CPU) is the scaling the
 //! worlds allow, whatever the rest of the machine does.
+//!
+//! `cores` is the machine's own ceiling for that ratio: RUNS rounds of a
+//! pure register workload (integer and floating-point dependency chains, no
+//! memory traffic), each on one thread and then on two at once, printing
+//! each round's wall-clock scaling. Two hardware threads of one core, or a
+//! host that gives the second virtual core less than a whole one, show here
+//! as a ratio under 2 that no change to the worlds can beat.
 
 use std::hash::{DefaultHasher, Hash, Hasher};
 use std::time::{Duration, Instant};
@@ -96,6 +103,44 @@ fn batch64(runs: usize) -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
+/// A register-only workload of `n` rounds (module docs, `cores`).
+fn register_work(seed: u64, n: u64) -> u64 {
+    let mut x = seed | 1;
+    let mut f = 1.000_001 + seed as f64 * 1e-12;
+    for i in 0..n {
+        x = x.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(i);
+        f = f * 1.000_000_1 + 1e-9;
+    }
+    x ^ f.to_bits()
+}
+
+/// The `cores` mode: see the module docs.
+fn cores(runs: usize) {
+    const N: u64 = 200_000_000;
+    let mut ratios = Vec::new();
+    let mut sink = 0;
+    for round in 0..runs as u64 {
+        let t0 = Instant::now();
+        sink ^= register_work(round, N);
+        let one = t0.elapsed().as_secs_f64();
+        let t0 = Instant::now();
+        let both: Vec<u64> = std::thread::scope(|s| {
+            let h: Vec<_> = (0..2u64)
+                .map(|k| s.spawn(move || register_work(round + 100 * (k + 1), N)))
+                .collect();
+            h.into_iter().map(|h| h.join().unwrap_or(0)).collect()
+        });
+        let two = t0.elapsed().as_secs_f64();
+        sink ^= both.iter().fold(0, |a, b| a ^ b);
+        ratios.push(format!("{:.3}", 2.0 * one / two));
+    }
+    println!(
+        "{{\"mode\": \"cores\", \"runs\": {runs}, \"scaling_2_threads\": [{}], \"sink\": {}}}",
+        ratios.join(", "),
+        sink % 10
+    );
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
     let mode = args.get(1).map_or("kinect", String::as_str);
@@ -103,13 +148,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if mode == "batch64" {
         return batch64(runs);
     }
+    if mode == "cores" {
+        cores(runs);
+        return Ok(());
+    }
     let mut cfg = WorldConfig::default();
     match mode {
         "kinect" => {}
         "noise" => cfg.sensor.noise = true,
         "no_sensor" => cfg.sensor.rate_hz = 1e-3,
         other => {
-            return Err(format!("mode {other:?}: use kinect, no_sensor, noise or batch64").into());
+            return Err(format!("mode {other:?}: use kinect, no_sensor, noise, batch64 or cores").into());
         }
     }
     let map = Map::builtin("task1")?;
