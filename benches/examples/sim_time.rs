@@ -158,7 +158,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "noise" => cfg.sensor.noise = true,
         "no_sensor" => cfg.sensor.rate_hz = 1e-3,
         other => {
-            return Err(format!("mode {other:?}: use kinect, no_sensor, noise, batch64 or cores").into());
+            return Err(
+                format!("mode {other:?}: use kinect, no_sensor, noise, batch64 or cores").into(),
+            );
         }
     }
     let map = Map::builtin("task1")?;
