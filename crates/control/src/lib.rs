@@ -11,6 +11,8 @@
 //! - [`learn`]: recorded runs → dataset → one GMM per variable → the model file;
 //! - [`policy`]: the learned controllers;
 //! - [`baselines`]: the classical map-aware baselines (DWA, potential field);
+//! - [`localise`]: scan-matched odometry, a pose that does not drift, from
+//!   the scan and odometry alone, for the policies without a map;
 //! - [`perception`]: obstacle memory, clusters and tracks from the scan and
 //!   odometry, for local planners;
 //! - [`safety`]: a safety layer that wraps any controller and changes its
@@ -33,6 +35,7 @@ pub mod exact_math;
 pub mod figures;
 pub mod jobs;
 pub mod learn;
+pub mod localise;
 pub mod perception;
 pub mod policy;
 pub mod safety;

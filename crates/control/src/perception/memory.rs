@@ -152,7 +152,7 @@ type Cell = (i64, i64);
 /// SipHash for the 640 look-ups of each scan. Cells are not chosen by an
 /// adversary, so hash flooding is no concern.
 #[derive(Debug, Clone, Copy, Default)]
-struct CellHasher(u64);
+pub(crate) struct CellHasher(u64);
 
 impl Hasher for CellHasher {
     fn finish(&self) -> u64 {
