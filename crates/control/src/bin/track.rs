@@ -82,6 +82,12 @@ struct Args {
     /// without.
     #[arg(long)]
     safety: Option<SafetyMode>,
+    /// Scan-matched odometry for the learned policies without a map
+    /// (paper, state, tpgmm): off, on (only `<name>+slam`) or both (each
+    /// policy on wheel odometry, then `<name>+slam`). Default: both with
+    /// --eval, off without.
+    #[arg(long, value_parser = parse_slam)]
+    slam: Option<SafetyMode>,
 }
 
 /// A parsed `--cases` list.
@@ -90,6 +96,10 @@ struct Cases(Vec<Case>);
 
 fn parse_cases(s: &str) -> Result<Cases, String> {
     Case::parse_list(s).map(Cases).map_err(|e| e.to_string())
+}
+
+fn parse_slam(s: &str) -> Result<SafetyMode, String> {
+    SafetyMode::parse(s).map_err(|_| format!("unknown mode `{s}`: use off, on or both"))
 }
 
 fn main() -> ExitCode {
@@ -110,6 +120,7 @@ fn main() -> ExitCode {
         noise: !args.no_noise,
         safety: args.safety,
         cases: args.cases.map(|c| c.0),
+        slam: args.slam,
     };
     let result = with_bar(|progress| run(&opts, progress));
     if let Ok(out) = &result {

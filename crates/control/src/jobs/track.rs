@@ -36,6 +36,7 @@ use crate::jobs::staging::{Staged, StagingError};
 use crate::jobs::{Event, JobError, Progress};
 use crate::learn::dataset::{Dataset, Variable, build_dataset, read_runs};
 use crate::learn::policy_model::PolicyModel;
+use crate::localise::{ScanMatched, ScanOdometryConfig};
 use crate::policy::kind::PolicySelection;
 use crate::policy::reference::RecordedReference;
 use crate::policy::tracking::{PolicyConfig, TrackingPolicy};
@@ -55,21 +56,19 @@ struct Entry<'a> {
     record: bool,
 }
 
-/// `base` as `mode` asks: itself, wrapped in the safety layer
-/// (`<name>+safety`, recorded as `base` is), or both in that order.
-fn with_safety<'a>(base: Entry<'a>, mode: SafetyMode) -> Vec<Entry<'a>> {
+/// Wraps a freshly made controller (the safety layer, scan-matched odometry).
+type Wrap = fn(Box<dyn Controller>) -> crate::error::Result<Box<dyn Controller>>;
+
+/// `base` as `mode` asks: itself, wrapped by `wrap` (`<name><suffix>`,
+/// recorded as `base` is), or both in that order.
+fn with_wrapper<'a>(base: Entry<'a>, mode: SafetyMode, suffix: &str, wrap: Wrap) -> Vec<Entry<'a>> {
     let mut out = Vec::new();
     if mode.wrapped() {
         let make = std::sync::Arc::new(base.make);
         let inner = make.clone();
         let wrapped = Entry {
-            name: format!("{}{}", base.name, crate::safety::SUFFIX),
-            make: Box::new(move || -> crate::error::Result<Box<dyn Controller>> {
-                Ok(Box::new(SafetyLayer::new(
-                    inner()?,
-                    SafetyConfig::default(),
-                )?))
-            }),
+            name: format!("{}{suffix}", base.name),
+            make: Box::new(move || wrap(inner()?)),
             record: base.record,
         };
         if mode.plain() {
@@ -84,6 +83,25 @@ fn with_safety<'a>(base: Entry<'a>, mode: SafetyMode) -> Vec<Entry<'a>> {
         out.push(base);
     }
     out
+}
+
+/// `base` as `mode` asks: itself, wrapped in the safety layer
+/// (`<name>+safety`), or both in that order.
+fn with_safety<'a>(base: Entry<'a>, mode: SafetyMode) -> Vec<Entry<'a>> {
+    with_wrapper(base, mode, crate::safety::SUFFIX, |c| {
+        Ok(Box::new(SafetyLayer::new(c, SafetyConfig::default())?))
+    })
+}
+
+/// `base` as `mode` asks: itself, driven on scan-matched odometry
+/// (`<name>+slam`, [`crate::localise`]), or both in that order.
+fn with_slam<'a>(base: Entry<'a>, mode: SafetyMode) -> Vec<Entry<'a>> {
+    with_wrapper(base, mode, crate::localise::SUFFIX, |c| {
+        Ok(Box::new(ScanMatched::new(
+            c,
+            ScanOdometryConfig::default(),
+        )?))
+    })
 }
 
 /// Options of [`run`] (the binary's arguments).
@@ -128,6 +146,12 @@ pub struct Options {
     /// The cases to run (`--cases`); `None`: every case ([`Case::ALL`], the
     /// fault cases included) with `eval`, the in-region case without.
     pub cases: Option<Vec<Case>>,
+    /// Scan-matched odometry (`--slam off|on|both`) for the learned
+    /// policies without a map ([`crate::localise`]): `<name>+slam`; `None`:
+    /// [`SafetyMode::Both`] with `eval` (the suite compares each such policy
+    /// on wheel odometry and on scan-matched odometry), [`SafetyMode::Off`]
+    /// without.
+    pub slam: Option<SafetyMode>,
 }
 
 /// Runs per case and controller of `track --eval` (`SuiteConfig::default().runs`).
@@ -139,6 +163,15 @@ impl Options {
     /// The safety mode these options ask for ([`Options::safety`]).
     pub fn safety_mode(&self) -> SafetyMode {
         self.safety.unwrap_or(if self.eval {
+            SafetyMode::Both
+        } else {
+            SafetyMode::Off
+        })
+    }
+
+    /// The scan-matched odometry mode these options ask for ([`Options::slam`]).
+    pub fn slam_mode(&self) -> SafetyMode {
+        self.slam.unwrap_or(if self.eval {
             SafetyMode::Both
         } else {
             SafetyMode::Off
@@ -183,6 +216,7 @@ impl Options {
             noise: true,
             safety: None,
             cases: None,
+            slam: None,
         }
     }
 }
@@ -611,7 +645,14 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
             make: Box::new(move || kind.make(model, world)),
             record: !opts.no_record,
         };
-        entries.extend(with_safety(base, safety));
+        let bases = if kind.map_aware() {
+            vec![base]
+        } else {
+            with_slam(base, opts.slam_mode())
+        };
+        for base in bases {
+            entries.extend(with_safety(base, safety));
+        }
     }
     // The classical baselines (map-aware, not learned), recorded as the
     // learned policies are. They run unwrapped: the safety layer's job in

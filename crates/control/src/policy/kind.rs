@@ -55,6 +55,12 @@ impl PolicyKind {
         }
     }
 
+    /// Whether the policy reads the map file (`tpgmm-map`): such a policy
+    /// is not wrapped in scan-matched odometry ([`crate::localise`]).
+    pub fn map_aware(self) -> bool {
+        self == PolicyKind::TpGmmMap
+    }
+
     /// The policy named `name`, if any.
     pub fn from_name(name: &str) -> Option<PolicyKind> {
         PolicyKind::ALL.into_iter().find(|k| k.name() == name)
