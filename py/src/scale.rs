@@ -33,6 +33,7 @@ use control::episode::{Controller as RsController, EpisodeLimits};
 use control::eval::report::{CaseReport, FORMAT, Report, RunEntry, SuiteSection, VERSION};
 use control::eval::{Case, SuiteConfig, run_case_range};
 use control::learn::policy_model::PolicyModel;
+use control::localise::{ScanMatched, ScanOdometryConfig};
 use control::safety::{SUFFIX, SafetyConfig, SafetyLayer};
 use control::{ControlError, baselines::BaselineKind, policy::PolicyKind};
 use pyo3::prelude::*;
@@ -106,15 +107,25 @@ fn model_of(model_json: &str, map: &Map) -> PyResult<PolicyModel> {
 type Factory<'a> = Box<dyn Fn() -> control::Result<Box<dyn RsController>> + Send + Sync + 'a>;
 
 /// The factory of the built-in controller `name` (`track`'s names: a
-/// learned policy, a baseline or `demonstrator`, each optionally with
-/// `+safety`), or None for an unknown name.
+/// learned policy, a baseline or `demonstrator`; a policy without a map
+/// optionally with `+slam`; any of them optionally with `+safety` last),
+/// or None for an unknown name.
 fn builtin<'a>(name: &str, model: &'a PolicyModel, world: &'a WorldConfig) -> Option<Factory<'a>> {
     let (base, safe) = match name.strip_suffix(SUFFIX) {
         Some(b) => (b, true),
         None => (name, false),
     };
+    let (base, slam) = match base.strip_suffix(control::localise::SUFFIX) {
+        Some(b) => (b, true),
+        None => (base, false),
+    };
     let plain: Factory<'a> = if let Some(kind) = PolicyKind::from_name(base) {
+        if slam && kind.map_aware() {
+            return None;
+        }
         Box::new(move || kind.make(model, world))
+    } else if slam {
+        return None;
     } else if let Some(b) = BaselineKind::from_name(base) {
         Box::new(move || b.make(world))
     } else if base == "demonstrator" {
@@ -125,13 +136,23 @@ fn builtin<'a>(name: &str, model: &'a PolicyModel, world: &'a WorldConfig) -> Op
     } else {
         return None;
     };
+    let localised: Factory<'a> = if slam {
+        Box::new(move || -> control::Result<Box<dyn RsController>> {
+            Ok(Box::new(ScanMatched::new(
+                plain()?,
+                ScanOdometryConfig::default(),
+            )?))
+        })
+    } else {
+        plain
+    };
     if !safe {
-        return Some(plain);
+        return Some(localised);
     }
     Some(Box::new(
         move || -> control::Result<Box<dyn RsController>> {
             Ok(Box::new(SafetyLayer::new(
-                plain()?,
+                localised()?,
                 SafetyConfig::default(),
             )?))
         },
@@ -143,7 +164,11 @@ fn builtin_names() -> String {
     let mut names: Vec<&str> = PolicyKind::ALL.iter().map(|k| k.name()).collect();
     names.extend(BaselineKind::ALL.iter().map(|b| b.name()));
     names.push("demonstrator");
-    format!("{} (each also with {SUFFIX})", names.join(", "))
+    format!(
+        "{} (each also with {SUFFIX}; paper, state and tpgmm also with {slam} and {slam}{SUFFIX})",
+        names.join(", "),
+        slam = control::localise::SUFFIX
+    )
 }
 
 /// The name a controller argument has in the report: the built-in's own
@@ -492,6 +517,12 @@ fn builtin_names_list() -> Vec<String> {
         .collect();
     base.extend(BaselineKind::ALL.iter().map(|b| b.name().to_string()));
     base.push("demonstrator".into());
+    let slam: Vec<String> = PolicyKind::ALL
+        .iter()
+        .filter(|k| !k.map_aware())
+        .map(|k| format!("{}{}", k.name(), control::localise::SUFFIX))
+        .collect();
+    base.extend(slam);
     let safe: Vec<String> = base.iter().map(|b| format!("{b}{SUFFIX}")).collect();
     base.extend(safe);
     base

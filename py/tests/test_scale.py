@@ -113,7 +113,7 @@ def test_the_same_as_track_for_the_same_seed(model, tmp_path):
     out = tmp_path / "track"
     subprocess.run(
         [str(exe), "--model", str(path), "--map", "task1", "--eval", "--n", "1", "--seed", "5",
-         "--policy", "paper", "--safety", "off", "--no-record", "--no-figures", "--out", str(out)],
+         "--policy", "paper", "--safety", "off", "--slam", "off", "--no-record", "--no-figures", "--out", str(out)],
         check=True,
         capture_output=True,
     )
@@ -171,6 +171,16 @@ def test_a_python_controller_beside_the_builtin_ones(model):
     assert rows(rep)[("in_region", "steer")]["run_list"] != rows(rep)[("goal_moved_0.5", "steer")]["run_list"]
 
 
+def test_scan_matched_controllers_run_by_name(model):
+    _, path = model
+    names = ["paper+slam", "paper+slam+safety"]
+    rep = scale.evaluate(path, "task1", cases=["in_region"], runs=2, controllers=names)
+    for c in rep["cases"]:
+        assert [k["controller"] for k in c["controllers"]] == names
+        for k in c["controllers"]:
+            assert k["runs"] == 2 and all(r["error"] is None for r in k["run_list"])
+
+
 def test_a_python_exception_names_the_controller(model):
     _, path = model
     with pytest.raises(errors.ControllerError, match=r"controller `broken` on case in_region.*command\(\).*ValueError: sensor fault") as info:
@@ -186,6 +196,9 @@ def test_bad_arguments_are_named(model):
         scale.evaluate(path, "task1", cases=["nowhere"], runs=1, controllers=["paper"])
     with pytest.raises(errors.ParameterError, match="not a built-in controller"):
         scale.evaluate(path, "task1", cases=["in_region"], runs=1, controllers=["papr"])
+    with pytest.raises(errors.ParameterError, match="not a built-in controller"):
+        # tpgmm-map reads the map: it is not offered on scan-matched odometry.
+        scale.evaluate(path, "task1", cases=["in_region"], runs=1, controllers=["tpgmm-map+slam"])
     with pytest.raises(errors.ParameterError, match="appears twice"):
         scale.evaluate(path, "task1", cases=["in_region"], runs=1, controllers=["paper", "paper"])
     with pytest.raises(TypeError, match="reset\\(view, obs\\)"):

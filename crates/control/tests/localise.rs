@@ -147,3 +147,72 @@ fn a_map_aware_controller_is_refused() {
     let e = ScanMatched::new(Box::new(dem), ScanOdometryConfig::default()).unwrap_err();
     assert!(e.to_string().contains("map-aware"), "{e}");
 }
+
+/// Remembers the odometry of every view it is shown.
+struct Recorder(std::sync::Arc<std::sync::Mutex<Vec<Odometry>>>);
+
+impl control::controller::SensorController for Recorder {
+    fn reset(&mut self, view: &SensorView<'_>) -> Result<()> {
+        self.0.lock().unwrap().push(view.odom);
+        Ok(())
+    }
+    fn command(&mut self, view: &SensorView<'_>) -> Result<Twist> {
+        self.0.lock().unwrap().push(view.odom);
+        Ok(Twist::default())
+    }
+}
+
+impl Controller for Recorder {
+    fn name(&self) -> &str {
+        "recorder"
+    }
+    fn access(&mut self) -> Access<'_> {
+        Access::Sensors(self)
+    }
+}
+
+#[test]
+fn the_wrapped_controller_sees_the_estimate_and_the_wheels_twist() {
+    let seen = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    let mut wrapped = ScanMatched::new(
+        Box::new(Recorder(seen.clone())),
+        ScanOdometryConfig::default(),
+    )
+    .unwrap();
+    assert_eq!(wrapped.name(), "recorder+slam");
+    let spec = RobotSpec::from_world(&WorldConfig::default());
+    let mut scan = LaserScan {
+        stamp: 0.0,
+        angle_min: -0.5,
+        angle_max: 0.5,
+        angle_increment: 0.01,
+        range_min: 0.45,
+        range_max: 8.0,
+        ranges: vec![2.0; 101],
+    };
+    let start = Pose2 {
+        x: 1.0,
+        y: 2.0,
+        theta: 0.3,
+    };
+    let moved = Pose2 { x: 1.05, ..start };
+    let twist = Twist {
+        v: 0.4,
+        omega: -0.1,
+    };
+    let Access::Sensors(c) = wrapped.access() else {
+        unreachable!("sensor-only")
+    };
+    c.reset(&view(0.0, start, &scan, &spec)).unwrap();
+    scan.stamp = 0.05;
+    let mut v = view(0.05, moved, &scan, &spec);
+    v.odom.twist = twist;
+    c.command(&v).unwrap();
+    let (est, _) = wrapped.estimator().estimate();
+    let seen = seen.lock().unwrap();
+    // At reset the estimate is the odometry (exact there); then the
+    // estimate, whatever the match made of it, with the wheels' twist.
+    assert_eq!(seen[0].pose, start);
+    assert_eq!(seen[1].pose, est);
+    assert_eq!(seen[1].twist, twist);
+}
