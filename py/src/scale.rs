@@ -107,8 +107,9 @@ fn model_of(model_json: &str, map: &Map) -> PyResult<PolicyModel> {
 type Factory<'a> = Box<dyn Fn() -> control::Result<Box<dyn RsController>> + Send + Sync + 'a>;
 
 /// The factory of the built-in controller `name` (`track`'s names: a
-/// learned policy, a baseline or `demonstrator`; a policy without a map
-/// optionally with `+slam`; any of them optionally with `+safety` last),
+/// learned policy, a baseline or `demonstrator`; a policy without a map or
+/// a baseline optionally with `+slam`; any of them optionally with
+/// `+safety` last),
 /// or None for an unknown name.
 fn builtin<'a>(name: &str, model: &'a PolicyModel, world: &'a WorldConfig) -> Option<Factory<'a>> {
     let (base, safe) = match name.strip_suffix(SUFFIX) {
@@ -124,11 +125,9 @@ fn builtin<'a>(name: &str, model: &'a PolicyModel, world: &'a WorldConfig) -> Op
             return None;
         }
         Box::new(move || kind.make(model, world))
-    } else if slam {
-        return None;
     } else if let Some(b) = BaselineKind::from_name(base) {
         Box::new(move || b.make(world))
-    } else if base == "demonstrator" {
+    } else if base == "demonstrator" && !slam {
         let conf = DemonstratorConfig::for_world(world);
         Box::new(move || -> control::Result<Box<dyn RsController>> {
             Ok(Box::new(Demonstrator::new(conf)?))
@@ -165,7 +164,7 @@ fn builtin_names() -> String {
     names.extend(BaselineKind::ALL.iter().map(|b| b.name()));
     names.push("demonstrator");
     format!(
-        "{} (each also with {SUFFIX}; paper, state and tpgmm also with {slam} and {slam}{SUFFIX})",
+        "{} (each also with {SUFFIX}; paper, state, tpgmm, dwa and apf also with {slam} and {slam}{SUFFIX})",
         names.join(", "),
         slam = control::localise::SUFFIX
     )
@@ -520,7 +519,9 @@ fn builtin_names_list() -> Vec<String> {
     let slam: Vec<String> = PolicyKind::ALL
         .iter()
         .filter(|k| !k.map_aware())
-        .map(|k| format!("{}{}", k.name(), control::localise::SUFFIX))
+        .map(|k| k.name())
+        .chain(BaselineKind::ALL.iter().map(|b| b.name()))
+        .map(|n| format!("{n}{}", control::localise::SUFFIX))
         .collect();
     base.extend(slam);
     let safe: Vec<String> = base.iter().map(|b| format!("{b}{SUFFIX}")).collect();

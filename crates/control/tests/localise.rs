@@ -142,10 +142,13 @@ fn bad_input_is_an_error_naming_what_is_wrong() {
 }
 
 #[test]
-fn a_map_aware_controller_is_refused() {
-    let dem = Demonstrator::new(DemonstratorConfig::default()).unwrap();
-    let e = ScanMatched::new(Box::new(dem), ScanOdometryConfig::default()).unwrap_err();
-    assert!(e.to_string().contains("map-aware"), "{e}");
+fn a_map_aware_controller_stays_map_aware() {
+    let dwa = control::baselines::BaselineKind::Dwa
+        .make(&WorldConfig::default())
+        .unwrap();
+    let mut wrapped = ScanMatched::new(dwa, ScanOdometryConfig::default()).unwrap();
+    assert_eq!(wrapped.name(), "dwa+slam");
+    assert!(matches!(wrapped.access(), Access::MapAware(_)));
 }
 
 /// Remembers the odometry of every view it is shown.

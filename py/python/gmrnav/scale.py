@@ -136,7 +136,7 @@ def evaluate(
     ``controllers``: built-in names as ``track`` reports them (``"paper"``,
     ``"state"``, ``"tpgmm"``, ``"tpgmm-map"``, ``"dwa"``, ``"apf"``,
     ``"demonstrator"``, each also with ``"+safety"``; ``"paper"``,
-    ``"state"`` and ``"tpgmm"`` also on scan-matched odometry, ``"+slam"``
+    ``"state"``, ``"tpgmm"``, ``"dwa"`` and ``"apf"`` also on scan-matched odometry, ``"+slam"``
     before any ``"+safety"``, e.g. ``"state+slam+safety"``; default
     :data:`DEFAULT_CONTROLLERS`) and Python controllers (objects with
     ``reset(view, obs)`` and ``command(obs) -> (v, omega)``, copied per run;

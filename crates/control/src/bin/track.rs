@@ -82,10 +82,10 @@ struct Args {
     /// without.
     #[arg(long)]
     safety: Option<SafetyMode>,
-    /// Scan-matched odometry for the learned policies without a map
-    /// (paper, state, tpgmm): off, on (only `<name>+slam`) or both (each
-    /// policy on wheel odometry, then `<name>+slam`). Default: both with
-    /// --eval, off without.
+    /// Scan-matched odometry for the controllers that navigate on their
+    /// odometry (paper, state, tpgmm, dwa, apf): off, on (only
+    /// `<name>+slam`) or both (each on wheel odometry, then `<name>+slam`).
+    /// Default: both with --eval, off without.
     #[arg(long, value_parser = parse_slam)]
     slam: Option<SafetyMode>,
 }

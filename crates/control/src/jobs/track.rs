@@ -146,10 +146,11 @@ pub struct Options {
     /// The cases to run (`--cases`); `None`: every case ([`Case::ALL`], the
     /// fault cases included) with `eval`, the in-region case without.
     pub cases: Option<Vec<Case>>,
-    /// Scan-matched odometry (`--slam off|on|both`) for the learned
-    /// policies without a map ([`crate::localise`]): `<name>+slam`; `None`:
-    /// [`SafetyMode::Both`] with `eval` (the suite compares each such policy
-    /// on wheel odometry and on scan-matched odometry), [`SafetyMode::Off`]
+    /// Scan-matched odometry (`--slam off|on|both`, [`crate::localise`])
+    /// for every controller that navigates on its odometry: the learned
+    /// policies without a map and the baselines, `<name>+slam`; `None`:
+    /// [`SafetyMode::Both`] with `eval` (the suite compares each of them on
+    /// wheel odometry and on scan-matched odometry), [`SafetyMode::Off`]
     /// without.
     pub slam: Option<SafetyMode>,
 }
@@ -658,13 +659,16 @@ pub fn run(opts: &Options, progress: &mut dyn Progress) -> Result<Output, JobErr
     // learned policies are. They run unwrapped: the safety layer's job in
     // the suite is to show what it adds to the learned policies, and a
     // DWA step already costs milliseconds.
+    // They navigate on their odometry, so they are run on scan-matched
+    // odometry as the learned policies are.
     for &b in &baselines {
         let world = &suite_world;
-        entries.push(Entry {
+        let base = Entry {
             name: b.name().to_string(),
             make: Box::new(move || b.make(world)),
             record: !opts.no_record,
-        });
+        };
+        entries.extend(with_slam(base, opts.slam_mode()));
     }
     let demo = Entry {
         name: "demonstrator".to_string(),

@@ -52,7 +52,11 @@ use base::angle::wrap_angle;
 use nalgebra::{Matrix3, Vector3};
 use sim2d::{LaserScan, Odometry, Pose2};
 
-use crate::controller::{Access, Controller, SensorController, SensorView};
+use sim2d::map::Map;
+
+use crate::controller::{
+    Access, Controller, Localisation, MapAwareController, SensorController, SensorView,
+};
 use crate::error::{ControlError, Result, positive};
 use crate::perception::Beam;
 use matcher::{MatchConfig, match_scan};
@@ -472,10 +476,13 @@ impl ScanOdometry {
     }
 }
 
-/// A sensor-only controller driven on [`ScanOdometry`]'s pose instead of
-/// the wheel odometry's (`<name>+slam` in reports): the view it is given is
-/// the robot's, with the odometry pose replaced by the estimate. Still not
-/// map-aware: it reads no map file and no ground truth.
+/// A controller driven on [`ScanOdometry`]'s pose instead of the wheel
+/// odometry's (`<name>+slam` in reports): the view it is given is the
+/// robot's, with the odometry pose replaced by the estimate. It keeps the
+/// wrapped controller's access: a sensor-only controller stays sensor-only
+/// (it reads no map file and no ground truth), a map-aware one that
+/// navigates on its odometry (the baselines, `crate::baselines`) is given
+/// the map and the episode's [`Localisation`] unchanged, as before.
 pub struct ScanMatched {
     inner: Box<dyn Controller>,
     name: String,
@@ -492,18 +499,8 @@ impl std::fmt::Debug for ScanMatched {
 }
 
 impl ScanMatched {
-    /// Wraps the sensor-only `inner`; fails on an invalid `config` or a
-    /// map-aware `inner` (it localises itself on the map already).
-    pub fn new(mut inner: Box<dyn Controller>, config: ScanOdometryConfig) -> Result<Self> {
-        if matches!(inner.access(), Access::MapAware(_)) {
-            return Err(ControlError::InvalidArgument {
-                name: "ScanMatched",
-                reason: format!(
-                    "`{}` is map-aware and is given its localisation; scan-matched odometry is for sensor-only controllers",
-                    inner.name()
-                ),
-            });
-        }
+    /// Wraps `inner`; fails on an invalid `config`, naming the field.
+    pub fn new(inner: Box<dyn Controller>, config: ScanOdometryConfig) -> Result<Self> {
         let name = format!("{}{SUFFIX}", inner.name());
         Ok(Self {
             inner,
@@ -527,16 +524,13 @@ impl ScanMatched {
         }
     }
 
-    fn inner(&mut self) -> Result<&mut dyn SensorController> {
-        let name = self.inner.name().to_string();
-        match self.inner.access() {
-            Access::Sensors(c) => Ok(c),
-            Access::MapAware(_) => Err(ControlError::InvalidArgument {
-                name: "ScanMatched",
-                reason: format!(
-                    "the wrapped controller `{name}` changed its access between calls: a controller must declare one access"
-                ),
-            }),
+    fn mismatch(&self) -> ControlError {
+        ControlError::InvalidArgument {
+            name: "ScanMatched",
+            reason: format!(
+                "the wrapped controller `{}` changed its access between calls: a controller must declare one access",
+                self.inner.name()
+            ),
         }
     }
 }
@@ -545,13 +539,39 @@ impl SensorController for ScanMatched {
     fn reset(&mut self, view: &SensorView<'_>) -> Result<()> {
         let pose = self.estimator.reset(view)?;
         let v = Self::with_pose(view, pose);
-        self.inner()?.reset(&v)
+        match self.inner.access() {
+            Access::Sensors(c) => c.reset(&v),
+            Access::MapAware(_) => Err(self.mismatch()),
+        }
     }
 
     fn command(&mut self, view: &SensorView<'_>) -> Result<sim2d::Twist> {
         let pose = self.estimator.update(view)?;
         let v = Self::with_pose(view, pose);
-        self.inner()?.command(&v)
+        match self.inner.access() {
+            Access::Sensors(c) => c.command(&v),
+            Access::MapAware(_) => Err(self.mismatch()),
+        }
+    }
+}
+
+impl MapAwareController for ScanMatched {
+    fn reset(&mut self, map: &Map, view: &SensorView<'_>, loc: &Localisation) -> Result<()> {
+        let pose = self.estimator.reset(view)?;
+        let v = Self::with_pose(view, pose);
+        match self.inner.access() {
+            Access::MapAware(c) => c.reset(map, &v, loc),
+            Access::Sensors(_) => Err(self.mismatch()),
+        }
+    }
+
+    fn command(&mut self, view: &SensorView<'_>, loc: &Localisation) -> Result<sim2d::Twist> {
+        let pose = self.estimator.update(view)?;
+        let v = Self::with_pose(view, pose);
+        match self.inner.access() {
+            Access::MapAware(c) => c.command(&v, loc),
+            Access::Sensors(_) => Err(self.mismatch()),
+        }
     }
 }
 
@@ -561,6 +581,12 @@ impl Controller for ScanMatched {
     }
 
     fn access(&mut self) -> Access<'_> {
-        Access::Sensors(self)
+        // The wrapped controller's access decides which of the two traits
+        // the episode loop drives the wrapper through.
+        if matches!(self.inner.access(), Access::MapAware(_)) {
+            Access::MapAware(self)
+        } else {
+            Access::Sensors(self)
+        }
     }
 }
