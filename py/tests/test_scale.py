@@ -173,7 +173,7 @@ def test_a_python_controller_beside_the_builtin_ones(model):
 
 def test_scan_matched_controllers_run_by_name(model):
     _, path = model
-    names = ["paper+slam", "paper+slam+safety"]
+    names = ["paper+slam", "paper+slam+safety", "apf+slam"]
     rep = scale.evaluate(path, "task1", cases=["in_region"], runs=2, controllers=names)
     for c in rep["cases"]:
         assert [k["controller"] for k in c["controllers"]] == names
