@@ -219,3 +219,34 @@ fn the_wrapped_controller_sees_the_estimate_and_the_wheels_twist() {
     assert_eq!(seen[1].pose, est);
     assert_eq!(seen[1].twist, twist);
 }
+
+#[test]
+fn an_odometry_jump_the_wheels_did_not_make_is_not_taken_for_motion() {
+    let spec = RobotSpec::from_world(&WorldConfig::default());
+    let scan = LaserScan {
+        stamp: 0.0,
+        angle_min: -0.5,
+        angle_max: 0.5,
+        angle_increment: 0.01,
+        range_min: 0.45,
+        range_max: 8.0,
+        ranges: vec![2.0; 101],
+    };
+    let start = Pose2 {
+        x: 1.0,
+        y: 2.0,
+        theta: 0.0,
+    };
+    let mut est = ScanOdometry::new(ScanOdometryConfig::default()).unwrap();
+    est.reset(&view(0.0, start, &scan, &spec)).unwrap();
+    // 2 cm in a 50 ms period at 0.4 m/s: motion, followed.
+    let mut v = view(0.05, Pose2 { x: 1.02, ..start }, &scan, &spec);
+    v.odom.twist = Twist { v: 0.4, omega: 0.0 };
+    let p = est.update(&v).unwrap();
+    assert!((p.x - 1.02).abs() < 1e-12, "{p:?}");
+    // Then 0.2 m in the next period with the wheels at rest: a jump.
+    let v = view(0.10, Pose2 { x: 1.22, ..start }, &scan, &spec);
+    let p = est.update(&v).unwrap();
+    assert!((p.x - 1.02).abs() < 1e-12, "{p:?}");
+    assert_eq!(est.stats().odometry_jumps, 1);
+}

@@ -108,6 +108,10 @@ pub struct ScanOdometryConfig {
     pub odom_theta_per_m: f64,
     /// The odometry's heading noise per radian turned (σ, rad/rad); default 0.05.
     pub odom_theta_per_rad: f64,
+    /// An odometry increment longer than this many times the robot's speed
+    /// limits allow over its period (plus 1 cm / 0.02 rad) is a jump, not
+    /// motion; default 1.5.
+    pub jump_factor: f64,
     /// Largest position change a match may make to its prediction (m);
     /// default 0.05.
     pub max_jump_m: f64,
@@ -135,6 +139,7 @@ impl Default for ScanOdometryConfig {
             odom_xy_per_m: 0.02,
             odom_theta_per_m: 0.05,
             odom_theta_per_rad: 0.05,
+            jump_factor: 1.5,
             max_jump_m: 0.05,
             max_jump_rad: 0.05,
         }
@@ -159,6 +164,7 @@ impl ScanOdometryConfig {
         positive("ScanOdometryConfig.cauchy", self.cauchy)?;
         positive("ScanOdometryConfig.inlier_d2", self.inlier_d2)?;
         positive("ScanOdometryConfig.match_inflation", self.match_inflation)?;
+        positive("ScanOdometryConfig.jump_factor", self.jump_factor)?;
         positive("ScanOdometryConfig.max_jump_m", self.max_jump_m)?;
         positive("ScanOdometryConfig.max_jump_rad", self.max_jump_rad)?;
         for (name, v) in [
@@ -209,6 +215,8 @@ pub struct ScanOdometryStats {
     pub refused: u64,
     /// Scans with too few returns to match.
     pub sparse: u64,
+    /// Odometry increments refused as jumps ([`ScanOdometry::update`]).
+    pub odometry_jumps: u64,
 }
 
 /// The scan-matched pose estimate (module docs).
@@ -331,8 +339,10 @@ impl ScanOdometry {
             }
         }
         if self.odom[1].is_none_or(|(t1, _)| view.t > t1) {
-            if let Some((_, prev)) = self.odom[1] {
-                self.predict(compose(inverse(prev), pose));
+            if let Some((t1, prev)) = self.odom[1] {
+                let d = compose(inverse(prev), pose);
+                let d = self.plausible(d, view.t - t1, view);
+                self.predict(d);
             }
             self.odom = [self.odom[1], Some((view.t, pose))];
         }
@@ -344,6 +354,34 @@ impl ScanOdometry {
             self.take_scan(scan, back, view.spec.sensor.mount_offset, first);
         }
         Ok(self.pose)
+    }
+
+    /// The odometry's increment `d` over `dt`, or, if it moved further than
+    /// the robot can in that time (`jump_factor` × its speed limits, plus
+    /// 1 cm / 0.02 rad), the measured twist integrated over `dt` instead:
+    /// an odometry pose that jumps without the wheels turning (a fault,
+    /// `fault_odom_jump`) is not taken for motion, and the scans keep
+    /// matching from where the robot really is.
+    fn plausible(&mut self, d: Pose2, dt: f64, view: &SensorView<'_>) -> Pose2 {
+        let body = &view.spec.body;
+        let k = self.config.jump_factor;
+        let reach = k * body.max_v * dt + 0.01;
+        let turn = k * body.max_omega * dt + 0.02;
+        if d.x.hypot(d.y) <= reach && d.theta.abs() <= turn {
+            return d;
+        }
+        self.stats.odometry_jumps += 1;
+        let tw = view.odom.twist;
+        let (v, w) = if tw.v.is_finite() && tw.omega.is_finite() {
+            (tw.v, tw.omega)
+        } else {
+            (0.0, 0.0)
+        };
+        Pose2 {
+            x: v * dt,
+            y: 0.0,
+            theta: w * dt,
+        }
     }
 
     /// Moves the estimate by the odometry's body-frame increment `d` and
