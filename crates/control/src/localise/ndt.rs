@@ -163,20 +163,34 @@ impl NdtMap {
     /// nearest to it in Mahalanobis distance, with that squared distance.
     pub fn nearest(&self, p: [f64; 2]) -> Option<(CellGaussian, f64)> {
         let (i, j) = self.cell_of(p);
+        let n = self.side as i64;
         let mut best: Option<(CellGaussian, f64)> = None;
-        for dj in -1..=1 {
-            for di in -1..=1 {
-                let Some(slot) = self.slot((i + di, j + dj)) else {
-                    continue;
-                };
-                let k = self.index[slot];
-                if k == NONE {
-                    continue;
+        let mut consider = |k: u32| {
+            if k == NONE {
+                return;
+            }
+            if let Some(g) = &self.gaussians[k as usize] {
+                let d2 = mahalanobis2(g, p);
+                if best.is_none_or(|(_, b)| d2 < b) {
+                    best = Some((*g, d2));
                 }
-                if let Some(g) = &self.gaussians[k as usize] {
-                    let d2 = mahalanobis2(g, p);
-                    if best.is_none_or(|(_, b)| d2 < b) {
-                        best = Some((*g, d2));
+            }
+        };
+        if i >= 1 && j >= 1 && i + 1 < n && j + 1 < n {
+            // The whole 3 × 3 block is inside the window: three rows of
+            // three neighbouring slots, in the general loop's order.
+            let (i, j) = (i as usize, j as usize);
+            for row in j - 1..=j + 1 {
+                let start = row * self.side + i - 1;
+                for &k in &self.index[start..start + 3] {
+                    consider(k);
+                }
+            }
+        } else {
+            for dj in -1..=1 {
+                for di in -1..=1 {
+                    if let Some(slot) = self.slot((i + di, j + dj)) {
+                        consider(self.index[slot]);
                     }
                 }
             }
