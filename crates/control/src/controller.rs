@@ -188,6 +188,18 @@ pub trait Controller {
     fn access(&mut self) -> Access<'_>;
 }
 
+/// The error of a wrapper (`wrapper`: the safety layer, scan-matched
+/// odometry) whose wrapped controller `inner` declared another access than
+/// the one it was reset or driven through.
+pub(crate) fn access_changed(wrapper: &'static str, inner: &str) -> crate::error::ControlError {
+    crate::error::ControlError::InvalidArgument {
+        name: wrapper,
+        reason: format!(
+            "the wrapped controller `{inner}` changed its access between calls: a controller must declare one access"
+        ),
+    }
+}
+
 /// Commands the same twist at every step, whatever it sees: the open-loop
 /// driver of the safety layer's tests and bench (`SafetyLayer::new(Box::new(
 /// ConstantCommand(cmd)), …)`), and a baseline of nothing for experiments.

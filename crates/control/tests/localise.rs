@@ -82,6 +82,19 @@ fn the_scan_matched_pose_stays_near_the_truth_where_wheel_odometry_drifts() -> R
     Ok(())
 }
 
+/// A 101-beam scan at time 0, every beam a return at 2 m.
+fn fan_scan() -> LaserScan {
+    LaserScan {
+        stamp: 0.0,
+        angle_min: -0.5,
+        angle_max: 0.5,
+        angle_increment: 0.01,
+        range_min: 0.45,
+        range_max: 8.0,
+        ranges: vec![2.0; 101],
+    }
+}
+
 /// A view of `scan` at time `t` with odometry pose `pose`.
 fn view<'a>(t: f64, pose: Pose2, scan: &'a LaserScan, spec: &'a RobotSpec) -> SensorView<'a> {
     SensorView {
@@ -112,15 +125,7 @@ fn bad_input_is_an_error_naming_what_is_wrong() {
     assert!(e.to_string().contains("min_inlier_fraction"), "{e}");
 
     let spec = RobotSpec::from_world(&WorldConfig::default());
-    let scan = LaserScan {
-        stamp: 0.0,
-        angle_min: -0.5,
-        angle_max: 0.5,
-        angle_increment: 0.01,
-        range_min: 0.45,
-        range_max: 8.0,
-        ranges: vec![2.0; 101],
-    };
+    let scan = fan_scan();
     let mut est = ScanOdometry::new(ScanOdometryConfig::default()).unwrap();
     est.reset(&view(0.0, Pose2::default(), &scan, &spec))
         .unwrap();
@@ -184,15 +189,7 @@ fn the_wrapped_controller_sees_the_estimate_and_the_wheels_twist() {
     .unwrap();
     assert_eq!(wrapped.name(), "recorder+slam");
     let spec = RobotSpec::from_world(&WorldConfig::default());
-    let mut scan = LaserScan {
-        stamp: 0.0,
-        angle_min: -0.5,
-        angle_max: 0.5,
-        angle_increment: 0.01,
-        range_min: 0.45,
-        range_max: 8.0,
-        ranges: vec![2.0; 101],
-    };
+    let mut scan = fan_scan();
     let start = Pose2 {
         x: 1.0,
         y: 2.0,
@@ -223,15 +220,7 @@ fn the_wrapped_controller_sees_the_estimate_and_the_wheels_twist() {
 #[test]
 fn an_odometry_jump_the_wheels_did_not_make_is_not_taken_for_motion() {
     let spec = RobotSpec::from_world(&WorldConfig::default());
-    let scan = LaserScan {
-        stamp: 0.0,
-        angle_min: -0.5,
-        angle_max: 0.5,
-        angle_increment: 0.01,
-        range_min: 0.45,
-        range_max: 8.0,
-        ranges: vec![2.0; 101],
-    };
+    let scan = fan_scan();
     let start = Pose2 {
         x: 1.0,
         y: 2.0,

@@ -58,7 +58,7 @@ use crate::controller::{
     Access, Controller, Localisation, MapAwareController, SensorController, SensorView,
 };
 use crate::error::{ControlError, Result, positive};
-use crate::perception::Beam;
+use crate::perception::{Beam, OdometryHistory};
 use matcher::{MatchConfig, match_scan};
 use ndt::NdtMap;
 
@@ -147,6 +147,17 @@ impl Default for ScanOdometryConfig {
 }
 
 impl ScanOdometryConfig {
+    /// The matcher's part of these parameters.
+    pub fn match_config(&self) -> MatchConfig {
+        MatchConfig {
+            iterations: self.iterations,
+            prior_xy: self.prior_xy,
+            prior_theta: self.prior_theta,
+            cauchy: self.cauchy,
+            inlier_d2: self.inlier_d2,
+        }
+    }
+
     /// Checks every field.
     pub fn validate(&self) -> Result<()> {
         positive("ScanOdometryConfig.map_extent", self.map_extent)?;
@@ -227,8 +238,8 @@ pub struct ScanOdometry {
     /// The estimate at the latest view (world frame) and its covariance.
     pose: Pose2,
     cov: Matrix3<f64>,
-    /// The two latest (t, odometry pose) seen.
-    odom: [Option<(f64, Pose2)>; 2],
+    /// The two latest views' odometry.
+    odom: OdometryHistory,
     last_stamp: Option<f64>,
     /// `(sin, cos)` of every `beam_stride`-th beam of the layout `dirs_key`
     /// (angle_min's and the increment's bits, the beam count).
@@ -267,7 +278,7 @@ impl ScanOdometry {
             map: NdtMap::new([0.0, 0.0], 0.0, 1.0, config.floor_sigma, 1, 1),
             pose: Pose2::default(),
             cov: Matrix3::zeros(),
-            odom: [None, None],
+            odom: OdometryHistory::default(),
             last_stamp: None,
             dirs: Vec::new(),
             dirs_key: (0, 0, 0),
@@ -307,7 +318,7 @@ impl ScanOdometry {
         self.map = Self::empty_map(&self.config, view.odom.pose);
         self.pose = view.odom.pose;
         self.cov = Matrix3::zeros();
-        self.odom = [None, None];
+        self.odom = OdometryHistory::default();
         self.last_stamp = None;
         self.stats = ScanOdometryStats::default();
         self.update(view)
@@ -338,19 +349,16 @@ impl ScanOdometry {
                 });
             }
         }
-        if self.odom[1].is_none_or(|(t1, _)| view.t > t1) {
-            if let Some((t1, prev)) = self.odom[1] {
-                let d = compose(inverse(prev), pose);
-                let d = self.plausible(d, view.t - t1, view);
-                self.predict(d);
-            }
-            self.odom = [self.odom[1], Some((view.t, pose))];
+        if let Some(Some((t1, prev))) = self.odom.record(view.t, pose) {
+            let d = compose(inverse(prev), pose);
+            let d = self.plausible(d, view.t - t1, view);
+            self.predict(d);
         }
         if self.last_stamp.is_none_or(|s| scan.stamp > s) {
             let first = self.last_stamp.is_none();
             self.last_stamp = Some(scan.stamp);
             // The scan was taken `back` (in the body frame) before now.
-            let back = compose(inverse(self.odom_at(scan.stamp)), pose);
+            let back = compose(inverse(self.odom.pose_at(scan.stamp)), pose);
             self.take_scan(scan, back, view.spec.sensor.mount_offset, first);
         }
         Ok(self.pose)
@@ -409,26 +417,6 @@ impl ScanOdometry {
         self.cov = f * self.cov * f.transpose() + q;
     }
 
-    /// The odometry pose at `stamp`, interpolated between the two latest
-    /// views (the latest one's after it, the earlier one's before both).
-    fn odom_at(&self, stamp: f64) -> Pose2 {
-        match self.odom {
-            [Some((t0, p0)), Some((t1, p1))] if stamp < t1 => {
-                if stamp <= t0 {
-                    return p0;
-                }
-                let a = (stamp - t0) / (t1 - t0);
-                Pose2 {
-                    x: p0.x + a * (p1.x - p0.x),
-                    y: p0.y + a * (p1.y - p0.y),
-                    theta: p0.theta + a * wrap_angle(p1.theta - p0.theta),
-                }
-            }
-            [_, Some((_, p1))] => p1,
-            [_, None] => Pose2::default(),
-        }
-    }
-
     /// Matches `scan`, taken `back` (body frame) before the latest view,
     /// fuses the match into the estimate, and enters the scan into the map
     /// at the fused pose (module docs); the first scan is entered unmatched.
@@ -460,14 +448,7 @@ impl ScanOdometry {
                 return;
             }
             let predicted = compose(self.pose, inverse(back));
-            let cfg = MatchConfig {
-                iterations: c.iterations,
-                prior_xy: c.prior_xy,
-                prior_theta: c.prior_theta,
-                cauchy: c.cauchy,
-                inlier_d2: c.inlier_d2,
-            };
-            let m = match_scan(&self.map, &self.points, predicted, &cfg);
+            let m = match_scan(&self.map, &self.points, predicted, &c.match_config());
             let fits = m.inliers as f64 >= c.min_inlier_fraction * self.points.len() as f64;
             let jump = (m.pose.x - predicted.x).hypot(m.pose.y - predicted.y);
             let turn = wrap_angle(m.pose.theta - predicted.theta).abs();
@@ -563,13 +544,7 @@ impl ScanMatched {
     }
 
     fn mismatch(&self) -> ControlError {
-        ControlError::InvalidArgument {
-            name: "ScanMatched",
-            reason: format!(
-                "the wrapped controller `{}` changed its access between calls: a controller must declare one access",
-                self.inner.name()
-            ),
-        }
+        crate::controller::access_changed("ScanMatched", self.inner.name())
     }
 }
 

@@ -62,6 +62,8 @@ pub struct NdtMap {
     line_ratio: f64,
     /// Cells with a Gaussian.
     matched_cells: usize,
+    /// The cells an insert touched (kept to reuse its allocation).
+    touched: Vec<usize>,
 }
 
 impl NdtMap {
@@ -92,6 +94,7 @@ impl NdtMap {
             max_count: max_count.max(min_count) as f64,
             line_ratio: 25.0,
             matched_cells: 0,
+            touched: Vec::new(),
         }
     }
 
@@ -112,7 +115,8 @@ impl NdtMap {
     /// Enters the returns `points` (world frame) and refreshes the Gaussians
     /// of the cells they fell in.
     pub fn insert(&mut self, points: &[[f64; 2]]) {
-        let mut touched = Vec::new();
+        let mut touched = std::mem::take(&mut self.touched);
+        touched.clear();
         for &p in points {
             if !(p[0].is_finite() && p[1].is_finite()) {
                 continue;
@@ -140,7 +144,7 @@ impl NdtMap {
         }
         touched.sort_unstable();
         touched.dedup();
-        for k in touched {
+        for &k in &touched {
             let m = self.moments[k];
             if m.n < self.min_count {
                 continue;
@@ -157,6 +161,7 @@ impl NdtMap {
                 });
             }
         }
+        self.touched = touched;
     }
 
     /// The Gaussian of the point's cell or of one of its 8 neighbours

@@ -217,6 +217,52 @@ pub struct PerceptionConfig {
     pub tracker: TrackerConfig,
 }
 
+/// The odometry of the two latest views, for the pose at a scan's stamp:
+/// a scan is taken within the control period before the view that
+/// delivers it. Shared by the perception and the scan-matched odometry
+/// (`crate::localise`).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(crate) struct OdometryHistory {
+    /// `(t, odometry pose)`, oldest first.
+    views: [Option<(f64, Pose2)>; 2],
+}
+
+impl OdometryHistory {
+    /// Records the view at `t` unless it is not newer than the latest one;
+    /// returns the latest one before it, if any, when recorded.
+    pub(crate) fn record(&mut self, t: f64, pose: Pose2) -> Option<Option<(f64, Pose2)>> {
+        if self.views[1].is_none_or(|(t1, _)| t > t1) {
+            let before = self.views[1];
+            self.views = [before, Some((t, pose))];
+            Some(before)
+        } else {
+            None
+        }
+    }
+
+    /// The odometry pose at `stamp`, interpolated between the two latest
+    /// views (the latest one's after it, the earlier one's before both).
+    pub(crate) fn pose_at(&self, stamp: f64) -> Pose2 {
+        match self.views {
+            [Some((t0, p0)), Some((t1, p1))] if stamp < t1 => {
+                if stamp <= t0 {
+                    return p0;
+                }
+                let a = (stamp - t0) / (t1 - t0);
+                let dth = base::angle::wrap_angle(p1.theta - p0.theta);
+                Pose2 {
+                    x: p0.x + a * (p1.x - p0.x),
+                    y: p0.y + a * (p1.y - p0.y),
+                    theta: p0.theta + a * dth,
+                }
+            }
+            [_, Some((_, p1))] => p1,
+            // The current pose is recorded before this is asked.
+            [_, None] => Pose2::default(),
+        }
+    }
+}
+
 /// Memory, clusters and tracks, updated from each new scan (see the module docs).
 ///
 /// ```
@@ -247,8 +293,8 @@ pub struct Perception {
     cluster_config: ClusterConfig,
     tracker: Tracker,
     clusters: Vec<Cluster>,
-    /// The two latest views' `(t, odometry pose)`, oldest first.
-    odom: [Option<(f64, Pose2)>; 2],
+    /// The two latest views' odometry.
+    odom: OdometryHistory,
     last_stamp: Option<f64>,
     summary: ScanSummary,
     frame: Option<ScanFrame>,
@@ -268,7 +314,7 @@ impl Perception {
             cluster_config: config.cluster,
             tracker: Tracker::new(config.tracker)?,
             clusters: Vec::new(),
-            odom: [None, None],
+            odom: OdometryHistory::default(),
             last_stamp: None,
             summary: ScanSummary::default(),
             frame: None,
@@ -284,7 +330,7 @@ impl Perception {
         self.memory.clear();
         self.tracker.clear();
         self.clusters.clear();
-        self.odom = [None, None];
+        self.odom = OdometryHistory::default();
         self.last_stamp = None;
         self.summary = ScanSummary::default();
         self.frame = None;
@@ -340,14 +386,12 @@ impl Perception {
                 return Err(bad(name, v));
             }
         }
-        if self.odom[1].is_none_or(|(t1, _)| t > t1) {
-            self.odom = [self.odom[1], Some((t, odom_pose))];
-        }
+        self.odom.record(t, odom_pose);
         if self.last_stamp.is_some_and(|s| scan.stamp <= s) {
             return Ok(false);
         }
         self.last_stamp = Some(scan.stamp);
-        let pose = self.pose_at(scan.stamp);
+        let pose = self.odom.pose_at(scan.stamp);
         let (s, c) = pose.theta.sin_cos();
         let frame = ScanFrame::new(
             [pose.x + mount_offset * c, pose.y + mount_offset * s],
@@ -359,27 +403,6 @@ impl Perception {
         );
         self.process(&frame, scan);
         Ok(true)
-    }
-
-    /// The odometry pose at `stamp`, interpolated between the two latest views.
-    fn pose_at(&self, stamp: f64) -> Pose2 {
-        match self.odom {
-            [Some((t0, p0)), Some((t1, p1))] if stamp < t1 => {
-                if stamp <= t0 {
-                    return p0;
-                }
-                let a = (stamp - t0) / (t1 - t0);
-                let dth = base::angle::wrap_angle(p1.theta - p0.theta);
-                Pose2 {
-                    x: p0.x + a * (p1.x - p0.x),
-                    y: p0.y + a * (p1.y - p0.y),
-                    theta: p0.theta + a * dth,
-                }
-            }
-            [_, Some((_, p1))] => p1,
-            // `update_parts` has recorded the current pose before this.
-            [_, None] => Pose2::default(),
-        }
     }
 
     fn process(&mut self, frame: &ScanFrame, scan: &LaserScan) {

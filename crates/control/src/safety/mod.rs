@@ -562,13 +562,7 @@ impl SafetyLayer {
     }
 
     fn mismatch(&self) -> ControlError {
-        ControlError::InvalidArgument {
-            name: "SafetyLayer",
-            reason: format!(
-                "the wrapped controller `{}` changed its access between calls: a controller must declare one access",
-                self.inner.name()
-            ),
-        }
+        crate::controller::access_changed("SafetyLayer", self.inner.name())
     }
 }
 
