@@ -75,17 +75,10 @@
 //!    weights underflow) or its mean is not finite: turn toward the goal,
 //!    ω = `fallback_gain`·β_g, and creep, v = `fallback_v`·max(0, cos 2β_g)
 //!    (forward only within 45° of the goal). While any sector is nearer
-//!    than `fallback_clearance_m` it stands and turns at `fallback_gain`·π/4
-//!    to one side, chosen at the blockage's first step and kept until it
-//!    drives to the goal again: the sign of GMR's ω at these features
-//!    (outside the support its extrapolation, which still turns the
-//!    demonstrations' way round) when |ω| ≥ 0.05 rad/s, else the freer side
-//!    (rightmost sector against leftmost). A face seen head-on reads the
-//!    same on both sides, so the freer-side rule alone picked its side on a
-//!    near-tie and wall-followed into the dead end the demonstrations avoid
-//!    (docs/method.md §17). Once clear it drives straight on at
-//!    `fallback_v` for `detour_s` before it turns to the goal again (a GMR
-//!    step ends the detour). Turning to the
+//!    than `fallback_clearance_m` it stands and turns toward the freer side
+//!    (rightmost sector against leftmost) at `fallback_gain`·π/4, and once
+//!    clear drives straight on at `fallback_v` for `detour_s` before it
+//!    turns to the goal again (a GMR step ends the detour). Turning to the
 //!    goal while blocked faced the obstacle between them again and stood
 //!    there: the stalls measured in docs/method.md §17. It is slow and never
 //!    drives at a seen obstacle; the count of such steps is
@@ -112,11 +105,6 @@ use crate::controller::{Access, Controller, SensorController, SensorView};
 use crate::error::{ControlError, Result, non_negative, positive};
 use crate::learn::state_data::StateModel;
 use crate::perception::{Perception, PerceptionConfig};
-
-/// The smallest |ω| (rad/s) of the model's turn that picks the fallback's
-/// side round a blockage; below it the model does not say, and the freer
-/// side does.
-const MODEL_TURN_MIN: f64 = 0.05;
 
 /// Number of feature columns before the scan sectors (goal distance, bearing).
 pub const GOAL_FEATURES: usize = 2;
@@ -331,9 +319,6 @@ pub struct StatePolicy {
     fallback_steps: usize,
     /// Control steps of straight driving left in the fallback's detour.
     detour_left: usize,
-    /// The side (+1 left, −1 right) the fallback turns while blocked, kept
-    /// from its first blocked step until it drives to the goal again.
-    turn_side: Option<f64>,
     last: Option<StateStep>,
 }
 
@@ -391,7 +376,6 @@ impl StatePolicy {
             stopped: false,
             fallback_steps: 0,
             detour_left: 0,
-            turn_side: None,
             last: None,
         })
     }
@@ -432,10 +416,8 @@ impl StatePolicy {
         best
     }
 
-    /// The fallback command (module docs, step 4); `dt` is the control
-    /// period, `gmr_omega` the model's turn at these features (outside the
-    /// support: its extrapolation), if finite.
-    fn fallback_command(&mut self, dt: f64, gmr_omega: Option<f64>) -> Twist {
+    /// The fallback command (module docs, step 4); `dt` is the control period.
+    fn fallback_command(&mut self, dt: f64) -> Twist {
         let bearing = self.features[1];
         // The fan's sectors only: the side features see what is beside the
         // robot, which a turn in place does not run into.
@@ -444,26 +426,17 @@ impl StatePolicy {
             .iter()
             .all(|&r| r >= self.config.fallback_clearance_m);
         if !clear {
-            // Blocked: turn in place, then drive straight on for `detour_s`
-            // once clear. Turning to the goal here would face the obstacle
-            // between them again, and stand there (measured: the deadlock
-            // of the earlier fallback). The side is chosen once per blockage
-            // and kept: the way the model turns here (the demonstrations'
-            // way round, which the sectors cannot tell: an obstacle face
-            // seen head-on reads the same on both sides), else the freer
-            // side (rightmost sector against leftmost; a tie turns toward
-            // the goal's side, or left).
-            let side = *self.turn_side.get_or_insert_with(|| match gmr_omega {
-                Some(w) if w.abs() >= MODEL_TURN_MIN => w.signum(),
-                _ => {
-                    let (right, left) = (sectors[0], sectors[sectors.len() - 1]);
-                    if left > right || (left == right && bearing >= 0.0) {
-                        1.0
-                    } else {
-                        -1.0
-                    }
-                }
-            });
+            // Blocked: turn in place toward the freer side (rightmost sector
+            // against leftmost; a tie turns toward the goal's side, or left),
+            // then drive straight on for `detour_s` once clear. Turning to
+            // the goal here would face the obstacle between them again, and
+            // stand there (measured: the deadlock of the earlier fallback).
+            let (right, left) = (sectors[0], sectors[sectors.len() - 1]);
+            let side = if left > right || (left == right && bearing >= 0.0) {
+                1.0
+            } else {
+                -1.0
+            };
             self.detour_left = (self.config.detour_s / dt).round() as usize;
             return Twist {
                 v: 0.0,
@@ -477,7 +450,6 @@ impl StatePolicy {
                 omega: 0.0,
             };
         }
-        self.turn_side = None;
         // cos 2β is 1 facing the goal and 0 at 45° off it; beyond, turn only.
         let v = if bearing.abs() < std::f64::consts::FRAC_PI_4 {
             self.config.fallback_v * (2.0 * bearing).cos()
@@ -507,7 +479,6 @@ impl SensorController for StatePolicy {
         self.stopped = false;
         self.fallback_steps = 0;
         self.detour_left = 0;
-        self.turn_side = None;
         self.last = None;
         if let Some(p) = self.perception.as_mut() {
             p.reset();
@@ -549,45 +520,35 @@ impl SensorController for StatePolicy {
         // False for NaN too: anything not provably inside falls back.
         let inside = support_d2 <= self.config.support_gate;
         let dt = view.spec.control_dt;
-        // GMR runs outside the support too: its mean is then not the
-        // command, but its turn tells the fallback which way round to go.
-        let gmr_ok = self
-            .gmr
-            .predict_into(&self.features, &mut self.pred)
-            .is_ok()
-            && self.pred.mean.iter().all(|m| m.is_finite());
         let (raw, gmr_mean, fallback) = if !inside {
-            let omega = gmr_ok.then_some(self.pred.mean[1]);
             (
-                self.fallback_command(dt, omega),
+                self.fallback_command(dt),
                 None,
                 Some(Fallback::OutsideSupport),
             )
-        } else if !gmr_ok {
-            // Underflow of every weight (or a non-finite mean): the
-            // documented safe command, never an error that ends the run.
-            (
-                self.fallback_command(dt, None),
-                None,
-                Some(Fallback::GmrFailed),
-            )
         } else {
-            let m = [self.pred.mean[0], self.pred.mean[1]];
-            (
-                Twist {
-                    v: m[0],
-                    omega: m[1],
-                },
-                Some(m),
-                None,
-            )
+            match self.gmr.predict_into(&self.features, &mut self.pred) {
+                Ok(()) if self.pred.mean.iter().all(|m| m.is_finite()) => {
+                    let m = [self.pred.mean[0], self.pred.mean[1]];
+                    (
+                        Twist {
+                            v: m[0],
+                            omega: m[1],
+                        },
+                        Some(m),
+                        None,
+                    )
+                }
+                // Underflow of every weight (or a non-finite mean): the
+                // documented safe command, never an error that ends the run.
+                _ => (self.fallback_command(dt), None, Some(Fallback::GmrFailed)),
+            }
         };
         if fallback.is_some() {
             self.fallback_steps += 1;
         } else {
             // Back on the data: a detour the fallback began is over.
             self.detour_left = 0;
-            self.turn_side = None;
         }
         let mut v_cap = self
             .config
