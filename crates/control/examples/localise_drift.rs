@@ -1,10 +1,11 @@
 //! How far the scan-matched odometry ([`control::localise`]) and the wheel
 //! odometry are from the truth when the robot reaches the goal, along the
-//! demonstrator's seeded in-region runs (ground-truth localisation, so that
-//! every run takes the same path whatever the estimators say), noise on.
+//! demonstrator's seeded runs of a suite case (in-region unless `CASE` names
+//! another; ground-truth localisation, so that every run takes the same path
+//! whatever the estimators say), noise on.
 //!
 //! ```text
-//! cargo run --release -p control --example localise_drift -- [MAP] [RUNS]
+//! cargo run --release -p control --example localise_drift -- [MAP] [RUNS] [CASE]
 //! ```
 //!
 //! Prints one line per run and the quantiles of both errors.
@@ -17,11 +18,16 @@ use control::sanitise::{ScanCheckConfig, ScanSanitiser};
 use sim2d::map::Map;
 use sim2d::world::{World, WorldConfig};
 
-/// Final (scan-matched, wheel) position errors of run `k`, if it reached the goal.
-fn one_run(map: &Map, k: usize) -> Result<Option<(f64, f64)>, Box<dyn std::error::Error>> {
+/// Final (scan-matched, wheel) position errors of run `k` of `case`, if it
+/// reached the goal.
+fn one_run(
+    map: &Map,
+    case: Case,
+    k: usize,
+) -> Result<Option<(f64, f64)>, Box<dyn std::error::Error>> {
     let cfg = SuiteConfig::default();
     let wc = cfg.world_config(&WorldConfig::default());
-    let setup = setup_run(map, Case::InRegion, k, &cfg)?;
+    let setup = setup_run(map, case, k, &cfg)?;
     let mut world = World::new(&setup.map, wc)?;
     let mut obs = world.reset(setup.start, setup.seed)?;
     let spec = RobotSpec::from_world(&wc);
@@ -71,9 +77,24 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
     let map = Map::builtin(args.get(1).map_or("task1", String::as_str))?;
     let runs: usize = args.get(2).map_or(Ok(20), |s| s.parse())?;
+    let case = match args.get(3) {
+        None => Case::InRegion,
+        Some(name) => Case::from_name(name).ok_or_else(|| {
+            format!("unknown case {name:?}: use a suite case name, e.g. beyond_region")
+        })?,
+    };
     let (mut scan, mut wheel) = (Vec::new(), Vec::new());
     for k in 0..runs {
-        match one_run(&map, k)? {
+        // A beyond-region start can lie inside the demonstrator's inflation
+        // band: it refuses to plan, and the run is skipped, not the rest.
+        let result = match one_run(&map, case, k) {
+            Ok(r) => r,
+            Err(e) => {
+                println!("run {k:3}: not run: {e}");
+                continue;
+            }
+        };
+        match result {
             Some((e, o)) => {
                 println!("run {k:3}: scan-matched {e:.3} m, wheel odometry {o:.3} m");
                 scan.push(e);
