@@ -75,9 +75,15 @@
 //!    weights underflow) or its mean is not finite: turn toward the goal,
 //!    ω = `fallback_gain`·β_g, and creep, v = `fallback_v`·max(0, cos 2β_g)
 //!    (forward only within 45° of the goal). While any sector is nearer
-//!    than `fallback_clearance_m` it stands and turns toward the freer side
-//!    (rightmost sector against leftmost) at `fallback_gain`·π/4, and once
-//!    clear drives straight on at `fallback_v` for `detour_s` before it
+//!    than `fallback_clearance_m` it stands and turns at `fallback_gain`·π/4:
+//!    the way GMR last turned, if its latest step (inside the support) was
+//!    at most `model_side_s` (1 s) ago and turned (|ω| ≥ 0.05 rad/s), else
+//!    toward the freer side (rightmost sector against leftmost). The model
+//!    has just turned on data it was fitted to; the fan's edges say only
+//!    which side reads farther now. Measured on task1's six static cases
+//!    (1 200 runs) it takes the collisions from 12 to 2; an older or an
+//!    extrapolated turn deadlocked or cost the corridor (docs/method.md
+//!    §17). Once clear it drives straight on at `fallback_v` for `detour_s` before it
 //!    turns to the goal again (a GMR step ends the detour). Turning to the
 //!    goal while blocked faced the obstacle between them again and stood
 //!    there: the stalls measured in docs/method.md §17. It is slow and never
@@ -231,7 +237,16 @@ pub struct StateConfig {
     /// Within this distance of the goal, v ≤ max_v·max(0, cos β_g) (m;
     /// default 1; module docs, step 5).
     pub approach_m: f64,
+    /// A blockage met within this long after the latest GMR step (inside
+    /// the support), if that step turned (|ω| ≥ [`MODEL_TURN_MIN`]), is
+    /// turned round the way that step turned, not toward the freer side (s; default 1; 0:
+    /// always the freer side; module docs, step 4, and docs/method.md §17).
+    pub model_side_s: f64,
 }
+
+/// The least |ω| (rad/s) of a GMR step that counts as a turn for
+/// [`StateConfig::model_side_s`].
+pub const MODEL_TURN_MIN: f64 = 0.05;
 
 impl StateConfig {
     /// Defaults matched to a world's robot limits (module docs).
@@ -247,6 +262,7 @@ impl StateConfig {
             fallback_clearance_m: 0.6,
             detour_s: 2.0,
             approach_m: 1.0,
+            model_side_s: 1.0,
         }
     }
 
@@ -264,6 +280,7 @@ impl StateConfig {
         )?;
         non_negative("StateConfig.detour_s", self.detour_s)?;
         non_negative("StateConfig.approach_m", self.approach_m)?;
+        non_negative("StateConfig.model_side_s", self.model_side_s)?;
         if !(self.fallback_v.is_finite() && (0.0..=self.max_v).contains(&self.fallback_v)) {
             return Err(ControlError::InvalidArgument {
                 name: "StateConfig.fallback_v",
@@ -320,6 +337,8 @@ pub struct StatePolicy {
     /// Control steps of straight driving left in the fallback's detour.
     detour_left: usize,
     last: Option<StateStep>,
+    /// The time (s) and ω of the latest GMR step.
+    last_gmr: Option<(f64, f64)>,
 }
 
 impl StatePolicy {
@@ -377,6 +396,7 @@ impl StatePolicy {
             fallback_steps: 0,
             detour_left: 0,
             last: None,
+            last_gmr: None,
         })
     }
 
@@ -416,8 +436,9 @@ impl StatePolicy {
         best
     }
 
-    /// The fallback command (module docs, step 4); `dt` is the control period.
-    fn fallback_command(&mut self, dt: f64) -> Twist {
+    /// The fallback command (module docs, step 4) at time `t`; `dt` is the
+    /// control period.
+    fn fallback_command(&mut self, t: f64, dt: f64) -> Twist {
         let bearing = self.features[1];
         // The fan's sectors only: the side features see what is beside the
         // robot, which a turn in place does not run into.
@@ -426,16 +447,24 @@ impl StatePolicy {
             .iter()
             .all(|&r| r >= self.config.fallback_clearance_m);
         if !clear {
-            // Blocked: turn in place toward the freer side (rightmost sector
-            // against leftmost; a tie turns toward the goal's side, or left),
-            // then drive straight on for `detour_s` once clear. Turning to
-            // the goal here would face the obstacle between them again, and
-            // stand there (measured: the deadlock of the earlier fallback).
+            // Blocked: turn in place, then drive straight on for `detour_s`
+            // once clear. Turning to the goal here would face the obstacle
+            // between them again, and stand there (measured: the deadlock of
+            // the earlier fallback). The side: the way GMR turned if it
+            // turned within `model_side_s` (it just left the data there, and
+            // knows the way round the obstacle the demonstrations took,
+            // where a face seen head-on reads alike on both edges of the
+            // fan), else the freer side (rightmost sector against leftmost;
+            // a tie turns toward the goal's side, or left).
             let (right, left) = (sectors[0], sectors[sectors.len() - 1]);
-            let side = if left > right || (left == right && bearing >= 0.0) {
-                1.0
-            } else {
-                -1.0
+            let side = match self.last_gmr {
+                Some((t0, w))
+                    if t - t0 <= self.config.model_side_s && w.abs() >= MODEL_TURN_MIN =>
+                {
+                    w.signum()
+                }
+                _ if left > right || (left == right && bearing >= 0.0) => 1.0,
+                _ => -1.0,
             };
             self.detour_left = (self.config.detour_s / dt).round() as usize;
             return Twist {
@@ -480,6 +509,7 @@ impl SensorController for StatePolicy {
         self.fallback_steps = 0;
         self.detour_left = 0;
         self.last = None;
+        self.last_gmr = None;
         if let Some(p) = self.perception.as_mut() {
             p.reset();
         }
@@ -519,10 +549,10 @@ impl SensorController for StatePolicy {
         let support_d2 = self.support_distance();
         // False for NaN too: anything not provably inside falls back.
         let inside = support_d2 <= self.config.support_gate;
-        let dt = view.spec.control_dt;
+        let (t, dt) = (view.t, view.spec.control_dt);
         let (raw, gmr_mean, fallback) = if !inside {
             (
-                self.fallback_command(dt),
+                self.fallback_command(t, dt),
                 None,
                 Some(Fallback::OutsideSupport),
             )
@@ -530,6 +560,7 @@ impl SensorController for StatePolicy {
             match self.gmr.predict_into(&self.features, &mut self.pred) {
                 Ok(()) if self.pred.mean.iter().all(|m| m.is_finite()) => {
                     let m = [self.pred.mean[0], self.pred.mean[1]];
+                    self.last_gmr = Some((t, m[1]));
                     (
                         Twist {
                             v: m[0],
@@ -541,7 +572,11 @@ impl SensorController for StatePolicy {
                 }
                 // Underflow of every weight (or a non-finite mean): the
                 // documented safe command, never an error that ends the run.
-                _ => (self.fallback_command(dt), None, Some(Fallback::GmrFailed)),
+                _ => (
+                    self.fallback_command(t, dt),
+                    None,
+                    Some(Fallback::GmrFailed),
+                ),
             }
         };
         if fallback.is_some() {
