@@ -239,8 +239,9 @@ pub struct StateConfig {
     pub approach_m: f64,
     /// A blockage met within this long after the latest GMR step (inside
     /// the support), if that step turned (|ω| ≥ [`MODEL_TURN_MIN`]), is
-    /// turned round the way that step turned, not toward the freer side (s; default 1; 0:
-    /// always the freer side; module docs, step 4, and docs/method.md §17).
+    /// turned round the way that step turned, not toward the freer side
+    /// (s; default 1; 0: always the freer side; module docs, step 4, and
+    /// docs/method.md §17).
     pub model_side_s: f64,
 }
 
@@ -451,11 +452,11 @@ impl StatePolicy {
             // once clear. Turning to the goal here would face the obstacle
             // between them again, and stand there (measured: the deadlock of
             // the earlier fallback). The side: the way GMR turned if it
-            // turned within `model_side_s` (it just left the data there, and
-            // knows the way round the obstacle the demonstrations took,
-            // where a face seen head-on reads alike on both edges of the
-            // fan), else the freer side (rightmost sector against leftmost;
-            // a tie turns toward the goal's side, or left).
+            // turned within `model_side_s` (it was on its data a moment ago
+            // and steering round the obstacle as the demonstrations did,
+            // while the fan's edges only say which side reads farther now),
+            // else the freer side (rightmost sector against leftmost; a tie
+            // turns toward the goal's side, or left).
             let (right, left) = (sectors[0], sectors[sectors.len() - 1]);
             let side = match self.last_gmr {
                 Some((t0, w))
