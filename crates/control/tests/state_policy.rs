@@ -222,10 +222,11 @@ fn inside_the_support_the_command_is_the_gmr_mean_and_outside_a_safe_turn() {
 
 /// The command for `pose` without a reset in between (the policy's state
 /// carries over, as in an episode).
-fn step_at(policy: &mut StatePolicy, pose: Pose2, goal: [f64; 2], s: &LaserScan) -> Twist {
+/// One step at time `t` (s), without a reset.
+fn step_at(policy: &mut StatePolicy, t: f64, pose: Pose2, goal: [f64; 2], s: &LaserScan) -> Twist {
     let spec = RobotSpec::from_world(&WorldConfig::default());
     let view = SensorView {
-        t: 0.0,
+        t,
         odom: Odometry {
             pose,
             ..Odometry::default()
@@ -260,15 +261,74 @@ fn a_blocked_fallback_turns_to_the_freer_side_then_drives_on_before_turning_to_t
     let free = scan(vec![f64::INFINITY; 12]);
     let steps = (cfg.detour_s * wc.control_hz).round() as usize;
     for k in 0..steps {
-        let c = step_at(&mut policy, origin, goal, &free);
+        let c = step_at(&mut policy, 0.0, origin, goal, &free);
         assert!(
             close(c.v, cfg.fallback_v) && c.omega == 0.0,
             "step {k}: {c:?}"
         );
     }
     // ... then toward the goal again, as before.
-    let c = step_at(&mut policy, origin, goal, &free);
+    let c = step_at(&mut policy, 0.0, origin, goal, &free);
     assert!(close(c.v, cfg.fallback_v * (2.0 * b).cos()) && close(c.omega, b));
+}
+
+#[test]
+fn a_blockage_just_after_a_gmr_turn_is_turned_round_the_way_gmr_turned() {
+    // One component: "goal 2 m ahead, nothing within the cap: drive at
+    // 0.3 m/s turning right at 0.5 rad/s".
+    let mean = DVector::from_vec(vec![2.0, 0.0, 1.5, 1.5, 1.5, 0.3, -0.5]);
+    let gmm = GaussianMixture::from_params(
+        DVector::from_vec(vec![1.0]),
+        vec![mean],
+        vec![DMatrix::identity(7, 7) * 0.01],
+        CovarianceType::Full,
+    )
+    .unwrap();
+    let model = StateModel::from_gmm(gmm, fan_only(), 100);
+    let cfg = StateConfig::for_world(&WorldConfig::default());
+    let origin = Pose2::default();
+    let goal = [2.0, 0.0];
+    let turn = cfg.fallback_gain * FRAC_PI_4;
+    // Beams right to left: the centre blocked, the left edge a little freer
+    // than the right (1.0 m against 0.9 m).
+    let mut r = vec![0.9; 4];
+    r.extend(vec![0.5; 4]);
+    r.extend(vec![1.0; 4]);
+    let blocked = scan(r);
+    let free = scan(vec![f64::INFINITY; 12]);
+
+    let mut policy = StatePolicy::new(model.clone(), cfg).unwrap();
+    let c = command_at(&mut policy, origin, goal, &free);
+    assert_eq!(policy.last_step().unwrap().fallback, None, "GMR's mean");
+    assert!(close(c.omega, -0.5), "{c:?}");
+    // 0.5 s later, blocked outside the support: GMR's side (right), not
+    // the freer edge (left).
+    let c = step_at(&mut policy, 0.5, origin, goal, &blocked);
+    assert_eq!(
+        policy.last_step().unwrap().fallback,
+        Some(Fallback::OutsideSupport)
+    );
+    assert!(c.v == 0.0 && close(c.omega, -turn), "turns right: {c:?}");
+    // 1.5 s after GMR's step the turn is stale: the freer edge again.
+    let c = step_at(&mut policy, 1.5, origin, goal, &blocked);
+    assert!(c.v == 0.0 && close(c.omega, turn), "turns left: {c:?}");
+
+    // With the rule off (model_side_s = 0) the freer edge at once.
+    let off = StateConfig {
+        model_side_s: 0.0,
+        ..cfg
+    };
+    let mut policy = StatePolicy::new(model, off).unwrap();
+    command_at(&mut policy, origin, goal, &free);
+    let c = step_at(&mut policy, 0.5, origin, goal, &blocked);
+    assert!(c.v == 0.0 && close(c.omega, turn), "turns left: {c:?}");
+    // A negative window is refused.
+    let bad = StateConfig {
+        model_side_s: -1.0,
+        ..cfg
+    };
+    let e = StatePolicy::new(toy_model(), bad).unwrap_err().to_string();
+    assert!(e.contains("model_side_s"), "{e}");
 }
 
 #[test]
