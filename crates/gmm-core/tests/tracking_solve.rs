@@ -3,8 +3,8 @@
 //!
 //! The reference keeps every variable (x, d_rg, d_ro, or x and the v_i) as
 //! an unknown, writes the constraints as M z = e, and minimises −P by
-//! conjugate gradients projected onto the feasible affine subspace: an
-//! iterative method that never forms the closed form.
+//! solving the full KKT system with a pivoted LU. That method never forms
+//! the closed form.
 
 use gmm_core::GmmError;
 use gmm_core::tracking::{
@@ -15,42 +15,38 @@ use nalgebra::{DMatrix, DVector, Matrix2};
 use proptest::prelude::*;
 
 /// Minimises Σ_i (z_{S_i} − t_i)ᵀ W_i (z_{S_i} − t_i) subject to M z = e,
-/// with block i occupying z[offset_i .. offset_i + len_i].
+/// with block i occupying z[offset_i .. offset_i + len_i], by solving the
+/// whole KKT system [H Mᵀ; M 0]·(z, λ) = (W t, e) with a pivoted LU.
+///
+/// The system keeps every unknown and every constraint, so it shares none of
+/// the closed form's algebra. (It was conjugate gradients projected onto
+/// M z = e. On the case kept in tracking_solve.proptest-regressions, where
+/// A has condition number 54, CG stopped 4e-6 short of the optimum.)
 fn constrained_minimum(
     n: usize,
     blocks: &[(usize, DMatrix<f64>, DVector<f64>)],
     m: &DMatrix<f64>,
     e: &DVector<f64>,
 ) -> DVector<f64> {
-    let mut h = DMatrix::zeros(n, n);
-    let mut q = DVector::zeros(n);
+    let c = m.nrows();
+    let mut kkt = DMatrix::zeros(n + c, n + c);
+    let mut rhs = DVector::zeros(n + c);
     for (off, w, t) in blocks {
         let k = t.len();
-        h.view_mut((*off, *off), (k, k)).copy_from(w);
-        q.rows_mut(*off, k).copy_from(&(w * t));
+        kkt.view_mut((*off, *off), (k, k)).copy_from(w);
+        rhs.rows_mut(*off, k).copy_from(&(w * t));
     }
-    let mmt_inv = (m * m.transpose()).try_inverse().unwrap();
-    let proj = DMatrix::identity(n, n) - m.transpose() * &mmt_inv * m;
-    let mut z = m.transpose() * &mmt_inv * e; // feasible start
-    for _restart in 0..6 {
-        let mut r = &proj * (&q - &h * &z);
-        let mut p = r.clone();
-        for _ in 0..2 * n {
-            let rr = r.dot(&r);
-            if rr < 1e-28 * (1.0 + q.norm_squared()) {
-                break;
-            }
-            let ap = &proj * (&h * &p);
-            let alpha = rr / p.dot(&ap);
-            z += alpha * &p;
-            r -= alpha * &ap;
-            p = &r + (r.dot(&r) / rr) * &p;
-        }
-        // Rounding drifts off the subspace slowly; pull z back each restart.
-        z -= m.transpose() * &mmt_inv * (m * &z - e);
-    }
+    kkt.view_mut((0, n), (n, c)).copy_from(&m.transpose());
+    kkt.view_mut((n, 0), (c, n)).copy_from(m);
+    rhs.rows_mut(n, c).copy_from(e);
+    let sol = kkt.lu().solve(&rhs).expect("the KKT system is regular");
+    let z = sol.rows(0, n).into_owned();
     let viol = (m * &z - e).amax();
-    assert!(viol < 1e-10, "reference left the feasible set: {viol:e}");
+    let scale = 1.0 + m.amax() * z.amax() + e.amax();
+    assert!(
+        viol < 1e-12 * scale,
+        "reference left the feasible set: {viol:e} (scale {scale:e})"
+    );
     z
 }
 
