@@ -145,6 +145,19 @@ fn toy_model() -> StateModel {
     StateModel::from_gmm(gmm, fan_only(), 100)
 }
 
+/// A fan-only state model of one component at `mean` (features then v, ω),
+/// covariance 0.01·I.
+fn one_component_model(mean: [f64; 7]) -> StateModel {
+    let gmm = GaussianMixture::from_params(
+        DVector::from_vec(vec![1.0]),
+        vec![DVector::from_column_slice(&mean)],
+        vec![DMatrix::identity(7, 7) * 0.01],
+        CovarianceType::Full,
+    )
+    .unwrap();
+    StateModel::from_gmm(gmm, fan_only(), 100)
+}
+
 fn command_at(policy: &mut StatePolicy, pose: Pose2, goal: [f64; 2], s: &LaserScan) -> Twist {
     let spec = RobotSpec::from_world(&WorldConfig::default());
     let view = SensorView {
@@ -220,9 +233,8 @@ fn inside_the_support_the_command_is_the_gmr_mean_and_outside_a_safe_turn() {
     assert_eq!(c.v, 0.0);
 }
 
-/// The command for `pose` without a reset in between (the policy's state
-/// carries over, as in an episode).
-/// One step at time `t` (s), without a reset.
+/// The command for `pose` at time `t` (s) without a reset in between (the
+/// policy's state carries over, as in an episode).
 fn step_at(policy: &mut StatePolicy, t: f64, pose: Pose2, goal: [f64; 2], s: &LaserScan) -> Twist {
     let spec = RobotSpec::from_world(&WorldConfig::default());
     let view = SensorView {
@@ -276,15 +288,7 @@ fn a_blocked_fallback_turns_to_the_freer_side_then_drives_on_before_turning_to_t
 fn a_blockage_just_after_a_gmr_turn_is_turned_round_the_way_gmr_turned() {
     // One component: "goal 2 m ahead, nothing within the cap: drive at
     // 0.3 m/s turning right at 0.5 rad/s".
-    let mean = DVector::from_vec(vec![2.0, 0.0, 1.5, 1.5, 1.5, 0.3, -0.5]);
-    let gmm = GaussianMixture::from_params(
-        DVector::from_vec(vec![1.0]),
-        vec![mean],
-        vec![DMatrix::identity(7, 7) * 0.01],
-        CovarianceType::Full,
-    )
-    .unwrap();
-    let model = StateModel::from_gmm(gmm, fan_only(), 100);
+    let model = one_component_model([2.0, 0.0, 1.5, 1.5, 1.5, 0.3, -0.5]);
     let cfg = StateConfig::for_world(&WorldConfig::default());
     let origin = Pose2::default();
     let goal = [2.0, 0.0];
@@ -335,17 +339,7 @@ fn a_blockage_just_after_a_gmr_turn_is_turned_round_the_way_gmr_turned() {
 fn near_the_goal_the_policy_turns_to_it_rather_than_driving_past() {
     // A model whose data put the goal 0.5 m away at `bearing`, with the
     // command "drive on at 0.3 m/s, no turn".
-    let model_at = |bearing: f64| {
-        let mean = DVector::from_vec(vec![0.5, bearing, 1.5, 1.5, 1.5, 0.3, 0.0]);
-        let gmm = GaussianMixture::from_params(
-            DVector::from_vec(vec![1.0]),
-            vec![mean],
-            vec![DMatrix::identity(7, 7) * 0.01],
-            CovarianceType::Full,
-        )
-        .unwrap();
-        StateModel::from_gmm(gmm, fan_only(), 100)
-    };
+    let model_at = |bearing: f64| one_component_model([0.5, bearing, 1.5, 1.5, 1.5, 0.3, 0.0]);
     let cfg = StateConfig::for_world(&WorldConfig::default());
     let free = scan(vec![f64::INFINITY; 11]);
     let origin = Pose2::default();

@@ -83,8 +83,8 @@
 //!    which side reads farther now. Measured on task1's six static cases
 //!    (1 200 runs) it takes the collisions from 12 to 2; an older or an
 //!    extrapolated turn deadlocked or cost the corridor (docs/method.md
-//!    §17). Once clear it drives straight on at `fallback_v` for `detour_s` before it
-//!    turns to the goal again (a GMR step ends the detour). Turning to the
+//!    §17). Once clear it drives straight on at `fallback_v` for
+//!    `detour_s` before it turns to the goal again (a GMR step ends the detour). Turning to the
 //!    goal while blocked faced the obstacle between them again and stood
 //!    there: the stalls measured in docs/method.md §17. It is slow and never
 //!    drives at a seen obstacle; the count of such steps is
